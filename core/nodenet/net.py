@@ -143,6 +143,7 @@ class _Plan:
     natives: list[int]
     kernels: list[tuple[Any, np.ndarray]]
     assoc: list[int]
+    repeat_counts: np.ndarray | None  # copy gates as np.repeat of the slots, when possible
 
 
 class Nodenet:
@@ -235,6 +236,12 @@ class Nodenet:
         self._dt_vals = np.zeros(0)
         self._plan: _Plan | None = None
         self._plan_dirty = True
+        self._params_dirty = True
+        self._fast_threshold = False  # all gates threshold with θ = 0 and minimum <= 0
+        self._uniform_max: float | None = None
+        self._gain: np.ndarray | None = None  # act · amp per gate, None when all ones
+        self._gain_table: np.ndarray | None = None
+        self._gain_noact = False
         self.native_errors: list[str] = []
 
     # ------------------------------------------------------------------ types
@@ -380,7 +387,9 @@ class Nodenet:
     def _ntype(self, name: str) -> NodeType:
         t = self.types.get(name) if isinstance(name, str) else None
         if t is None:
-            raise NodenetError(f"unknown node type {name!r}; known: {', '.join(sorted(self.types))}")
+            raise NodenetError(
+                f"unknown node type {name!r}; known: {', '.join(sorted(self.types))}"
+            )
         return t
 
     # ------------------------------------------------------------------ node spaces
@@ -704,6 +713,10 @@ class Nodenet:
                 g0, s0 = int(self._n_g0[i]), int(self._n_s0[i])
                 gs = slice(g0, g0 + len(t.gates))
                 self._g_amp[gs] = 0.0
+                self._g_theta[gs] = 0.0
+                self._g_min[gs] = -1.0
+                self._g_max[gs] = 1.0
+                self._g_fact[gs] = _FACT_THRESHOLD
                 self._g_in[gs] = 0.0
                 self._g_out[gs] = 0.0
                 self._s_in[s0 : s0 + len(t.slots)] = 0.0
@@ -713,6 +726,7 @@ class Nodenet:
 
     def _structure_changed(self) -> None:
         self._plan_dirty = True
+        self._params_dirty = True
         self.version += 1
 
     def rename_node(self, uid: str, name: str) -> None:
@@ -887,6 +901,7 @@ class Nodenet:
             if code != self._g_fact[g]:
                 self._g_fact[g] = code
                 self._plan_dirty = True
+            self._params_dirty = True
             self.version += 1
 
     def gate_defaults(self, uid: str, gate: str) -> GateDefaults:
@@ -1320,6 +1335,9 @@ class Nodenet:
         p.copy_all = bool(
             p.copy_g.size == p.n_gates and np.array_equal(p.copy_g, np.arange(p.n_gates))
         )
+        p.repeat_counts = None
+        if p.copy_all and p.copy_s.size and bool(np.all(np.diff(p.copy_s) >= 0)):
+            p.repeat_counts = np.bincount(p.copy_s, minlength=p.n_slots)
 
         def arr(x: list[int]) -> np.ndarray:
             return np.asarray(x, np.int64)
@@ -1417,29 +1435,32 @@ class Nodenet:
                 self._l_w[self._pend_ids] * self._g_out[self._pend_src],
             )
         # 2. gate inputs of the built-in node types
-        if p.copy_all:
-            np.take(s_in, p.copy_s, out=g_in)
-        elif p.copy_g.size:
-            g_in[p.copy_g] = s_in[p.copy_s]
-        if p.sens_g.size:
-            g_in[p.sens_g] = self._ds_vals[p.sens_ds]
-        if p.actfb_g.size:
-            g_in[p.actfb_g] = self._ds_vals[p.actfb_ds]
+        if p.repeat_counts is not None:
+            x = np.repeat(s_in, p.repeat_counts)  # same as the gather below, twice as fast
+        else:
+            x = g_in
+            if p.copy_all:
+                np.take(s_in, p.copy_s, out=g_in)
+            elif p.copy_g.size:
+                g_in[p.copy_g] = s_in[p.copy_s]
+            if p.sens_g.size:
+                g_in[p.sens_g] = self._ds_vals[p.sens_ds]
+            if p.actfb_g.size:
+                g_in[p.actfb_g] = self._ds_vals[p.actfb_ds]
         # 3. activators (activator nodes act in the same step they receive input)
-        factor = None
+        table = None
         if p.use_activators:
             table = self._act_value
             np.copyto(table, self._act_fixed)
             if p.activ_s.size:
                 table.reshape(-1)[p.activ_flat] = s_in[p.activ_s]
-            factor = table.reshape(-1)[p.g_actidx]
         # 4. vectorised kernels, then native modules (the only per-node Python)
         for kernel, idx in p.kernels:
             kernel.compute(self, idx, s_in, g_in)
         if p.natives:
             self._run_natives(p.natives, s_in)
         # 5. the gate function: out = act · amp · clip(f_act(in, θ), min, max)
-        self._gate_function(p, ng, factor)
+        self._gate_function(p, ng, x, table)
         # 6. actuators write their DataTargets; associators adjust weights
         if p.act_s.size:
             dt = self._dt_vals
@@ -1449,23 +1470,60 @@ class Nodenet:
             self._run_associators(p.assoc, s_in)
         self.step_count += 1
 
-    def _gate_function(self, p: _Plan, ng: int, factor: np.ndarray | None) -> None:
-        g_in = self._g_in[:ng]
-        alpha = self._g_alpha[:ng]
-        theta = self._g_theta[:ng]
-        for code, idx in p.fact_groups:
-            if idx is None:
-                _apply_fact(code, g_in, theta, alpha, self._g_mask[:ng])
-            else:
-                a = np.empty(idx.size)
-                _apply_fact(code, g_in[idx], theta[idx], a, np.empty(idx.size, bool))
-                alpha[idx] = a
-        np.maximum(alpha, self._g_min[:ng], out=alpha)
-        np.minimum(alpha, self._g_max[:ng], out=alpha)
+    def _analyse_params(self, ng: int) -> None:
+        """Find the common parameter case, which has a much cheaper gate function."""
+        facts = self._g_fact[:ng]
+        self._fast_threshold = bool(
+            ng
+            and np.all(facts == _FACT_THRESHOLD)
+            and np.all(self._g_theta[:ng] == 0.0)
+            and np.all(self._g_min[:ng] <= 0.0)
+        )
+        mx = self._g_max[:ng]
+        self._uniform_max = float(mx[0]) if ng and np.all(mx == mx[0]) else None
+        self._gain_table = None
+        self._gain = None
+        self._gain_noact = False
+        self._params_dirty = False
+
+    def _current_gain(self, p: _Plan, ng: int, table: np.ndarray | None) -> np.ndarray | None:
+        """act · amp per gate, recomputed only when an activator or an amp changed."""
+        if table is None:
+            if not self._gain_noact:
+                amp = self._g_amp[:ng]
+                self._gain = None if bool(np.all(amp == 1.0)) else amp.copy()
+                self._gain_noact = True
+                self._gain_table = None
+            return self._gain
+        if self._gain_table is None or not np.array_equal(self._gain_table, table):
+            self._gain = self._g_amp[:ng] * table.reshape(-1)[p.g_actidx]
+            self._gain_table = table.copy()
+            self._gain_noact = False
+        return self._gain
+
+    def _gate_function(self, p: _Plan, ng: int, x: np.ndarray, table: np.ndarray | None) -> None:
+        if self._params_dirty:
+            self._analyse_params(ng)
         g_out = self._g_out[:ng]
-        np.multiply(alpha, self._g_amp[:ng], out=g_out)
-        if factor is not None:
-            np.multiply(g_out, factor, out=g_out)
+        top = self._uniform_max if self._uniform_max is not None else self._g_max[:ng]
+        if self._fast_threshold:
+            # threshold-identity with θ = 0 is max(x, 0); with minimum <= 0 the floor is moot
+            np.clip(x, 0.0, top, out=g_out)
+        else:
+            alpha = self._g_alpha[:ng]
+            theta = self._g_theta[:ng]
+            for code, idx in p.fact_groups:
+                if idx is None:
+                    _apply_fact(code, x, theta, alpha, self._g_mask[:ng])
+                else:
+                    a = np.empty(idx.size)
+                    _apply_fact(code, x[idx], theta[idx], a, np.empty(idx.size, bool))
+                    alpha[idx] = a
+            np.maximum(alpha, self._g_min[:ng], out=alpha)
+            np.minimum(alpha, top, out=g_out)
+        gain = self._current_gain(p, ng, table)
+        if gain is not None:
+            np.multiply(g_out, gain, out=g_out)
 
     def _run_natives(self, natives: list[int], s_in: np.ndarray) -> None:
         for i in natives:
@@ -1564,7 +1622,10 @@ class Nodenet:
                 ids = np.nonzero(self._l_alive[:k])[0]
                 self._write_weights(ids, np.asarray(w)[ids])
                 a = snap["act_value"]
-                r, c = min(a.shape[0], self._act_value.shape[0]), min(a.shape[1], self._act_value.shape[1])
+                r, c = (
+                    min(a.shape[0], self._act_value.shape[0]),
+                    min(a.shape[1], self._act_value.shape[1]),
+                )
                 self._act_value[:r, :c] = a[:r, :c]
                 self._ds_vals[:] = 0.0
                 for key, v in snap["ds"].items():
@@ -1605,7 +1666,9 @@ class Nodenet:
             self._g_out[g] = _finite(value, f"gate {uid}.{gate}")
 
 
-def _apply_fact(code: int, x: np.ndarray, theta: np.ndarray, out: np.ndarray, mask: np.ndarray) -> None:
+def _apply_fact(
+    code: int, x: np.ndarray, theta: np.ndarray, out: np.ndarray, mask: np.ndarray
+) -> None:
     """Vectorised f_act(in, θ) into ``out`` (definitions in types.f_act_scalar)."""
     if code == 0:  # threshold
         np.greater_equal(x, theta, out=mask)
