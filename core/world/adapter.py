@@ -1,0 +1,107 @@
+"""World adapters: bind a node net's sensors and actuators to an agent's DataSources and
+DataTargets (paper §2.1)."""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Protocol
+
+from .actions import ACTIONS, DATATARGETS, WHEELS
+from .sensing import datasource_names
+from .world import World
+
+log = logging.getLogger("core.world.adapter")
+
+THRESHOLD = 0.5
+
+
+class NetIO(Protocol):
+    """The part of core.nodenet.Nodenet an adapter uses."""
+
+    def datasource_names(self) -> list[str]: ...
+
+    def datatarget_names(self) -> list[str]: ...
+
+    def set_datasources(self, values: dict[str, float]) -> None: ...
+
+    def datatargets(self) -> dict[str, float]: ...
+
+
+class WorldAdapter:
+    """Couples one net to one agent.
+
+    act(): reads net.datatargets(); every action DataTarget >= threshold becomes a request
+    (strongest first; a tie keeps the order of ACTIONS), wheel_left/right set wheel speeds.
+    sense(): writes body state, percepts and actuator feedback with net.set_datasources:
+    feedback is +1 / -1 once for each result that arrived since the last sense(), else 0.
+    Unknown names are logged once and read as 0; a request with an unknown name fails.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        agent_id: int,
+        net: NetIO,
+        threshold: float = THRESHOLD,
+        near_slots: int = 3,
+    ) -> None:
+        world.body(agent_id)  # raises WorldError for an unknown agent
+        if not (math.isfinite(threshold) and threshold > 0):
+            raise ValueError(f"threshold must be a positive number, got {threshold}")
+        self.world = world
+        self.agent_id = agent_id
+        self.net = net
+        self.threshold = float(threshold)
+        self.near_slots = near_slots
+        self._seen: dict[str, int] = {}
+        self._warned: set[str] = set()
+
+    def datasource_names(self) -> list[str]:
+        """Every DataSource this adapter provides."""
+        return datasource_names(self.world.gestalts, self.near_slots)
+
+    def datatarget_names(self) -> list[str]:
+        """Every DataTarget this adapter understands."""
+        return list(DATATARGETS)
+
+    def _warn_once(self, key: str, message: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            log.warning("agent %s: %s", self.agent_id, message)
+
+    def act(self) -> None:
+        """Turn the net's DataTargets into requests on the agent's body."""
+        targets = self.net.datatargets()
+        values: dict[str, float] = {}
+        for name, value in targets.items():
+            if not math.isfinite(value):
+                self._warn_once(f"nan:{name}", f"DataTarget {name!r} is {value}; read as 0")
+                value = 0.0
+            values[name] = value
+        left, right = values.get("wheel_left", 0.0), values.get("wheel_right", 0.0)
+        if any(n in targets for n in WHEELS):
+            self.world.set_wheels(self.agent_id, left, right)
+        order = {name: i for i, name in enumerate(ACTIONS)}
+        wanted = [n for n, v in values.items() if v >= self.threshold and n not in WHEELS]
+        wanted.sort(key=lambda n: (-values[n], order.get(n, len(order)), n))
+        for name in wanted:
+            if name not in order:
+                self._warn_once(f"dt:{name}", f"unknown DataTarget {name!r}")
+            self.world.request(self.agent_id, name)
+
+    def sense(self) -> dict[str, float]:
+        """Write the agent's DataSources into the net; returns what was written."""
+        values = self.world.sense(self.agent_id, self.near_slots)
+        for name in DATATARGETS:
+            values[name] = 0.0
+        for name, res in self.world.results(self.agent_id).items():
+            if res.seq > self._seen.get(name, 0):
+                self._seen[name] = res.seq
+                values[name] = float(res.outcome)
+        for name in self.net.datasource_names():
+            if name not in values:
+                self._warn_once(f"ds:{name}", f"unknown DataSource {name!r}; it reads 0")
+                values[name] = 0.0
+        self.net.set_datasources(values)
+        return values

@@ -1,0 +1,115 @@
+"""The agent table: bodies, poses and per-agent action state (struct of arrays)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .actions import ActionResult, PendingAction
+
+GRID = 0
+WHEELED = 1
+LOCOMOTION_NAMES = {"grid": GRID, "wheels": WHEELED}
+
+FOOD, WATER, INTEGRITY = 0, 1, 2
+LEVEL_NAMES = ("food", "water", "integrity")
+
+
+@dataclass(frozen=True)
+class Probe:
+    """What the last probe found out about an object (a snapshot, like a memory)."""
+
+    oid: int
+    amount: float
+    parts: int
+
+
+@dataclass(frozen=True)
+class BodyState:
+    """A copy of one agent's body, for tests and tools."""
+
+    id: int
+    name: str
+    locomotion: str
+    x: float
+    y: float
+    heading: float
+    food: float
+    water: float
+    integrity: float
+    alive: bool
+    damage: float
+    pending: str | None
+
+
+class Agents:
+    """Row i of every array belongs to agent ids[i]; rows stay in order of creation."""
+
+    def __init__(self) -> None:
+        self.ids = np.zeros(0, np.int64)
+        self.mode = np.zeros(0, np.int8)
+        self.pos = np.zeros((0, 2))
+        self.heading = np.zeros(0)
+        self.levels = np.zeros((0, 3))
+        self.alive = np.zeros(0, bool)
+        self.wheels = np.zeros((0, 2))
+        self.drive = np.zeros((0, 2))  # (speed, omega) in effect
+        self.damage = np.zeros(0)  # integrity lost to hazards in the last tick
+        self.moved = np.zeros(0)  # distance moved in the last tick
+        self.names: list[str] = []
+        self.pending: list[PendingAction | None] = []
+        self.focus: list[int] = []
+        self.probe: list[Probe | None] = []
+        self.results: list[dict[str, ActionResult]] = []
+        self.row_of: dict[int, int] = {}
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def append(
+        self,
+        aid: int,
+        name: str,
+        mode: int,
+        pos: tuple[float, float],
+        heading: float,
+        levels: tuple[float, float, float],
+        alive: bool = True,
+    ) -> int:
+        self.ids = np.append(self.ids, aid)
+        self.mode = np.append(self.mode, np.int8(mode))
+        self.pos = np.vstack([self.pos, np.asarray(pos, float)[None]])
+        self.heading = np.append(self.heading, float(heading))
+        self.levels = np.vstack([self.levels, np.asarray(levels, float)[None]])
+        self.alive = np.append(self.alive, alive)
+        self.wheels = np.vstack([self.wheels, np.zeros((1, 2))])
+        self.drive = np.vstack([self.drive, np.zeros((1, 2))])
+        self.damage = np.append(self.damage, 0.0)
+        self.moved = np.append(self.moved, 0.0)
+        self.names.append(name)
+        self.pending.append(None)
+        self.focus.append(-1)
+        self.probe.append(None)
+        self.results.append({})
+        self.row_of[aid] = len(self.ids) - 1
+        return len(self.ids) - 1
+
+    def delete(self, row: int) -> None:
+        keep = np.arange(len(self)) != row
+        for name in (
+            "ids",
+            "mode",
+            "pos",
+            "heading",
+            "levels",
+            "alive",
+            "wheels",
+            "drive",
+            "damage",
+            "moved",
+        ):
+            setattr(self, name, getattr(self, name)[keep])
+        for name in ("names", "pending", "focus", "probe", "results"):
+            getattr(self, name).pop(row)
+        self.row_of = {int(aid): i for i, aid in enumerate(self.ids)}

@@ -1,0 +1,17 @@
+"""Exceptions raised by the world simulator."""
+
+from __future__ import annotations
+
+
+class WorldError(ValueError):
+    """Bad input to a world API call (unknown names, NaN positions, ...); nothing was changed."""
+
+
+class WorldFileError(WorldError):
+    """A world file could not be read; names the file and the JSON path of the problem."""
+
+    def __init__(self, path: str, where: str, message: str) -> None:
+        self.path = path
+        self.where = where
+        self.message = message
+        super().__init__(f"{path}: at {where}: {message}")

@@ -1,0 +1,755 @@
+"""The world: terrain, objects, agents, physics and plant growth, stepped in discrete ticks."""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+from collections import deque
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .actions import (
+    ACTIONS,
+    FAILURE,
+    FOCUS_ACTIONS,
+    GRID_MOVES,
+    SUCCESS,
+    TERRAIN_TARGET,
+    WHEELS,
+    ActionResult,
+    PendingAction,
+)
+from .agents import GRID, LEVEL_NAMES, LOCOMOTION_NAMES, WHEELED, Agents, BodyState, Probe
+from .config import WorldConfig
+from .errors import WorldError
+from .growth import GrowthState, PlantGrowth
+from .objects import ObjectKind, Objects
+from .physics import Physics
+from .sensing import sense
+from .terrain import Terrain
+
+log = logging.getLogger("core.world")
+
+
+def _finite(*values: float) -> bool:
+    return all(
+        isinstance(v, int | float | np.floating | np.integer) and math.isfinite(v) for v in values
+    )
+
+
+def _segment_distance(a: np.ndarray, b: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Distance of each point (n, 2) from the segment a-b."""
+    ab = b - a
+    denom = float(ab @ ab)
+    t = np.clip(((points - a) @ ab) / denom, 0.0, 1.0) if denom > 0 else np.zeros(len(points))
+    closest = a + t[:, None] * ab
+    return np.hypot(*(points - closest).T)
+
+
+class World:
+    """A MicroPsi terrain world (paper §2.2).
+
+    The world owns one seeded numpy Generator (all its randomness) and steps once per tick,
+    whatever the number of agents. Agents act by requests (request, set_wheels) that the next
+    step starts; results arrive later in results(agent). All public methods are thread-safe.
+    """
+
+    def __init__(
+        self,
+        terrain: Terrain,
+        kinds: Sequence[ObjectKind],
+        config: WorldConfig | None = None,
+        seed: int = 0,
+        name: str = "world",
+    ) -> None:
+        self.name = name
+        self.seed = int(seed)
+        self.config = config or WorldConfig()
+        self.terrain = terrain
+        self.objects = Objects(kinds)
+        self.agents = Agents()
+        self.rng = np.random.default_rng(self.seed)
+        self.tick = 0
+        self.physics = Physics(terrain)
+        self.growth = PlantGrowth()
+        self.events: deque[tuple[int, ActionResult]] = deque(maxlen=1000)
+        self.lock = threading.RLock()
+        self._requests: list[tuple[int, int, str]] = []  # (agent id, arrival, action)
+        self._arrivals = 0
+        self._seq = 0
+        self.next_object_id = 1
+        self.next_agent_id = 1
+
+    # ---------------------------------------------------------------- objects
+    @property
+    def gestalts(self) -> tuple[str, ...]:
+        """Gestalt names; the Gestalt id agents sense is the index here plus one (0 = none)."""
+        return self.objects.gestalts
+
+    def add_object(
+        self,
+        kind: str,
+        x: float,
+        y: float,
+        parent: int | None = None,
+        amount: float | None = None,
+        with_parts: bool = True,
+        oid: int | None = None,
+    ) -> int:
+        """Add an object (and its kind's parts); x, y are relative to the parent if given."""
+        with self.lock:
+            code = self.objects.kind_code(kind)
+            if not _finite(x, y):
+                raise WorldError(f"object position must be finite numbers, got ({x}, {y})")
+            prow = -1
+            if parent is not None:
+                if parent not in self.objects.row_of:
+                    raise WorldError(f"unknown parent object {parent}")
+                prow = self.objects.row_of[parent]
+                ax, ay = self.objects.pos[prow] + (x, y)
+            else:
+                ax, ay = x, y
+            if not (0 <= ax <= self.terrain.width and 0 <= ay <= self.terrain.height):
+                raise WorldError(f"object position ({ax}, {ay}) is off the map")
+            k = self.objects.kinds[code]
+            if amount is None:
+                amount = k.capacity
+            if not _finite(amount) or not 0 <= amount <= max(k.capacity, 0.0):
+                raise WorldError(f"amount {amount} of a {kind} must be in [0, {k.capacity}]")
+            if oid is None:
+                oid = self.next_object_id
+            elif oid in self.objects.row_of or oid < 1:
+                raise WorldError(f"object id {oid} is taken or not positive")
+            self.next_object_id = max(self.next_object_id, oid + 1)
+            row = self.objects.append(oid, code, prow, (x, y), amount)
+            if k.solid:
+                self.physics.add_object(oid, self.objects.pos[row], k.radius)
+            if with_parts:
+                for part in k.parts:
+                    self.add_object(part.kind, part.dx, part.dy, parent=oid)
+            return oid
+
+    def remove_object(self, oid: int) -> None:
+        """Remove an object with all its parts."""
+        with self.lock:
+            if oid not in self.objects.row_of:
+                raise WorldError(f"unknown object {oid}")
+            rows = self.objects.subtree_rows(self.objects.row_of[oid])
+            for r in rows:
+                self.physics.remove_object(int(self.objects.ids[r]))
+            gone = {int(self.objects.ids[r]) for r in rows}
+            self.objects.delete_rows(rows)
+            for i, f in enumerate(self.agents.focus):
+                if f in gone:
+                    self.agents.focus[i] = -1
+
+    # ----------------------------------------------------------------- agents
+    def add_agent(
+        self,
+        x: float | None = None,
+        y: float | None = None,
+        locomotion: str = "grid",
+        heading: float = 0.0,
+        name: str | None = None,
+        aid: int | None = None,
+    ) -> int:
+        """Add an agent; without x, y it goes to a random free passable cell (world rng).
+        Grid agents are put on the centre of their cell."""
+        with self.lock:
+            if locomotion not in LOCOMOTION_NAMES:
+                raise WorldError(f"unknown locomotion {locomotion!r} (use 'grid' or 'wheels')")
+            if not _finite(heading):
+                raise WorldError(f"heading must be a finite number, got {heading}")
+            mode = LOCOMOTION_NAMES[locomotion]
+            if x is None or y is None:
+                x, y = self.random_free_position()
+            if not _finite(x, y):
+                raise WorldError(f"agent position must be finite numbers, got ({x}, {y})")
+            if mode == GRID:
+                row, col, _ = self.terrain.cells(np.array([x, y]))
+                x, y = self.terrain.cell_centre(int(row), int(col))
+            problem = self._placement_problem(np.array([x, y], float))
+            if problem:
+                raise WorldError(f"cannot place an agent at ({x}, {y}): {problem}")
+            if aid is None:
+                aid = self.next_agent_id
+            elif aid in self.agents.row_of or aid < 1:
+                raise WorldError(f"agent id {aid} is taken or not positive")
+            self.next_agent_id = max(self.next_agent_id, aid + 1)
+            name = name or f"agent{aid}"
+            self.agents.append(aid, name, mode, (x, y), heading, (1.0, 1.0, 1.0))
+            self.physics.add_agent(
+                aid, np.array([x, y]), heading, self.config.agent_radius, kinematic=mode == GRID
+            )
+            return aid
+
+    def remove_agent(self, aid: int) -> None:
+        with self.lock:
+            row = self._row(aid)
+            self.physics.remove_agent(aid)
+            self.agents.delete(row)
+            self.physics.reindex_rows()
+            self._requests = [r for r in self._requests if r[0] != aid]
+
+    def _placement_problem(self, p: np.ndarray, ignore: int = -1) -> str:
+        """Why an agent could not stand at p ('' if it can)."""
+        r = self.config.agent_radius
+        t = self.terrain
+        if not (r <= p[0] <= t.width - r and r <= p[1] <= t.height - r):
+            return "too close to the edge of the map"
+        code = int(t.codes_at(p))
+        if not t.passable[code]:
+            return f"terrain {t.types[code].name!r} is impassable"
+        # Impassable neighbour cells must not overlap the body either.
+        lo = np.floor((p - r) / t.cell_size).astype(int)
+        hi = np.floor((p + r) / t.cell_size).astype(int)
+        for row in range(max(lo[1], 0), min(hi[1], t.rows - 1) + 1):
+            for col in range(max(lo[0], 0), min(hi[0], t.cols - 1) + 1):
+                if not t.passable[t.codes[row, col]]:
+                    cx = np.clip(p[0], col * t.cell_size, (col + 1) * t.cell_size)
+                    cy = np.clip(p[1], row * t.cell_size, (row + 1) * t.cell_size)
+                    if math.hypot(p[0] - cx, p[1] - cy) < r:
+                        return f"overlaps impassable {t.types[t.codes[row, col]].name!r}"
+        ob = self.objects
+        if len(ob):
+            solid = ob.k_solid[ob.kind]
+            d = np.hypot(*(ob.pos - p).T)
+            hit = np.flatnonzero(solid & (d < ob.radius + r))
+            if len(hit):
+                k = ob.kinds[ob.kind[hit[0]]].name
+                return f"overlaps {k} {int(ob.ids[hit[0]])}"
+        ag = self.agents
+        others = np.flatnonzero((ag.ids != ignore) & ag.alive)
+        if len(others):
+            d = np.hypot(*(ag.pos[others] - p).T)
+            hit = others[d < 2 * r]
+            if len(hit):
+                return f"overlaps agent {int(ag.ids[hit[0]])}"
+        return ""
+
+    def random_free_position(self, tries: int = 1000) -> tuple[float, float]:
+        """A random cell centre where an agent can stand (draws from the world rng)."""
+        with self.lock:
+            cells = np.argwhere(self.terrain.passable[self.terrain.codes])
+            if len(cells) == 0:
+                raise WorldError("the map has no passable cell")
+            for _ in range(tries):
+                row, col = cells[self.rng.integers(len(cells))]
+                p = self.terrain.cell_centre(int(row), int(col))
+                if not self._placement_problem(np.array(p)):
+                    return p
+            raise WorldError(f"found no free position in {tries} tries")
+
+    def _row(self, aid: int) -> int:
+        try:
+            return self.agents.row_of[aid]
+        except KeyError:
+            raise WorldError(f"unknown agent {aid}") from None
+
+    def body(self, aid: int) -> BodyState:
+        """A snapshot of one agent's body."""
+        with self.lock:
+            row = self._row(aid)
+            ag = self.agents
+            pending = ag.pending[row]
+            return BodyState(
+                id=aid,
+                name=ag.names[row],
+                locomotion="grid" if ag.mode[row] == GRID else "wheels",
+                x=float(ag.pos[row, 0]),
+                y=float(ag.pos[row, 1]),
+                heading=float(ag.heading[row]),
+                food=float(ag.levels[row, 0]),
+                water=float(ag.levels[row, 1]),
+                integrity=float(ag.levels[row, 2]),
+                alive=bool(ag.alive[row]),
+                damage=float(ag.damage[row]),
+                pending=pending.name if pending else None,
+            )
+
+    def set_levels(self, aid: int, **levels: float) -> None:
+        """Set body levels by name (food, water, integrity), e.g. to start hungry."""
+        with self.lock:
+            row = self._row(aid)
+            for key, value in levels.items():
+                if key not in LEVEL_NAMES:
+                    raise WorldError(f"unknown body level {key!r} (known: {LEVEL_NAMES})")
+                if not _finite(value) or not 0 < value <= 1:
+                    raise WorldError(f"{key} must be in (0, 1], got {value}")
+            for key, value in levels.items():
+                self.agents.levels[row, LEVEL_NAMES.index(key)] = value
+
+    # --------------------------------------------------------------- requests
+    def request(self, aid: int, action: str) -> ActionResult | None:
+        """Ask for a discrete action; the next step starts it. Returns a failure result at once
+        for an unknown agent or action name (also logged), else None (the result comes later)."""
+        with self.lock:
+            if aid not in self.agents.row_of:
+                return self._reject(aid, action, f"unknown agent {aid}")
+            if action not in ACTIONS:
+                return self._reject(aid, action, f"unknown action {action!r}")
+            self._requests.append((aid, self._arrivals, action))
+            self._arrivals += 1
+            return None
+
+    def _reject(self, aid: int, action: str, reason: str) -> ActionResult:
+        log.warning("agent %s: %s failed: %s", aid, action, reason)
+        res = self._result(action, FAILURE, reason, self.tick + 1)
+        row = self.agents.row_of.get(aid)
+        if row is not None:
+            self.agents.results[row][action] = res
+        self.events.append((aid, res))
+        return res
+
+    def set_wheels(self, aid: int, left: float, right: float) -> None:
+        """Set a wheeled agent's wheel speeds (each clipped to [-1, 1] of the maximum speed);
+        they stay until changed. Wheel speeds on a grid agent are refused with a failure
+        result on wheel_left/wheel_right."""
+        with self.lock:
+            row = self._row(aid)
+            if not _finite(left, right):
+                raise WorldError(f"wheel speeds must be finite, got ({left}, {right})")
+            if self.agents.mode[row] != WHEELED and (left or right):
+                for name in WHEELS:
+                    self._reject(aid, name, "this agent moves on the grid, not on wheels")
+                return
+            self.agents.wheels[row] = np.clip([left, right], -1.0, 1.0)
+
+    def results(self, aid: int) -> dict[str, ActionResult]:
+        """The latest result of each action name of an agent."""
+        with self.lock:
+            return dict(self.agents.results[self._row(aid)])
+
+    def _result(self, action: str, outcome: int, reason: str, tick: int) -> ActionResult:
+        self._seq += 1
+        return ActionResult(action, outcome, tick, reason, self._seq)
+
+    def _finish(self, row: int, action: str, outcome: int, reason: str = "") -> None:
+        res = self._result(action, outcome, reason, self.tick)
+        self.agents.results[row][action] = res
+        aid = int(self.agents.ids[row])
+        self.events.append((aid, res))
+        if outcome == FAILURE:
+            log.debug("tick %d agent %d: %s failed: %s", self.tick, aid, action, reason)
+
+    # ------------------------------------------------------------------- step
+    def step(self, n: int = 1) -> None:
+        """Advance the simulation by n ticks."""
+        for _ in range(n):
+            with self.lock:
+                self._step()
+
+    def _step(self) -> None:
+        self.tick += 1
+        ag = self.agents
+        requests, self._requests = sorted(self._requests), []
+        for aid, _, action in requests:
+            row = ag.row_of.get(aid)
+            if row is not None:
+                self._start(row, action)
+        before = ag.pos.copy()
+        self._drive_wheels()
+        self.physics.step()
+        self.physics.read_poses(ag.row_of, ag.pos, ag.heading)
+        ag.moved = np.hypot(*(ag.pos - before).T) if len(ag) else np.zeros(0)
+        self._wheel_feedback()
+        for row in range(len(ag)):
+            pending = ag.pending[row]
+            if pending is not None:
+                pending.remaining -= 1
+                if pending.remaining <= 0:
+                    ag.pending[row] = None
+                    self._complete(row, pending)
+        self._update_bodies()
+        self._grow()
+
+    def _start(self, row: int, action: str) -> None:
+        ag = self.agents
+        if not ag.alive[row]:
+            self._finish(row, action, FAILURE, "the agent is dead")
+            return
+        pending = ag.pending[row]
+        if pending is not None:
+            if pending.name != action:  # the same request again just continues the action
+                self._finish(row, action, FAILURE, f"busy with {pending.name}")
+            return
+        cfg = self.config
+        if action in GRID_MOVES:
+            self._start_move(row, action)
+        elif action in ("eat", "drink"):
+            target = self._use_target(row, action)
+            if target == -1:
+                what = "edible" if action == "eat" else "drinkable"
+                self._finish(row, action, FAILURE, f"nothing {what} within reach")
+                return
+            ticks = cfg.eat_ticks if action == "eat" else cfg.drink_ticks
+            ag.pending[row] = PendingAction(action, ticks, self.tick, target)
+        elif action == "probe":
+            problem = self._focus_problem(row)
+            if problem:
+                self._finish(row, action, FAILURE, problem)
+                return
+            ag.pending[row] = PendingAction(action, cfg.probe_ticks, self.tick, ag.focus[row])
+        else:
+            ag.pending[row] = PendingAction(action, cfg.focus_ticks, self.tick)
+
+    def _start_move(self, row: int, action: str) -> None:
+        ag, t, cfg = self.agents, self.terrain, self.config
+        if ag.mode[row] != GRID:
+            self._finish(row, action, FAILURE, "this agent moves on wheels, not on the grid")
+            return
+        direction = np.array(GRID_MOVES[action], float)
+        start = ag.pos[row].copy()
+        dest = start + direction * t.cell_size
+        code = int(t.codes_at(dest))
+        if code < 0:
+            self._finish(row, action, FAILURE, "the edge of the world")
+            return
+        if not t.passable[code]:
+            self._finish(row, action, FAILURE, f"impassable terrain {t.types[code].name!r}")
+            return
+        r = cfg.agent_radius
+        ob = self.objects
+        if len(ob):
+            solid = np.flatnonzero(ob.k_solid[ob.kind])
+            d = _segment_distance(start, dest, ob.pos[solid])
+            hit = solid[d < ob.radius[solid] + r]
+            if len(hit):
+                j = hit[np.argmin(np.hypot(*(ob.pos[hit] - start).T))]
+                kind = ob.kinds[ob.kind[j]].name
+                self._finish(row, action, FAILURE, f"blocked by {kind} {int(ob.ids[j])}")
+                return
+        others = np.flatnonzero((np.arange(len(ag)) != row) & ag.alive)
+        for o in others:
+            spots = [ag.pos[o]]
+            other = ag.pending[o]
+            if other is not None and other.dest is not None:
+                spots.append(np.array(other.dest))  # a cell being entered is reserved
+            if any(_segment_distance(start, dest, s[None])[0] < 2 * r for s in spots):
+                self._finish(row, action, FAILURE, f"blocked by agent {int(ag.ids[o])}")
+                return
+        here = t.locomotion[int(t.codes_at(start))]
+        factor = min(here, t.locomotion[code])
+        # The slower of the two cells sets the pace; the epsilon keeps 4 / 0.8 at 5 ticks.
+        ticks = max(1, math.ceil(cfg.grid_move_ticks / factor - 1e-9))
+        aid = int(ag.ids[row])
+        heading = math.atan2(direction[1], direction[0])
+        ag.heading[row] = heading
+        self.physics.place(aid, (float(start[0]), float(start[1])), heading)
+        v = (dest - start) / ticks
+        self.physics.set_velocity(aid, (float(v[0]), float(v[1])))
+        ag.pending[row] = PendingAction(
+            action, ticks, self.tick, -1, (float(dest[0]), float(dest[1]))
+        )
+
+    def _drive_wheels(self) -> None:
+        ag = self.agents
+        rows = np.flatnonzero((ag.mode == WHEELED) & ag.alive)
+        if len(rows) == 0:
+            return
+        cfg, t = self.config, self.terrain
+        factor = t.locomotion[np.maximum(t.codes_at(ag.pos[rows]), 0)]
+        left, right = ag.wheels[rows, 0], ag.wheels[rows, 1]
+        speed = 0.5 * (left + right) * cfg.max_wheel_speed * factor
+        omega = (right - left) * cfg.max_wheel_speed * factor / (2.0 * cfg.agent_radius)
+        new = np.column_stack([speed, omega])
+        changed = (new != ag.drive[rows]).any(axis=1)
+        for i in np.flatnonzero(changed):
+            row = rows[i]
+            self.physics.set_drive(int(ag.ids[row]), float(speed[i]), float(omega[i]), True)
+        ag.drive[rows] = new
+
+    def _wheel_feedback(self) -> None:
+        ag, cfg = self.agents, self.config
+        rows = np.flatnonzero((ag.mode == WHEELED) & ag.alive & (ag.wheels != 0).any(axis=1))
+        for row in rows:
+            expected = abs(ag.drive[row, 0])
+            if expected == 0 or ag.moved[row] >= cfg.blocked_fraction * expected - 1e-12:
+                outcome, reason = SUCCESS, ""
+            else:
+                outcome = FAILURE
+                reason = f"blocked: moved {ag.moved[row]:.3g} of {expected:.3g}"
+            for i, name in enumerate(WHEELS):
+                if ag.wheels[row, i] != 0:
+                    self._finish(int(row), name, outcome, reason)
+
+    def _complete(self, row: int, pending: PendingAction) -> None:
+        name = pending.name
+        if name in GRID_MOVES:
+            assert pending.dest is not None
+            aid = int(self.agents.ids[row])
+            self.physics.set_velocity(aid, (0.0, 0.0))
+            self.physics.place(aid, pending.dest)
+            self.agents.pos[row] = pending.dest
+            self._finish(row, name, SUCCESS)
+        elif name in ("eat", "drink"):
+            self._complete_use(row, pending)
+        elif name == "probe":
+            problem = self._focus_problem(row)
+            if problem or self.agents.focus[row] != pending.target:
+                self._finish(row, name, FAILURE, problem or "focus changed")
+                return
+            ob = self.objects
+            orow = ob.row_of[pending.target]
+            parts = int(((ob.parent == orow) & ob.perceivable()).sum())
+            self.agents.probe[row] = Probe(pending.target, float(ob.amount[orow]), parts)
+            self._finish(row, name, SUCCESS)
+        elif name in FOCUS_ACTIONS:
+            self._complete_focus(row, name)
+
+    # ----------------------------------------------------- using and focusing
+    def _in_reach(self, row: int) -> np.ndarray:
+        ob = self.objects
+        if not len(ob):
+            return np.zeros(0, bool)
+        d = np.hypot(*(ob.pos - self.agents.pos[row]).T)
+        return d - ob.radius - self.config.agent_radius <= self.config.reach
+
+    def _use_target(self, row: int, action: str) -> int:
+        """Object id to eat/drink from (focused one first, else nearest), TERRAIN_TARGET for
+        drinkable ground within reach, or -1."""
+        ob = self.objects
+        if len(ob):
+            able = ob.k_edible if action == "eat" else ob.k_drinkable
+            ok = able[ob.kind] & ob.perceivable() & self._in_reach(row)
+            ok &= (ob.capacity == 0) | (ob.amount >= 1.0)
+            rows = np.flatnonzero(ok)
+            if len(rows):
+                focus = ob.row_of.get(self.agents.focus[row], -1)
+                if focus in rows:
+                    return int(ob.ids[focus])
+                d = np.hypot(*(ob.pos[rows] - self.agents.pos[row]).T)
+                return int(ob.ids[rows[np.lexsort((ob.ids[rows], d))[0]]])
+        if action == "drink" and self._drinkable_ground(row):
+            return TERRAIN_TARGET
+        return -1
+
+    def _drinkable_ground(self, row: int) -> bool:
+        t = self.terrain
+        p = self.agents.pos[row]
+        reach = self.config.agent_radius + self.config.reach
+        lo = np.floor((p - reach) / t.cell_size).astype(int)
+        hi = np.floor((p + reach) / t.cell_size).astype(int)
+        for r in range(max(lo[1], 0), min(hi[1], t.rows - 1) + 1):
+            for c in range(max(lo[0], 0), min(hi[0], t.cols - 1) + 1):
+                if t.drinkable[t.codes[r, c]]:
+                    cx = np.clip(p[0], c * t.cell_size, (c + 1) * t.cell_size)
+                    cy = np.clip(p[1], r * t.cell_size, (r + 1) * t.cell_size)
+                    if math.hypot(p[0] - cx, p[1] - cy) <= reach:
+                        return True
+        return False
+
+    def _complete_use(self, row: int, pending: PendingAction) -> None:
+        name, ag, ob = pending.name, self.agents, self.objects
+        if pending.target == TERRAIN_TARGET:
+            if not self._drinkable_ground(row):
+                self._finish(row, name, FAILURE, "no drinkable ground within reach any more")
+                return
+            ag.levels[row, 1] = min(1.0, ag.levels[row, 1] + self.config.terrain_drink_water)
+            self._finish(row, name, SUCCESS)
+            return
+        orow = ob.row_of.get(pending.target)
+        if orow is None:
+            self._finish(row, name, FAILURE, f"object {pending.target} is gone")
+            return
+        kind = ob.kinds[ob.kind[orow]]
+        if kind.capacity > 0 and ob.amount[orow] < 1.0:
+            self._finish(row, name, FAILURE, f"{kind.name} {pending.target} is used up")
+            return
+        if not self._in_reach(row)[orow]:
+            self._finish(row, name, FAILURE, f"{kind.name} {pending.target} is out of reach")
+            return
+        effect = kind.eat if name == "eat" else kind.drink
+        assert effect is not None
+        ag.levels[row] = np.clip(
+            ag.levels[row] + (effect.food, effect.water, effect.integrity), 0.0, 1.0
+        )
+        if kind.capacity > 0:
+            ob.amount[orow] -= 1.0
+        self._finish(row, name, SUCCESS)
+
+    def _focus_problem(self, row: int) -> str:
+        ob = self.objects
+        orow = ob.row_of.get(self.agents.focus[row], -1)
+        if orow < 0:
+            return "nothing is focused"
+        if not ob.perceivable()[orow]:
+            return "the focused object is gone"
+        d = math.hypot(*(ob.pos[orow] - self.agents.pos[row]))
+        if d > self.config.sensing_range:
+            return "the focused object is out of sensing range"
+        return ""
+
+    def _complete_focus(self, row: int, name: str) -> None:
+        ag, ob = self.agents, self.objects
+        current = ob.row_of.get(ag.focus[row], -1)
+        if len(ob):
+            d = np.hypot(*(ob.pos - ag.pos[row]).T)
+            visible = ob.perceivable() & (d <= self.config.sensing_range)
+        else:
+            d = np.zeros(0)
+            visible = np.zeros(0, bool)
+
+        def ordered(mask: np.ndarray) -> np.ndarray:
+            rows = np.flatnonzero(mask)
+            return rows[np.lexsort((ob.ids[rows], d[rows]))]
+
+        choice = -1
+        if name == "focus":
+            roots = ordered(visible & (ob.parent < 0))
+            choice = int(roots[0]) if len(roots) else -1
+            reason = "nothing within sensing range"
+        elif name == "focus_next":
+            parent = ob.parent[current] if current >= 0 else -1
+            siblings = ordered(visible & (ob.parent == parent))
+            if len(siblings):
+                where = np.flatnonzero(siblings == current)
+                choice = int(
+                    siblings[(where[0] + 1) % len(siblings)] if len(where) else siblings[0]
+                )
+            reason = "nothing within sensing range"
+        elif name == "focus_part":
+            if current < 0:
+                reason = "nothing is focused"
+            else:
+                parts = np.flatnonzero(visible & (ob.parent == current))
+                choice = int(parts[0]) if len(parts) else -1  # parts in creation order
+                reason = "the focused object has no perceivable parts"
+        else:  # focus_parent
+            if current < 0:
+                reason = "nothing is focused"
+            else:
+                choice = int(ob.parent[current])
+                reason = "the focused object is not part of another"
+        if choice < 0:
+            self._finish(row, name, FAILURE, reason)
+            return
+        ag.focus[row] = int(ob.ids[choice])
+        self._finish(row, name, SUCCESS)
+
+    # ---------------------------------------------------------- body and growth
+    def _update_bodies(self) -> None:
+        ag, cfg, t, ob = self.agents, self.config, self.terrain, self.objects
+        rows = np.flatnonzero(ag.alive)
+        if len(rows) == 0:
+            return
+        pos = ag.pos[rows]
+        moved = ag.moved[rows]
+        damage = t.hazard[np.maximum(t.codes_at(pos), 0)]
+        if len(ob):
+            hurts = np.flatnonzero((ob.k_contact[ob.kind] > 0) & ob.perceivable())
+            if len(hurts):
+                d = np.hypot(*(pos[:, None, :] - ob.pos[None, hurts, :]).transpose(2, 0, 1))
+                touching = d <= ob.radius[hurts] + cfg.agent_radius + cfg.touch_margin
+                damage = damage + touching @ ob.k_contact[ob.kind[hurts]]
+        ag.damage[rows] = damage
+        levels = ag.levels[rows]
+        levels[:, 0] -= cfg.food_decay + cfg.move_food_cost * moved
+        levels[:, 1] -= cfg.water_decay + cfg.move_water_cost * moved
+        levels[:, 2] -= cfg.integrity_decay + damage
+        ag.levels[rows] = np.maximum(levels, 0.0)
+        for row in rows[(levels <= 0.0).any(axis=1)]:
+            self._die(int(row))
+
+    def _die(self, row: int) -> None:
+        ag = self.agents
+        ag.alive[row] = False
+        ag.wheels[row] = 0.0
+        ag.drive[row] = 0.0
+        pending = ag.pending[row]
+        ag.pending[row] = None
+        if pending is not None:
+            self._finish(row, pending.name, FAILURE, "the agent died")
+        aid = int(ag.ids[row])
+        exhausted = [n for n, v in zip(LEVEL_NAMES, ag.levels[row], strict=True) if v <= 0]
+        log.info("tick %d: agent %d died (%s exhausted)", self.tick, aid, ", ".join(exhausted))
+        # A dead body leaves the physics so it no longer blocks anyone.
+        self.physics.remove_agent(aid)
+
+    def growth_state(self) -> GrowthState:
+        """The input of the plant-growth component for this tick."""
+        ob = self.objects
+        return GrowthState(ob.amount.copy(), ob.capacity, ob.k_regrow[ob.kind])
+
+    def _grow(self) -> None:
+        if len(self.objects):
+            self.objects.amount = self.growth.step(self.growth_state()).amount
+
+    # ------------------------------------------------------------------ views
+    def sense(self, aid: int, near_slots: int = 3) -> dict[str, float]:
+        """DataSource values of an agent's senses and body (feedback is the adapter's job)."""
+        with self.lock:
+            return sense(self, self._row(aid), near_slots)
+
+    def terrain_codes(self) -> np.ndarray:
+        """2D int array of terrain codes; [row, col], row 0 = south (y = 0)."""
+        return self.terrain.codes.copy()
+
+    def objects_view(self) -> dict[str, np.ndarray]:
+        """Arrays over all objects (one row each) for rendering."""
+        with self.lock:
+            ob = self.objects
+            return {
+                "id": ob.ids.copy(),
+                "kind": ob.kind.copy(),
+                "parent": ob.parent.copy(),
+                "pos": ob.pos.copy(),
+                "gestalt": ob.gestalt,
+                "colour": ob.k_colour[ob.kind],
+                "radius": ob.radius,
+                "amount": ob.amount.copy(),
+                "perceivable": ob.perceivable(),
+            }
+
+    def agents_view(self) -> dict[str, np.ndarray]:
+        """Arrays over all agents: id, pos, heading, alive, locomotion (0 grid, 1 wheels),
+        levels (food, water, integrity)."""
+        with self.lock:
+            ag = self.agents
+            return {
+                "id": ag.ids.copy(),
+                "pos": ag.pos.copy(),
+                "heading": ag.heading.copy(),
+                "alive": ag.alive.copy(),
+                "locomotion": ag.mode.copy(),
+                "levels": ag.levels.copy(),
+            }
+
+    def paint_terrain(self, row: int, col: int, name: str) -> None:
+        """Set one cell's terrain type (for an editor); refused if it would trap an agent."""
+        with self.lock:
+            code = self.terrain.code_of(name)
+            t = self.terrain
+            if not (0 <= row < t.rows and 0 <= col < t.cols):
+                raise WorldError(f"cell ({row}, {col}) is off the map")
+            old = int(t.codes[row, col])
+            t.codes[row, col] = code
+            if not t.passable[code]:
+                for i in np.flatnonzero(self.agents.alive):
+                    problem = self._placement_problem(self.agents.pos[i], int(self.agents.ids[i]))
+                    if problem:
+                        t.codes[row, col] = old
+                        raise WorldError(
+                            f"painting {name!r} at ({row}, {col}) would trap agent "
+                            f"{int(self.agents.ids[i])}"
+                        )
+            if t.passable[old] != t.passable[code]:
+                self.physics.set_terrain(t)
+
+    def state_arrays(self) -> dict[str, Any]:
+        """The numeric state, for comparing runs bit for bit."""
+        with self.lock:
+            ag, ob = self.agents, self.objects
+            return {
+                "tick": self.tick,
+                "agent_pos": ag.pos.copy(),
+                "heading": ag.heading.copy(),
+                "levels": ag.levels.copy(),
+                "alive": ag.alive.copy(),
+                "object_amount": ob.amount.copy(),
+                "object_pos": ob.pos.copy(),
+                "rng": self.rng.bit_generator.state,
+            }
