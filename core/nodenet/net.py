@@ -1264,7 +1264,8 @@ class Nodenet:
                     raise NodenetError(f"DataSource names must be strings, got {name!r}")
                 checked.append((name, _finite(v, f"DataSource {name!r}")))
             for name, v in checked:
-                self._ds_vals[self._ds_index(ns, name)] = v
+                k_io = self._ds_index(ns, name)
+                self._ds_vals[k_io] = v
 
     def datasource(self, name: str, nodespace: str | None = ROOT) -> float:
         with self.lock:
@@ -1415,7 +1416,6 @@ class Nodenet:
         p = self._plan
         assert p is not None
         ng, nsl = p.n_gates, p.n_slots
-        g_out = self._g_out[:ng]
         g_in = self._g_in[:ng]
         s_in = self._s_in[:nsl]
         # 1. propagation: in = Σ ω·out over the previous step's gate outputs
@@ -1587,7 +1587,8 @@ class Nodenet:
                 "g_in": self._g_in[: self._ng].copy(),
                 "g_out": self._g_out[: self._ng].copy(),
                 "s_in": self._s_in[: self._nsl].copy(),
-                "l_w": self._l_w[: self._nl].copy(),
+                # weights are dynamic state only where associators or native modules run
+                "l_w": self._l_w[: self._nl].copy() if self._weights_may_change() else None,
                 "act_value": self._act_value.copy(),
                 "ds": {k: float(self._ds_vals[v]) for k, v in self._ds_keys.items()},
                 "dt": {k: float(self._dt_vals[v]) for k, v in self._dt_keys.items()},
@@ -1599,6 +1600,11 @@ class Nodenet:
                     if t.kind == "kernel" and hasattr(t.kernel, "snapshot")
                 },
             }
+
+    def _weights_may_change(self) -> bool:
+        if self._plan_dirty or self._plan is None:
+            self._build_plan()
+        return bool(self._plan.assoc or self._plan.natives or self._plan.kernels)
 
     def restore(self, snap: Mapping[str, Any]) -> None:
         """Restore a snapshot. Entities created since keep zero state; deleted ones stay deleted."""
@@ -1618,9 +1624,10 @@ class Nodenet:
                 dead_g = self._g_amp[: self._ng] == 0.0
                 self._g_out[: self._ng][dead_g] = 0.0
                 w = snap["l_w"]
-                k = min(len(w), self._nl)
-                ids = np.nonzero(self._l_alive[:k])[0]
-                self._write_weights(ids, np.asarray(w)[ids])
+                if w is not None:
+                    k = min(len(w), self._nl)
+                    ids = np.nonzero(self._l_alive[:k])[0]
+                    self._write_weights(ids, np.asarray(w)[ids])
                 a = snap["act_value"]
                 r, c = (
                     min(a.shape[0], self._act_value.shape[0]),
@@ -1629,10 +1636,12 @@ class Nodenet:
                 self._act_value[:r, :c] = a[:r, :c]
                 self._ds_vals[:] = 0.0
                 for key, v in snap["ds"].items():
-                    self._ds_vals[self._ds_index(*key)] = v
+                    k_io = self._ds_index(*key)
+                    self._ds_vals[k_io] = v
                 self._dt_vals[:] = 0.0
                 for key, v in snap["dt"].items():
-                    self._dt_vals[self._dt_index(*key)] = v
+                    k_io = self._dt_index(*key)
+                    self._dt_vals[k_io] = v
                 states = snap["states"]
                 for i in range(len(self._n_state)):
                     self._n_state[i] = copy.deepcopy(states[i]) if i < len(states) else {}
