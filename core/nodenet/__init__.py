@@ -1,7 +1,7 @@
 """The node-net engine: the paper's formalism as a vectorised numpy core."""
 
 from .errors import NetFileError, NodenetError
-from .net import ROOT, LinkInfo, Nodenet, NodeInfo, NodespaceInfo, NodeView
+from .net import ROOT, LinkInfo, NodeInfo, Nodenet, NodespaceInfo, NodeView
 from .types import ACTIVATION_FUNCTIONS, RECIPROCAL, STANDARD_GATE_TYPES, GateDefaults, NodeType
 
 __all__ = [
