@@ -43,6 +43,14 @@ def _finite(value: Any, what: str) -> float:
     return v
 
 
+def _floats(values: Any, what: str) -> np.ndarray:
+    """``values`` as a float array, or raise naming ``what`` and the values (e.g. a string)."""
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise NodenetError(f"{what} must be numbers, got {values!r}") from None
+
+
 @dataclass(frozen=True)
 class LinkInfo:
     """A link from a gate to a slot, with weight ω and annotation st = (x, y, z, t) (eq. 7)."""
@@ -243,6 +251,9 @@ class Nodenet:
         self._gain_table: np.ndarray | None = None
         self._gain_noact = False
         self.native_errors: list[str] = []
+        from .recon import install as _install_recon  # request/confirm type (issue 4)
+
+        _install_recon(self)
 
     # ------------------------------------------------------------------ types
     def register_type(self, ntype: NodeType, replace: bool = False) -> None:
@@ -413,12 +424,12 @@ class Nodenet:
         with self.lock:
             p = self._ns(parent)
             pos = self._position(position)
+            if name is not None and not isinstance(name, str):
+                raise NodenetError(f"node space name must be a string, got {name!r}")
             if uid is not None:
                 self._check_new_uid(uid)
             else:
                 uid = self._fresh_uid("s")
-            if name is not None and not isinstance(name, str):
-                raise NodenetError(f"node space name must be a string, got {name!r}")
             idx = len(self._ns_uid)
             self._ns_uid.append(uid)
             self._ns_name.append(name if name is not None else uid)
@@ -621,11 +632,11 @@ class Nodenet:
             if positions is None:
                 pos = np.zeros((count, 2))
             else:
-                pos = np.asarray(positions, dtype=float)
+                pos = _floats(positions, "positions")
                 if pos.shape != (count, 2):
                     raise NodenetError(f"positions must have shape ({count}, 2), got {pos.shape}")
                 if not np.all(np.isfinite(pos)):
-                    raise NodenetError("positions must be finite")
+                    raise NodenetError(f"positions must be finite, got {positions!r}")
             pars = self._check_params(t, None)
             return self._add_nodes(
                 t,
@@ -746,9 +757,11 @@ class Nodenet:
     def move_nodes(self, uids: Sequence[str], positions: Any) -> None:
         with self.lock:
             idx = [self._node(u) for u in uids]
-            pos = np.asarray(positions, dtype=float)
+            pos = _floats(positions, "positions")
             if pos.shape != (len(idx), 2) or not np.all(np.isfinite(pos)):
-                raise NodenetError(f"positions must be {len(idx)} finite (x, y) pairs")
+                raise NodenetError(
+                    f"positions must be {len(idx)} finite (x, y) pairs, got {positions!r}"
+                )
             self._n_pos[idx] = pos
             self.version += 1
 
@@ -877,7 +890,7 @@ class Nodenet:
             new = self.gate_params(uid, gate)
             for k, v in params.items():
                 if k == "fact":
-                    if v not in FACT_CODE:
+                    if not isinstance(v, str) or v not in FACT_CODE:
                         raise NodenetError(
                             f"unknown activation function {v!r}; "
                             f"known: {', '.join(ACTIVATION_FUNCTIONS)}"
@@ -940,17 +953,17 @@ class Nodenet:
             n = len(sources)
             if not (len(gates) == len(targets) == len(slots) == n):
                 raise NodenetError("sources, gates, targets and slots must have the same length")
-            w = np.ones(n) if weights is None else np.asarray(weights, dtype=float)
+            w = np.ones(n) if weights is None else _floats(weights, "link weights")
             if w.shape != (n,):
                 raise NodenetError(f"weights must have length {n}")
             if not np.all(np.isfinite(w)):
                 bad = int(np.nonzero(~np.isfinite(w))[0][0])
                 raise NodenetError(f"link weight must be finite, got {w[bad]!r} (link {bad})")
-            st = np.zeros((n, 4)) if sts is None else np.asarray(sts, dtype=float)
+            st = np.zeros((n, 4)) if sts is None else _floats(sts, "st annotations")
             if st.shape != (n, 4):
-                raise NodenetError("st annotations must be (x, y, z, t) quadruples")
+                raise NodenetError(f"st annotations must be (x, y, z, t) quadruples, got {sts!r}")
             if not np.all(np.isfinite(st)):
-                raise NodenetError("st annotations must be finite")
+                raise NodenetError(f"st annotations must be finite, got {sts!r}")
             src_g = np.empty(n, np.int64)
             dst_s = np.empty(n, np.int64)
             cache: dict[tuple[str, str, bool], int] = {}
@@ -1084,7 +1097,7 @@ class Nodenet:
     def set_link_weights(self, lids: Sequence[int], weights: Sequence[float] | np.ndarray) -> None:
         with self.lock:
             ids = np.asarray([self._link(x) for x in lids], np.int64)
-            w = np.asarray(weights, dtype=float)
+            w = _floats(weights, "link weights")
             if w.shape != ids.shape:
                 raise NodenetError(f"{len(w)} weights given for {len(ids)} links")
             if not np.all(np.isfinite(w)):
@@ -1107,7 +1120,7 @@ class Nodenet:
     def set_link_st(self, lid: int, st: Sequence[float]) -> None:
         with self.lock:
             i = self._link(lid)
-            vals = np.asarray(st, dtype=float)
+            vals = _floats(st, "st")
             if vals.shape != (4,) or not np.all(np.isfinite(vals)):
                 raise NodenetError(f"st must be four finite numbers (x, y, z, t), got {st!r}")
             self._l_st[i] = vals
@@ -1147,6 +1160,8 @@ class Nodenet:
         """Links ending at node ``uid`` (optionally at one slot), with their st annotations."""
         with self.lock:
             i = self._node(uid)
+            if slot is not None:
+                self._slot_index(i, slot)  # an unknown slot is an error, not "no links"
             out = []
             for lid in sorted(self._n_links[i]):
                 if int(self._s_node[self._l_dst[lid]]) == i:
@@ -1159,6 +1174,8 @@ class Nodenet:
         """Links leaving node ``uid`` (optionally from one gate)."""
         with self.lock:
             i = self._node(uid)
+            if gate is not None:
+                self._gate_index(i, gate)  # an unknown gate is an error, not "no links"
             out = []
             for lid in sorted(self._n_links[i]):
                 if int(self._g_node[self._l_src[lid]]) == i:
@@ -1260,8 +1277,9 @@ class Nodenet:
                 raise NodenetError(f"node space {nodespace!r} has no DataSources of its own")
             checked = []
             for name, v in values.items():
-                if not isinstance(name, str):
-                    raise NodenetError(f"DataSource names must be strings, got {name!r}")
+                # "" means "no DataSource" (such sensors read 0), so it cannot be written
+                if not isinstance(name, str) or not name:
+                    raise NodenetError(f"DataSource names must be non-empty strings, got {name!r}")
                 checked.append((name, _finite(v, f"DataSource {name!r}")))
             for name, v in checked:
                 k_io = self._ds_index(ns, name)
@@ -1355,6 +1373,8 @@ class Nodenet:
         g_ns = self._n_ns[self._g_node[: p.n_gates]].astype(np.int64)
         p.g_actidx = g_ns * T + self._g_type[: p.n_gates]
         p.use_activators = bool(p.activ_s.size) or bool(np.any(self._act_fixed != 1.0))
+        if not p.use_activators:  # the step skips the table; keep activator() truthful
+            np.copyto(self._act_value, self._act_fixed)
         facts = self._g_fact[: p.n_gates]
         codes = np.unique(facts) if p.n_gates else np.zeros(0, np.int8)
         if len(codes) <= 1:
@@ -1462,10 +1482,10 @@ class Nodenet:
         # 5. the gate function: out = act · amp · clip(f_act(in, θ), min, max)
         self._gate_function(p, ng, x, table)
         # 6. actuators write their DataTargets; associators adjust weights
+        # every DataTarget is rewritten each step: with no actuator left its sum is 0
+        self._dt_vals.fill(0.0)
         if p.act_s.size:
-            dt = self._dt_vals
-            dt.fill(0.0)
-            np.add.at(dt, p.act_dt, s_in[p.act_s])
+            np.add.at(self._dt_vals, p.act_dt, s_in[p.act_s])
         if p.assoc:
             self._run_associators(p.assoc, s_in)
         self.step_count += 1
@@ -1570,12 +1590,16 @@ class Nodenet:
 
     def _node_gen_out(self, nodes: np.ndarray) -> np.ndarray:
         """Activation of each node: the output of its gen gate (0 if it has none)."""
-        gen = self._gt_code["gen"]
+        # Map each node to its gen gate by gate type: it need not be the node's first gate
+        # (native types order their gates freely).
+        ng = self._ng
+        is_gen = self._g_type[:ng] == self._gt_code["gen"]
+        gen_gate = np.full(self._n_counter, -1, np.int64)
+        gen_gate[self._g_node[:ng][is_gen]] = np.nonzero(is_gen)[0]
+        gi = gen_gate[nodes]
         out = np.zeros(len(nodes))
-        g0 = self._n_g0[nodes]
-        ok = (g0 < self._ng) & (self._g_node[np.minimum(g0, max(self._ng - 1, 0))] == nodes)
-        ok &= self._g_type[np.minimum(g0, max(self._ng - 1, 0))] == gen
-        out[ok] = self._g_out[g0[ok]]
+        ok = gi >= 0
+        out[ok] = self._g_out[gi[ok]]
         return out
 
     # ------------------------------------------------------------------ state
@@ -1609,6 +1633,8 @@ class Nodenet:
     def restore(self, snap: Mapping[str, Any]) -> None:
         """Restore a snapshot. Entities created since keep zero state; deleted ones stay deleted."""
         with self.lock:
+            backup = self.snapshot()
+            io_keys = (dict(self._ds_keys), dict(self._dt_keys))
             try:
                 self.step_count = int(snap["step"])
                 for attr, key, n in (
@@ -1650,7 +1676,10 @@ class Nodenet:
                     t = self.types.get(name)
                     if t is not None and hasattr(t.kernel, "restore"):
                         t.kernel.restore(self, ks)
-            except (KeyError, TypeError, ValueError) as exc:
+            except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+                # undo whatever part of the bad snapshot was already applied
+                self._ds_keys, self._dt_keys = io_keys
+                self.restore(backup)
                 raise NodenetError(f"not a snapshot of this net: {exc!r}") from None
 
     def reset(self) -> None:
