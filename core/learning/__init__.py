@@ -1,0 +1,1 @@
+"""Learning on the node net: KBANN, Hopfield graph matching, prototypes and accommodation."""

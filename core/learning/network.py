@@ -1,0 +1,89 @@
+"""Layered sigmoid network: the numpy form of a KBANN hierarchy, independent of the engine.
+
+Sources are the inputs followed by the units; unit ``u`` has incoming weights
+``weights[u, s]`` (present where ``mask[u, s]``) and threshold ``theta[u]``, and computes
+``sigmoid(sum_s weights[u, s] * a[s] - theta[u])`` -- the engine's sigmoid gate with
+theta = threshold. Units only receive from sources of a lower level, so one pass per level
+evaluates the net exactly as spreading activation does once it has settled.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+
+def sigmoid(z: np.ndarray) -> np.ndarray:
+    """Logistic function, overflow-safe."""
+    return 0.5 * (1.0 + np.tanh(0.5 * z))
+
+
+@dataclass(frozen=True)
+class LayeredNet:
+    """A feed-forward net of sigmoid units grouped by level (level 0 = inputs)."""
+
+    inputs: tuple[str, ...]
+    units: tuple[str, ...]
+    kinds: tuple[str, ...]  # "and", "or", "hidden" or "output" per unit
+    levels: np.ndarray  # (n_units,) int >= 1
+    weights: np.ndarray  # (n_units, n_inputs + n_units)
+    mask: np.ndarray  # bool, same shape: which links exist
+    theta: np.ndarray  # (n_units,)
+    outputs: tuple[int, ...]  # unit indices of the outputs
+    theory_mask: np.ndarray = field(default=None)  # type: ignore[assignment]  # links from rules
+
+    def __post_init__(self) -> None:
+        if self.theory_mask is None:
+            object.__setattr__(self, "theory_mask", self.mask.copy())
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.inputs)
+
+    @property
+    def depth(self) -> int:
+        """Highest level (number of link layers on the longest path)."""
+        return int(self.levels.max()) if len(self.units) else 0
+
+    def level_groups(self) -> list[np.ndarray]:
+        """Unit indices per level, lowest level first."""
+        return [np.flatnonzero(self.levels == lv) for lv in range(1, self.depth + 1)]
+
+    def unit_index(self, name: str) -> int:
+        return self.units.index(name)
+
+    def source_names(self) -> tuple[str, ...]:
+        return self.inputs + self.units
+
+    def with_params(self, weights: np.ndarray, theta: np.ndarray) -> LayeredNet:
+        """A copy with new weights (zero where there is no link) and thresholds."""
+        return replace(self, weights=np.where(self.mask, weights, 0.0), theta=theta.copy())
+
+    def activations(self, x: np.ndarray) -> np.ndarray:
+        """All source activations (batch, n_inputs + n_units) for inputs x (batch, n_inputs)."""
+        return forward(self.weights[None], self.theta[None], x, self.n_inputs, self.level_groups())[
+            0
+        ]
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """Output activations (batch, n_outputs)."""
+        a = self.activations(x)
+        return a[:, [self.n_inputs + o for o in self.outputs]]
+
+
+def forward(
+    weights: np.ndarray, theta: np.ndarray, x: np.ndarray, n_in: int, groups: list[np.ndarray]
+) -> np.ndarray:
+    """Batched over F parameter sets: weights (F, U, S), theta (F, U), x (B, n_in) or (F, B, n_in).
+
+    Returns activations (F, B, S).
+    """
+    n_sets, n_units, n_src = weights.shape
+    batch = x.shape[-2]
+    a = np.zeros((n_sets, batch, n_src))
+    a[:, :, :n_in] = x
+    for idx in groups:
+        z = a @ weights[:, idx, :].transpose(0, 2, 1) - theta[:, None, idx]
+        a[:, :, n_in + idx] = sigmoid(z)
+    return a
