@@ -1,6 +1,6 @@
 """The default island world: ground types, object kinds and a seeded map generator.
 
-`python -m core.world.island` regenerates core/world/data/island.json (the shipped default).
+`python -m core.world.make_island` regenerates core/world/data/island.json (the shipped default).
 """
 
 from __future__ import annotations
@@ -176,11 +176,3 @@ def default_world() -> World:
     from .persistence import load_world
 
     return load_world(ISLAND_FILE)
-
-
-if __name__ == "__main__":
-    from .persistence import save_world
-
-    DATA.mkdir(exist_ok=True)
-    save_world(generate_island(), ISLAND_FILE)
-    print(f"wrote {ISLAND_FILE}")

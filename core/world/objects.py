@@ -10,6 +10,9 @@ import numpy as np
 from .errors import WorldError
 from .terrain import NAME_RE
 
+# Regrowth adds up fractions of a use; this much short of a whole use still counts as one.
+WHOLE = 1.0 - 1e-9
+
 
 @dataclass(frozen=True)
 class Effect:
@@ -118,7 +121,9 @@ class Objects:
         self.rel = np.zeros((0, 2))
         self.pos = np.zeros((0, 2))
         self.amount = np.zeros(0)
+        self.root = np.zeros(0, np.int32)  # row of each object's top-level ancestor
         self.row_of: dict[int, int] = {}
+        self._cache: dict[str, np.ndarray] = {}
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -134,6 +139,7 @@ class Objects:
         self, oid: int, kind: int, parent_row: int, rel: tuple[float, float], amount: float
     ) -> int:
         """Add one row (caller validated everything); return its row."""
+        self._cache.clear()
         base = self.pos[parent_row] if parent_row >= 0 else np.zeros(2)
         self.ids = np.append(self.ids, oid)
         self.kind = np.append(self.kind, np.int32(kind))
@@ -141,7 +147,9 @@ class Objects:
         self.rel = np.vstack([self.rel, np.asarray(rel, float)[None]])
         self.pos = np.vstack([self.pos, (base + np.asarray(rel, float))[None]])
         self.amount = np.append(self.amount, float(amount))
-        self.row_of[oid] = len(self.ids) - 1
+        row = len(self.ids) - 1
+        self.root = np.append(self.root, np.int32(row if parent_row < 0 else self.root[parent_row]))
+        self.row_of[oid] = row
         return len(self.ids) - 1
 
     def subtree_rows(self, row: int) -> np.ndarray:
@@ -155,6 +163,7 @@ class Objects:
         return np.flatnonzero(mask)
 
     def delete_rows(self, rows: np.ndarray) -> None:
+        self._cache.clear()
         keep = np.ones(len(self), bool)
         keep[rows] = False
         new_row = np.cumsum(keep) - 1
@@ -165,22 +174,42 @@ class Objects:
         self.rel = self.rel[keep]
         self.pos = self.pos[keep]
         self.amount = self.amount[keep]
+        self.root = np.arange(len(self.ids), dtype=np.int32)
+        for r in range(len(self.ids)):
+            if self.parent[r] >= 0:
+                self.root[r] = self.root[self.parent[r]]
         self.row_of = {int(oid): i for i, oid in enumerate(self.ids)}
 
-    # Per-object views of kind properties.
+    # Per-object views of kind properties, cached until the table changes.
+    def _column(self, name: str, table: np.ndarray) -> np.ndarray:
+        col = self._cache.get(name)
+        if col is None:
+            col = table[self.kind]
+            col.flags.writeable = False
+            self._cache[name] = col
+        return col
+
     @property
     def radius(self) -> np.ndarray:
-        return self.k_radius[self.kind]
+        return self._column("radius", self.k_radius)
 
     @property
     def gestalt(self) -> np.ndarray:
-        return self.k_gestalt[self.kind]
+        return self._column("gestalt", self.k_gestalt)
 
     @property
     def capacity(self) -> np.ndarray:
-        return self.k_capacity[self.kind]
+        return self._column("capacity", self.k_capacity)
+
+    @property
+    def regrow(self) -> np.ndarray:
+        return self._column("regrow", self.k_regrow)
+
+    def usable(self) -> np.ndarray:
+        """Not a resource, or at least one use left."""
+        return (self.capacity == 0) | (self.amount >= WHOLE)
 
     def perceivable(self) -> np.ndarray:
         """Roots are always perceivable; a part only while it is not used up (a nut not eaten)."""
         cap = self.capacity
-        return (self.parent < 0) | (cap == 0) | (self.amount >= 1.0)
+        return (self.parent < 0) | (cap == 0) | (self.amount >= WHOLE)

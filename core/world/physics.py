@@ -25,6 +25,30 @@ def _drive(body: pymunk.Body, gravity: object, damping: float, dt: float) -> Non
     body.angular_velocity = omega
 
 
+def _outline(terrain: Terrain) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """Walls between passable and impassable cells (and the map border), merged into long
+    straight segments. Outlines have no inner seams for a sliding agent to catch on, as
+    boxes per cell would have."""
+    cs = terrain.cell_size
+    solid = np.pad(terrain.impassable_mask(), 1, constant_values=True)
+    walls: list[tuple[tuple[float, float], tuple[float, float]]] = []
+    # Horizontal walls lie between padded rows i and i + 1 (y = i * cs).
+    horizontal = solid[:-1, 1:-1] != solid[1:, 1:-1]
+    for i, line in enumerate(horizontal):
+        for start, stop in _runs(line):
+            walls.append(((start * cs, i * cs), (stop * cs, i * cs)))
+    vertical = solid[1:-1, :-1] != solid[1:-1, 1:]
+    for j, line in enumerate(vertical.T):
+        for start, stop in _runs(line):
+            walls.append(((j * cs, start * cs), (j * cs, stop * cs)))
+    return walls
+
+
+def _runs(line: np.ndarray) -> list[tuple[int, int]]:
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], line.astype(np.int8), [0]])))
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
+
+
 class Physics:
     """The pymunk space of one world. Agents are addressed by agent id."""
 
@@ -43,20 +67,10 @@ class Physics:
         """(Re)build the static shapes of impassable cells and the map border."""
         if self._terrain_shapes:
             self.space.remove(*self._terrain_shapes)
-        shapes: list[pymunk.Shape] = []
         static = self.space.static_body
-        cs = terrain.cell_size
-        blocked = terrain.impassable_mask()
-        for r in range(terrain.rows):
-            line = blocked[r]
-            # One box per horizontal run of impassable cells keeps the shape count small.
-            edges = np.flatnonzero(np.diff(np.concatenate([[0], line.astype(np.int8), [0]])))
-            for start, stop in zip(edges[::2], edges[1::2], strict=True):
-                x0, x1, y0, y1 = start * cs, stop * cs, r * cs, (r + 1) * cs
-                shapes.append(pymunk.Poly(static, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]))
-        w, h = terrain.width, terrain.height
-        for a, b in (((0, 0), (w, 0)), ((w, 0), (w, h)), ((w, h), (0, h)), ((0, h), (0, 0))):
-            shapes.append(pymunk.Segment(static, a, b, 0.0))
+        shapes: list[pymunk.Shape] = [
+            pymunk.Segment(static, a, b, 0.0) for a, b in _outline(terrain)
+        ]
         for s in shapes:
             s.friction = 0.0
             s.elasticity = 0.0

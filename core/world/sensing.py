@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -48,13 +49,34 @@ FOCUS_FIELDS = (*OBJECT_FIELDS, "depth", "probed", "amount", "parts")
 
 def datasource_names(gestalts: Sequence[str], near_slots: int) -> list[str]:
     """Every DataSource name of an agent in a world with these gestalts."""
+    return list(_names(tuple(gestalts), near_slots))
+
+
+@lru_cache(maxsize=64)
+def _names(gestalts: tuple[str, ...], near_slots: int) -> tuple[str, ...]:
     names = [f"body.{f}" for f in BODY_FIELDS]
     names += [f"demand.{f}" for f in DEMAND_FIELDS]
     names += [f"near.{i}.{f}" for i in range(near_slots) for f in OBJECT_FIELDS]
     names += [f"seen.{g}.{f}" for g in gestalts for f in SEEN_FIELDS]
     names += [f"focus.{f}" for f in FOCUS_FIELDS]
     names += list(DATATARGETS)  # actuator feedback
-    return names
+    return tuple(names)
+
+
+@lru_cache(maxsize=64)
+def _keys(
+    gestalts: tuple[str, ...], near_slots: int
+) -> tuple[
+    dict[str, float], tuple[tuple[str, ...], ...], tuple[tuple[str, ...], ...], tuple[str, ...]
+]:
+    """Precomputed key names: (zeroed template, keys per near slot, keys per gestalt, focus)."""
+    template = dict.fromkeys(_names(gestalts, near_slots), 0.0)
+    for name in DATATARGETS:
+        del template[name]
+    near = tuple(tuple(f"near.{i}.{f}" for f in OBJECT_FIELDS) for i in range(near_slots))
+    seen = tuple(tuple(f"seen.{g}.{f}" for f in SEEN_FIELDS) for g in gestalts)
+    focus = tuple(f"focus.{f}" for f in OBJECT_FIELDS)
+    return template, near, seen, focus
 
 
 def _wrap(angle: float | np.ndarray) -> float | np.ndarray:
@@ -65,13 +87,12 @@ def _wrap(angle: float | np.ndarray) -> float | np.ndarray:
 def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
     """The DataSource values of the agent at row (without actuator feedback)."""
     ag, ob, cfg, terrain = world.agents, world.objects, world.config, world.terrain
-    out: dict[str, float] = dict.fromkeys(datasource_names(ob.gestalts, near_slots), 0.0)
-    for name in DATATARGETS:
-        del out[name]
+    template, near_keys, seen_keys, focus_keys = _keys(ob.gestalts, near_slots)
+    out = template.copy()
     pos = ag.pos[row]
     heading = float(ag.heading[row])
     alive = bool(ag.alive[row])
-    code = int(terrain.codes_at(pos))
+    code = terrain.code_at(float(pos[0]), float(pos[1]))
     levels = ag.levels[row]
     body = {
         "food": levels[0],
@@ -117,23 +138,17 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
         ]
     )
     roots = np.flatnonzero(ob.parent[order] < 0)[:near_slots]
-    for slot, j in enumerate(roots):
-        for f, value in zip(OBJECT_FIELDS, feats[j], strict=True):
-            out[f"near.{slot}.{f}"] = float(value)
+    for slot, j in enumerate(roots.tolist()):
+        out.update(zip(near_keys[slot], feats[j].tolist(), strict=True))
     # Nearest object of each gestalt: first occurrence in distance order.
     gest, first = np.unique(feats[:, 1].astype(np.int64), return_index=True)
-    for g, j in zip(gest, first, strict=True):
-        prefix = f"seen.{ob.gestalts[g - 1]}."
-        out[prefix + "present"] = 1.0
-        out[prefix + "dx"] = float(feats[j, 2])
-        out[prefix + "dy"] = float(feats[j, 3])
-        out[prefix + "dist"] = float(feats[j, 4])
-        out[prefix + "bearing"] = float(feats[j, 5])
+    for g, j in zip(gest.tolist(), first.tolist(), strict=True):
+        # present, dx, dy, dist, bearing = columns 0 and 2..5
+        out.update(zip(seen_keys[g - 1], feats[j, [0, 2, 3, 4, 5]].tolist(), strict=True))
     focus_row = ob.row_of.get(ag.focus[row], -1)
     if focus_row >= 0 and visible[focus_row]:
         j = int(np.flatnonzero(order == focus_row)[0])
-        for f, value in zip(OBJECT_FIELDS, feats[j], strict=True):
-            out[f"focus.{f}"] = float(value)
+        out.update(zip(focus_keys, feats[j].tolist(), strict=True))
         depth, r = 0, focus_row
         while ob.parent[r] >= 0:
             depth, r = depth + 1, int(ob.parent[r])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -134,6 +135,13 @@ class Terrain:
         """Terrain codes under points xy (..., 2); points off the map get -1."""
         row, col, inside = self.cells(xy)
         return np.where(inside, self.codes[row, col], -1)
+
+    def code_at(self, x: float, y: float) -> int:
+        """Terrain code at one point (-1 off the map); a scalar fast path of codes_at."""
+        col, row = math.floor(x / self.cell_size), math.floor(y / self.cell_size)
+        if 0 <= row < self.rows and 0 <= col < self.cols:
+            return int(self.codes[row, col])
+        return -1
 
     def cell_centre(self, row: int, col: int) -> tuple[float, float]:
         return ((col + 0.5) * self.cell_size, (row + 0.5) * self.cell_size)

@@ -423,13 +423,19 @@ class World:
                 self._finish(row, action, FAILURE, f"blocked by {kind} {int(ob.ids[j])}")
                 return
         others = np.flatnonzero((np.arange(len(ag)) != row) & ag.alive)
-        for o in others:
-            spots = [ag.pos[o]]
-            other = ag.pending[o]
-            if other is not None and other.dest is not None:
-                spots.append(np.array(other.dest))  # a cell being entered is reserved
-            if any(_segment_distance(start, dest, s[None])[0] < 2 * r for s in spots):
-                self._finish(row, action, FAILURE, f"blocked by agent {int(ag.ids[o])}")
+        if len(others):
+            # Other agents block where they stand and where a grid move takes them.
+            spots = [ag.pos[others]]
+            owners = [others]
+            dests = [(o, ag.pending[o].dest) for o in others if ag.pending[o] is not None]
+            dests = [(o, d) for o, d in dests if d is not None]
+            if dests:
+                spots.append(np.array([d for _, d in dests]))
+                owners.append(np.array([o for o, _ in dests]))
+            d = _segment_distance(start, dest, np.concatenate(spots))
+            hit = np.concatenate(owners)[d < 2 * r]
+            if len(hit):
+                self._finish(row, action, FAILURE, f"blocked by agent {int(ag.ids[hit.min()])}")
                 return
         here = t.locomotion[int(t.codes_at(start))]
         factor = min(here, t.locomotion[code])
@@ -502,11 +508,14 @@ class World:
 
     # ----------------------------------------------------- using and focusing
     def _in_reach(self, row: int) -> np.ndarray:
+        """Objects within reach; a part counts as within reach when its whole is (the agent
+        can pick any nut from a bush it stands at)."""
         ob = self.objects
         if not len(ob):
             return np.zeros(0, bool)
         d = np.hypot(*(ob.pos - self.agents.pos[row]).T)
-        return d - ob.radius - self.config.agent_radius <= self.config.reach
+        near = d - ob.radius - self.config.agent_radius <= self.config.reach
+        return near[ob.root]
 
     def _use_target(self, row: int, action: str) -> int:
         """Object id to eat/drink from (focused one first, else nearest), TERRAIN_TARGET for
@@ -514,8 +523,7 @@ class World:
         ob = self.objects
         if len(ob):
             able = ob.k_edible if action == "eat" else ob.k_drinkable
-            ok = able[ob.kind] & ob.perceivable() & self._in_reach(row)
-            ok &= (ob.capacity == 0) | (ob.amount >= 1.0)
+            ok = able[ob.kind] & ob.perceivable() & ob.usable() & self._in_reach(row)
             rows = np.flatnonzero(ok)
             if len(rows):
                 focus = ob.row_of.get(self.agents.focus[row], -1)
@@ -556,7 +564,7 @@ class World:
             self._finish(row, name, FAILURE, f"object {pending.target} is gone")
             return
         kind = ob.kinds[ob.kind[orow]]
-        if kind.capacity > 0 and ob.amount[orow] < 1.0:
+        if not ob.usable()[orow]:
             self._finish(row, name, FAILURE, f"{kind.name} {pending.target} is used up")
             return
         if not self._in_reach(row)[orow]:
@@ -568,7 +576,7 @@ class World:
             ag.levels[row] + (effect.food, effect.water, effect.integrity), 0.0, 1.0
         )
         if kind.capacity > 0:
-            ob.amount[orow] -= 1.0
+            ob.amount[orow] = max(0.0, ob.amount[orow] - 1.0)
         self._finish(row, name, SUCCESS)
 
     def _focus_problem(self, row: int) -> str:
@@ -672,7 +680,7 @@ class World:
     def growth_state(self) -> GrowthState:
         """The input of the plant-growth component for this tick."""
         ob = self.objects
-        return GrowthState(ob.amount.copy(), ob.capacity, ob.k_regrow[ob.kind])
+        return GrowthState(ob.amount.copy(), ob.capacity, ob.regrow)
 
     def _grow(self) -> None:
         if len(self.objects):

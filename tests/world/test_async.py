@@ -1,0 +1,59 @@
+"""The asynchronous mode: the world runs on its own clock; agents' requests complete later."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from core.nodenet import Nodenet
+from core.world import AsyncRunner, WorldAdapter, run_agent
+
+from .helpers import make_world
+
+
+def wait_for(condition, timeout: float = 10.0) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if condition():
+            return True
+        time.sleep(0.005)
+    return False
+
+
+def test_world_clock_runs_on_its_own_and_completes_requests() -> None:
+    world = make_world()
+    world.add_object("champignon", 5.5, 6.0)
+    aid = world.add_agent(5.5, 5.5)
+    world.set_levels(aid, food=0.5)
+    with AsyncRunner(world, rate=500.0) as runner:
+        assert wait_for(lambda: world.tick >= 3)
+        world.request(aid, "eat")  # from this thread, while the world steps in its own
+        assert wait_for(lambda: "eat" in world.results(aid))
+        assert runner.running
+    assert world.results(aid)["eat"].ok
+    stopped_at = world.tick
+    time.sleep(0.02)
+    assert world.tick == stopped_at
+    assert runner.error is None
+
+
+def test_a_net_in_its_own_thread_drives_an_agent_in_a_running_world() -> None:
+    world = make_world()
+    world.add_object("champignon", 5.5, 6.0)
+    aid = world.add_agent(5.5, 5.5)
+    world.set_levels(aid, food=0.5)
+    net = Nodenet(seed=0)
+    sensor = net.create_node("sensor", net.root, params={"datasource": "demand.food"})
+    act = net.create_node("actuator", net.root, params={"datatarget": "eat"})
+    net.create_link(sensor, "gen", act, "gen", weight=2.0)
+    adapter = WorldAdapter(world, aid, net)
+    stop = threading.Event()
+    agent = threading.Thread(target=run_agent, args=(adapter, stop, 300.0))
+    with AsyncRunner(world, rate=200.0):
+        agent.start()
+        try:
+            assert wait_for(lambda: world.body(aid).food > 0.75)
+        finally:
+            stop.set()
+            agent.join()
+    assert world.results(aid)["eat"].ok
