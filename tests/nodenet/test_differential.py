@@ -21,6 +21,7 @@ from .reference import Reference
 TOL = 1e-9
 FACTS = ("threshold", "sigmoid", "tanh", "relu", "absolute", "step", "identity")
 TYPES = ("register", "concept", "sensor", "actuator", "activator", "associator", "scaler", "clock")
+FAST_TYPES = ("register", "concept", "activator", "associator")
 # Mostly dyadic values: sums of them are exact in any order, so ties with θ (x == θ) really occur
 # and are decided identically by both implementations; a few generic values break the grid.
 GRID = [k / 4 for k in range(-8, 9)] + [0.3, -0.7, 1.1]
@@ -33,8 +34,12 @@ grid = st.sampled_from(GRID)
 class Twin:
     """An engine net and its reference copy, edited in lockstep."""
 
-    def __init__(self, data: st.DataObject) -> None:
+    def __init__(self, data: st.DataObject, fast: bool = False) -> None:
         self.data = data
+        # fast: only the parameters the engine's fast paths accept (copy types, threshold, θ = 0,
+        # minimum <= 0), so that those paths are the ones compared
+        self.fast = fast
+        self.types = FAST_TYPES if fast else TYPES
         self.net = Nodenet(seed=0)
         register_natives(self.net)
         self.rng = random.Random(data.draw(st.integers(0, 2**32 - 1), label="seed"))
@@ -64,6 +69,10 @@ class Twin:
 
     def random_gate_params(self) -> dict:
         lo, hi = sorted((self.draw(grid), self.draw(grid)))
+        if self.fast:
+            lo = min(lo, 0.0)
+            amp = self.draw(st.sampled_from([0.0, 0.5, 1.0, 2.0, -1.0]))
+            return {"minimum": lo, "maximum": hi, "amp": amp}
         out = {
             "theta": self.draw(grid),
             "minimum": lo,
@@ -99,7 +108,7 @@ class Twin:
         self.edits.append(f"nodespace {uid} in {parent} own_io={own_io}")
 
     def add_node(self) -> None:
-        type_name = self.draw(st.sampled_from(TYPES))
+        type_name = self.draw(st.sampled_from(self.types))
         ns = self.draw(st.sampled_from(self.net.nodespaces()))
         params = self.random_params(type_name)
         uid = self.net.create_node(type_name, ns, params=params)
@@ -137,6 +146,8 @@ class Twin:
         self.edits.append(f"activator {ns}.{gt} = {v}")
 
     def set_datasources(self) -> None:
+        if self.fast:
+            return
         spaces = [ns for ns in self.net.nodespaces() if self.net.nodespace_owns_io(ns)]
         ns = self.draw(st.sampled_from(spaces))
         values = {name: self.draw(grid) for name in DS_NAMES if self.draw(st.booleans())}
@@ -298,9 +309,9 @@ RUNS = {"cases": 0, "steps": 0}
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
-@given(st.data())
-def test_engine_matches_reference_with_edits(data: st.DataObject) -> None:
-    twin = Twin(data)
+@given(st.data(), st.booleans())
+def test_engine_matches_reference_with_edits(data: st.DataObject, fast: bool) -> None:
+    twin = Twin(data, fast)
     twin.build()
     twin.compare()
     for _ in range(data.draw(st.integers(4, 10), label="rounds")):
@@ -316,10 +327,10 @@ def test_engine_matches_reference_with_edits(data: st.DataObject) -> None:
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.data())
-def test_engine_matches_reference_static(data: st.DataObject) -> None:
+@given(st.data(), st.booleans())
+def test_engine_matches_reference_static(data: st.DataObject, fast: bool) -> None:
     """Long runs without edits: 50 steps on one structure."""
-    twin = Twin(data)
+    twin = Twin(data, fast)
     twin.build()
     for _ in range(10):
         twin.net.step(5)
