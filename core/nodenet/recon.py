@@ -40,7 +40,8 @@ _GATE = GateDefaults(fact="identity")
 
 
 class _Structure:
-    """Edge arrays of the recon sub-graph, in positions of ``idx`` (rebuilt on edits)."""
+    """Per-node arrays (positions of ``idx``) and edge lists grouped CSR-style by the node
+    that reads them, rebuilt only when the net's structure changes."""
 
     n: int
     idx: np.ndarray
@@ -48,23 +49,50 @@ class _Structure:
     gen_slot: np.ndarray
     ret_slot: np.ndarray
     g0: np.ndarray
-    por_pred: np.ndarray  # predecessor -> successor edges, conjunction partners excluded
-    por_succ: np.ndarray
-    sur_child: np.ndarray  # child -> parent edges with the sur-link weight
-    sur_parent: np.ndarray
-    sur_w: np.ndarray
-    sur_pos_w: np.ndarray
-    child_sur_gate: np.ndarray
+    # incoming por edges of each successor (conjunction partners excluded): pred node index
+    pin_ptr: np.ndarray
+    pin_pred: np.ndarray
+    # outgoing por edges of each predecessor (partners excluded): successor's ret gate
+    pout_ptr: np.ndarray
+    pout_ret: np.ndarray
+    # incoming sur edges of each parent: child node index, child's sur gate, ω, max(ω, 0)
+    sin_ptr: np.ndarray
+    sin_child: np.ndarray
+    sin_gate: np.ndarray
+    sin_w: np.ndarray
+    sin_pw: np.ndarray
+    sin_comp: np.ndarray
+    # incoming condition/action links (gen slot, from other node types): gate and weight
+    cin_ptr: np.ndarray
+    cin_gate: np.ndarray
+    cin_w: np.ndarray
+    n_cond: np.ndarray
     comp: np.ndarray  # por-connected component ("unit") of each node
     n_comp: int
-    cond_gate: np.ndarray  # condition/action links: source gate, target, weight
-    cond_dst: np.ndarray
-    cond_w: np.ndarray
-    n_cond: np.ndarray
     has_children: np.ndarray
     has_cond: np.ndarray
     theta: np.ndarray
     wait: np.ndarray
+
+
+def _csr(owner: np.ndarray, n: int, *cols: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Group edge columns by ``owner`` (0..n-1): returns (indptr, *sorted columns)."""
+    order = np.argsort(owner, kind="stable")
+    ptr = np.zeros(n + 1, np.int64)
+    np.cumsum(np.bincount(owner, minlength=n), out=ptr[1:])
+    return (ptr, *(c[order] for c in cols))
+
+
+def _gather(ptr: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edges of ``rows``: (position of the row in ``rows``, edge index), vectorised."""
+    starts = ptr[rows]
+    lens = ptr[rows + 1] - starts
+    total = int(lens.sum())
+    if total == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    own = np.repeat(np.arange(rows.size), lens)
+    base = np.repeat(starts - (np.cumsum(lens) - lens), lens)
+    return own, base + np.arange(total)
 
 
 class ReconKernel:
@@ -113,40 +141,43 @@ class ReconKernel:
         n = len(idx)
         s.n, s.idx = n, idx.copy()
         s0 = net._n_s0[idx].astype(np.int64)
-        s.g0 = net._n_g0[idx].astype(np.int64)
+        g0 = s.g0 = net._n_g0[idx].astype(np.int64)
         s.sub_slot, s.gen_slot, s.ret_slot = s0 + _SUB, s0 + _GEN, s0 + _RET
         local = np.full(net._n_counter, -1, np.int64)
         local[idx] = np.arange(n)
         live = np.nonzero(net._l_alive[: net._nl])[0]
-        src_g, dst_s = net._l_src[live], net._l_dst[live]
+        src_g, dst_s = net._l_src[live].astype(np.int64), net._l_dst[live]
         w = net._l_w[live]
         src = local[net._g_node[src_g]]
         dst = local[net._s_node[dst_s]]
         gt, st = net._g_type[src_g], net._s_type[dst_s]
         code = net._gt_code
         both = (src >= 0) & (dst >= 0)
-        # por edges: pred.por -> succ.por; a mutual pair is a conjunction (fig. 7c)
+        # por edges pred.por -> succ.por; a mutual pair is a conjunction (fig. 7c)
         m = both & (gt == code["por"]) & (st == code["por"])
         pred, succ = src[m], dst[m]
-        keys = pred * n + succ
-        partner = np.isin(succ * n + pred, keys)
-        s.por_pred, s.por_succ = pred[~partner], succ[~partner]
-        # sur edges: child.sur -> parent.sur, carrying the weight ω of fig. 7a
-        m = both & (gt == code["sur"]) & (st == code["sur"])
-        s.sur_child, s.sur_parent, s.sur_w = src[m], dst[m], w[m]
-        s.sur_pos_w = np.maximum(s.sur_w, 0.0)
-        s.child_sur_gate = s.g0[s.sur_child] + _SUR
-        s.has_children = np.bincount(s.sur_parent, minlength=n) > 0
-        # conditions and actions: links into the gen slot from nodes of other types
-        m = (dst >= 0) & (src < 0) & (st == code["gen"])
-        s.cond_gate, s.cond_dst, s.cond_w = src_g[m].astype(np.int64), dst[m], w[m]
-        s.n_cond = np.bincount(s.cond_dst, minlength=n)
-        s.has_cond = s.n_cond > 0
+        partner = np.isin(succ * n + pred, pred * n + succ)
+        p1, s1 = pred[~partner], succ[~partner]
+        s.pin_ptr, s.pin_pred = _csr(s1, n, idx[p1])
+        s.pout_ptr, s.pout_ret = _csr(p1, n, g0[s1] + _RET)
         if pred.size:
             g = coo_matrix((np.ones(pred.size), (pred, succ)), shape=(n, n))
             s.n_comp, s.comp = connected_components(g, directed=True, connection="weak")
         else:
             s.n_comp, s.comp = n, np.arange(n)
+        # sur edges child.sur -> parent.sur, carrying the weight ω of fig. 7a
+        m = both & (gt == code["sur"]) & (st == code["sur"])
+        child, parent, sw = src[m], dst[m], w[m]
+        s.sin_ptr, s.sin_child, s.sin_gate, s.sin_w, s.sin_comp = _csr(
+            parent, n, idx[child], g0[child] + _SUR, sw, s.comp[child]
+        )
+        s.sin_pw = np.maximum(s.sin_w, 0.0)
+        s.has_children = np.diff(s.sin_ptr) > 0
+        # conditions and actions: links into the gen slot from nodes of other types
+        m = (dst >= 0) & (src < 0) & (st == code["gen"])
+        s.cin_ptr, s.cin_gate, s.cin_w = _csr(dst[m], n, src_g[m], w[m])
+        s.n_cond = np.diff(s.cin_ptr)
+        s.has_cond = s.n_cond > 0
         params = net._n_params
         s.theta = np.array([float(params[i].get("threshold", 0.0)) for i in idx.tolist()])
         s.wait = np.array([int(params[i].get("wait", DEFAULT_WAIT)) for i in idx.tolist()])
@@ -159,101 +190,128 @@ class ReconKernel:
             s = self._s = self._rebuild(net, idx)
             self._version = net.version
         self._ensure(net._n_counter)
-        n = s.n
-        r = s_in[s.sub_slot]
-        ar = np.clip(r, 0.0, 1.0)
-        cond = s_in[s.gen_slot]
-        ret = s_in[s.ret_slot]
-        prev = self.state[idx]
-        timer = self.timer[idx]
-        ac = self.ac[idx]
+        state = self.state
+        r_all = s_in[s.sub_slot]
+        prev_all = state[idx]
+        # Only requested or not-yet-reset nodes can change; the others keep zero gate inputs
+        # (they were written as zeros when the node became inactive).
+        A = np.flatnonzero((r_all > 0.0) | (prev_all != INACTIVE))
+        if not A.size:
+            return
+        gidx = idx[A]
+        r, prev = r_all[A], prev_all[A]
+        ar = np.minimum(np.maximum(r, 0.0), 1.0)
+        timer, ac = self.timer[gidx], self.ac[gidx]
         g_out = net._g_out
-
-        # predecessors that are not confirmed (partners in a por-clique do not gate)
-        if s.por_pred.size:
-            unconf = np.bincount(s.por_succ, weights=prev[s.por_pred] != CONFIRMED, minlength=n)
-        else:
-            unconf = np.zeros(n)
-        # children: weighted confirmations, and the most that could still be confirmed
-        if s.sur_child.size:
-            out = g_out[s.child_sur_gate]
-            child = prev[s.sur_child]
-            dead = np.bincount(s.comp, weights=prev == FAILED, minlength=s.n_comp) > 0
-            reporting = out > 0.0
-            engaged = (child != INACTIVE) & (child != FAILED) & ~dead[s.comp[s.sur_child]]
-            got = np.where(reporting, s.sur_w * out, 0.0)
-            conf = np.bincount(s.sur_parent, weights=got, minlength=n)
-            possible = got + np.where(engaged & ~reporting, s.sur_pos_w, 0.0)
-            pot = np.bincount(s.sur_parent, weights=possible, minlength=n)
-        else:
-            conf = pot = np.zeros(n)
-
-        # conditions/actions, one per link: true if it delivers > 0, failed if < 0
-        if s.cond_dst.size:
-            v = s.cond_w * g_out[s.cond_gate]
-            n_true = np.bincount(s.cond_dst, weights=v > 0.0, minlength=n)
-            n_false = np.bincount(s.cond_dst, weights=v < 0.0, minlength=n)
-            cond_ok = n_true == s.n_cond
-            cond_bad = n_false > 0
-        else:
-            cond_ok = np.ones(n, bool)
-            cond_bad = np.zeros(n, bool)
-
-        new = prev.copy()
         on = r > 0.0
-        new[~on] = INACTIVE
+        new = np.where(on, prev, INACTIVE).astype(np.int8)
         new[on & (prev == INACTIVE)] = REQUESTED
-        new[on & (prev == REQUESTED) & (unconf == 0)] = REQUESTING
+        # requested -> requesting once no (non-partner) por-predecessor is unconfirmed
+        asked = on & (prev == REQUESTED)
+        if asked.any():
+            pos = np.flatnonzero(asked)
+            own, e = _gather(s.pin_ptr, A[pos])
+            bad = np.bincount(own, weights=state[s.pin_pred[e]] != CONFIRMED, minlength=pos.size)
+            new[pos[bad == 0]] = REQUESTING
         started = on & (prev == REQUESTING)
         new[started] = WAITING
         timer[started] = 0
-        wait = on & (prev == WAITING)
-        if np.any(wait):
-            th = s.theta
-            kids_ok = ~s.has_children | (conf > th)
-            confirm = wait & kids_ok & cond_ok
-            # the timeout counts the steps spent waiting on conditions/actions only
-            pending = wait & kids_ok & ~cond_ok
-            timer += pending
-            fail = (
-                wait
-                & ~confirm
-                & ((s.has_children & (pot <= th)) | cond_bad | (pending & (timer >= s.wait)))
-            )
-            # a_c: the children's weighted confirmation, or the mean condition value
-            mean = cond / np.maximum(s.n_cond, 1)
-            evidence = np.minimum(
-                np.where(s.has_children, conf, np.inf), np.where(s.has_cond, mean, np.inf)
-            )
-            ac = np.where(confirm, np.clip(evidence, 0.0, ar), ac)
-            new[confirm] = CONFIRMED
-            new[fail] = FAILED
+        waiting = on & (prev == WAITING)
+        if waiting.any():
+            self._evaluate(s, A, np.flatnonzero(waiting), prev, new, timer, ac, ar, s_in, g_out)
         off = new == INACTIVE
         timer[off] = 0
         ac[off] = 0.0
-        self.state[idx] = new
-        self.timer[idx] = timer
-        self.ac[idx] = ac
+        state[gidx] = new
+        self.timer[gidx] = timer
+        self.ac[gidx] = ac
 
         # gate inputs: request down (sub, and gen to actuators), confirm up or sideways
         asking = (new == REQUESTING) | (new == WAITING)
         confirmed = new == CONFIRMED
-        failed = new == FAILED
         a_c = np.minimum(ac, ar)
-        g0 = s.g0
-        req_out = np.where(asking, ar, 0.0)
+        g0 = s.g0[A]
+        req_out = ar * asking
         g_in[g0 + _SUB] = req_out
         g_in[g0 + _GEN] = req_out
-        g_in[g0 + _POR] = np.where(confirmed, a_c, 0.0)
-        g_in[g0 + _SUR] = np.where(confirmed & (ret <= 0.0), a_c, np.where(failed, -1.0, 0.0))
+        g_in[g0 + _POR] = a_c * confirmed
+        ret = s_in[s.ret_slot[A]]
+        sur = np.where(confirmed & (ret <= 0.0), a_c, 0.0)
+        sur[new == FAILED] = -1.0
+        g_in[g0 + _SUR] = sur
         # ret: "a successor of mine is unconfirmed". A confirmed node passes on the signal of
         # its (non-partner) successors, so a chain reports only once its last element is
         # confirmed; partners' signals are not passed on, or a clique would hold itself.
         unsettled = (new >= REQUESTED) & ~confirmed
-        if s.por_pred.size:
-            later = g_out[s.g0[s.por_succ] + _RET] > 0.0
-            unsettled |= confirmed & (np.bincount(s.por_pred, weights=later, minlength=n) > 0)
-        g_in[g0 + _RET] = unsettled.astype(float)
+        if confirmed.any():
+            pos = np.flatnonzero(confirmed)
+            own, e = _gather(s.pout_ptr, A[pos])
+            if e.size:
+                later = np.bincount(own, weights=g_out[s.pout_ret[e]] > 0.0, minlength=pos.size)
+                unsettled[pos] |= later > 0
+        g_in[g0 + _RET] = unsettled
+
+    def _evaluate(
+        self,
+        s: _Structure,
+        A: np.ndarray,
+        pos: np.ndarray,
+        prev: np.ndarray,
+        new: np.ndarray,
+        timer: np.ndarray,
+        ac: np.ndarray,
+        ar: np.ndarray,
+        s_in: np.ndarray,
+        g_out: np.ndarray,
+    ) -> None:
+        """Decide the waiting nodes at ``pos`` (positions in ``A``): confirm, fail or wait."""
+        rows = A[pos]
+        m = rows.size
+        th = s.theta[rows]
+        kids = s.has_children[rows]
+        # children: weighted confirmations, and the most that could still be confirmed
+        own, e = _gather(s.sin_ptr, rows)
+        if e.size:
+            out = g_out[s.sin_gate[e]]
+            child = self.state[s.sin_child[e]]
+            engaged = (child != INACTIVE) & (child != FAILED)
+            failed = A[prev == FAILED]
+            if failed.size:  # a unit (chain, clique) with a failed member cannot finish
+                dead = np.zeros(s.n_comp, bool)
+                dead[s.comp[failed]] = True
+                engaged &= ~dead[s.sin_comp[e]]
+            reporting = out > 0.0
+            got = np.where(reporting, s.sin_w[e] * out, 0.0)
+            conf = np.bincount(own, weights=got, minlength=m)
+            maybe = np.where(engaged & ~reporting, s.sin_pw[e], 0.0)
+            pot = conf + np.bincount(own, weights=maybe, minlength=m)
+        else:
+            conf = pot = np.zeros(m)
+        # conditions/actions, one per link: true if it delivers > 0, failed if < 0
+        n_cond = s.n_cond[rows]
+        own, e = _gather(s.cin_ptr, rows)
+        if e.size:
+            v = s.cin_w[e] * g_out[s.cin_gate[e]]
+            cond_ok = np.bincount(own, weights=v > 0.0, minlength=m) == n_cond
+            cond_bad = np.bincount(own, weights=v < 0.0, minlength=m) > 0
+        else:
+            cond_ok = np.ones(m, bool)
+            cond_bad = np.zeros(m, bool)
+        kids_ok = ~kids | (conf > th)
+        confirm = kids_ok & cond_ok
+        # the timeout counts the steps spent waiting on conditions/actions only
+        pending = kids_ok & ~cond_ok
+        t = timer[pos] + pending
+        timer[pos] = t
+        fail = ~confirm & ((kids & (pot <= th)) | cond_bad | (pending & (t >= s.wait[rows])))
+        # a_c: the children's weighted confirmation, or the mean condition value
+        mean = s_in[s.gen_slot[rows]] / np.maximum(n_cond, 1)
+        evidence = np.minimum(np.where(kids, conf, np.inf), np.where(n_cond > 0, mean, np.inf))
+        ac[pos] = np.where(confirm, np.minimum(np.maximum(evidence, 0.0), ar[pos]), ac[pos])
+        nw = new[pos]
+        nw[confirm] = CONFIRMED
+        nw[fail] = FAILED
+        new[pos] = nw
 
 
 RECON_PARAMETERS: dict[str, Any] = {"threshold": 0.0, "wait": DEFAULT_WAIT}

@@ -59,6 +59,16 @@ def _leaves(net: Nodenet, o: str) -> list[str]:
     return out
 
 
+def _preactivation(net: Nodenet, o: str) -> float:
+    """The gen-slot input of ``o`` without its conditions' and actions' reports (those are
+    evaluated on their own; in a concept node they share the single slot)."""
+    total = net.slot(o, "gen")
+    for li in net.incoming_links(o, "gen"):
+        if net.node(li.source).type in ("sensor", "actuator"):
+            total -= li.weight * net.gate(li.source, li.gate)
+    return total
+
+
 def _por(net: Nodenet, members: set[str]) -> dict[str, list[str]]:
     """Predecessors inside ``members`` (mutual por pairs are partners, not predecessors)."""
     preds: dict[str, list[str]] = {m: [] for m in members}
@@ -148,7 +158,7 @@ class _Run:
             parts = _parts(net, o)
             f["has_parts"] = bool(parts)
             f["parts"] = [p for p, _ in parts]
-            pre = {p: net.slot(p, "gen") for p, _ in parts}
+            pre = {p: _preactivation(net, p) for p, _ in parts}
             f["pre"] = pre
             f["w"] = {p: w for p, w in parts}
             live = [p for p, _ in parts if pre[p] > 0.0]
