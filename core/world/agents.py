@@ -57,6 +57,7 @@ class Agents:
         self.drive = np.zeros((0, 2))  # (speed, omega) in effect
         self.damage = np.zeros(0)  # integrity lost to hazards in the last tick
         self.moved = np.zeros(0)  # distance moved in the last tick
+        self.dest = np.zeros((0, 2))  # goal of a running grid move, NaN when none
         self.names: list[str] = []
         self.pending: list[PendingAction | None] = []
         self.focus: list[int] = []
@@ -87,6 +88,7 @@ class Agents:
         self.drive = np.vstack([self.drive, np.zeros((1, 2))])
         self.damage = np.append(self.damage, 0.0)
         self.moved = np.append(self.moved, 0.0)
+        self.dest = np.vstack([self.dest, np.full((1, 2), np.nan)])
         self.names.append(name)
         self.pending.append(None)
         self.focus.append(-1)
@@ -108,6 +110,7 @@ class Agents:
             "drive",
             "damage",
             "moved",
+            "dest",
         ):
             setattr(self, name, getattr(self, name)[keep])
         for name in ("names", "pending", "focus", "probe", "results"):

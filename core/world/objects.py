@@ -205,6 +205,22 @@ class Objects:
     def regrow(self) -> np.ndarray:
         return self._column("regrow", self.k_regrow)
 
+    def solid_rows(self) -> np.ndarray:
+        """Rows of solid objects (cached)."""
+        rows = self._cache.get("solid_rows")
+        if rows is None:
+            rows = np.flatnonzero(self.k_solid[self.kind])
+            self._cache["solid_rows"] = rows
+        return rows
+
+    def hurting_rows(self) -> np.ndarray:
+        """Rows of objects with contact damage (cached)."""
+        rows = self._cache.get("hurting_rows")
+        if rows is None:
+            rows = np.flatnonzero(self.k_contact[self.kind] > 0)
+            self._cache["hurting_rows"] = rows
+        return rows
+
     def usable(self) -> np.ndarray:
         """Not a resource, or at least one use left."""
         return (self.capacity == 0) | (self.amount >= WHOLE)

@@ -11,7 +11,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from .actions import ACTIONS, WHEELS, ActionResult, PendingAction
+from .actions import ACTIONS, GRID_MOVES, WHEELS, ActionResult, PendingAction
 from .agents import GRID, LOCOMOTION_NAMES, Probe
 from .errors import WorldError, WorldFileError
 from .objects import Effect, ObjectKind, Part
@@ -247,6 +247,10 @@ def _add_agent(world: World, a: AgentModel) -> None:
         if p.name not in ACTIONS:
             raise WorldError(f"pending action {p.name!r} is not an action")
         ag.pending[r] = PendingAction(p.name, p.remaining, p.started, p.target, p.dest)
+        if p.dest is not None:
+            if p.name not in GRID_MOVES:
+                raise WorldError(f"pending {p.name} cannot have a destination")
+            ag.dest[r] = p.dest
     for res in a.results:
         if res.action not in ACTIONS and res.action not in WHEELS:
             continue  # results of unknown requests are kept only in memory

@@ -404,7 +404,7 @@ class World:
         direction = np.array(GRID_MOVES[action], float)
         start = ag.pos[row].copy()
         dest = start + direction * t.cell_size
-        code = int(t.codes_at(dest))
+        code = t.code_at(float(dest[0]), float(dest[1]))
         if code < 0:
             self._finish(row, action, FAILURE, "the edge of the world")
             return
@@ -413,31 +413,32 @@ class World:
             return
         r = cfg.agent_radius
         ob = self.objects
-        if len(ob):
-            solid = np.flatnonzero(ob.k_solid[ob.kind])
-            d = _segment_distance(start, dest, ob.pos[solid])
-            hit = solid[d < ob.radius[solid] + r]
-            if len(hit):
-                j = hit[np.argmin(np.hypot(*(ob.pos[hit] - start).T))]
-                kind = ob.kinds[ob.kind[j]].name
-                self._finish(row, action, FAILURE, f"blocked by {kind} {int(ob.ids[j])}")
-                return
-        others = np.flatnonzero((np.arange(len(ag)) != row) & ag.alive)
-        if len(others):
-            # Other agents block where they stand and where a grid move takes them.
-            spots = [ag.pos[others]]
-            owners = [others]
-            dests = [(o, ag.pending[o].dest) for o in others if ag.pending[o] is not None]
-            dests = [(o, d) for o, d in dests if d is not None]
-            if dests:
-                spots.append(np.array([d for _, d in dests]))
-                owners.append(np.array([o for o, _ in dests]))
-            d = _segment_distance(start, dest, np.concatenate(spots))
-            hit = np.concatenate(owners)[d < 2 * r]
+        mid = 0.5 * (start + dest)
+        reach = 0.5 * t.cell_size + r  # prefilter: anything touching the path is this close
+        solid = ob.solid_rows()
+        if len(solid):
+            near = solid[np.abs(ob.pos[solid] - mid).max(axis=1) < reach + ob.radius[solid]]
+            if len(near):
+                d = _segment_distance(start, dest, ob.pos[near])
+                hit = near[d < ob.radius[near] + r]
+                if len(hit):
+                    j = hit[np.argmin(np.hypot(*(ob.pos[hit] - start).T))]
+                    kind = ob.kinds[ob.kind[j]].name
+                    self._finish(row, action, FAILURE, f"blocked by {kind} {int(ob.ids[j])}")
+                    return
+        # Other agents block where they stand and where a grid move takes them.
+        spots = np.concatenate([ag.pos, ag.dest])
+        owners = np.concatenate([np.arange(len(ag)), np.arange(len(ag))])
+        ok = np.concatenate([ag.alive, ag.alive]) & (owners != row)
+        ok &= ~np.isnan(spots[:, 0])
+        ok[ok] = np.abs(spots[ok] - mid).max(axis=1) < reach + r
+        if ok.any():
+            d = _segment_distance(start, dest, spots[ok])
+            hit = owners[ok][d < 2 * r]
             if len(hit):
                 self._finish(row, action, FAILURE, f"blocked by agent {int(ag.ids[hit.min()])}")
                 return
-        here = t.locomotion[int(t.codes_at(start))]
+        here = t.locomotion[t.code_at(float(start[0]), float(start[1]))]
         factor = min(here, t.locomotion[code])
         # The slower of the two cells sets the pace; the epsilon keeps 4 / 0.8 at 5 ticks.
         ticks = max(1, math.ceil(cfg.grid_move_ticks / factor - 1e-9))
@@ -450,6 +451,7 @@ class World:
         ag.pending[row] = PendingAction(
             action, ticks, self.tick, -1, (float(dest[0]), float(dest[1]))
         )
+        ag.dest[row] = dest
 
     def _drive_wheels(self) -> None:
         ag = self.agents
@@ -490,6 +492,7 @@ class World:
             self.physics.set_velocity(aid, (0.0, 0.0))
             self.physics.place(aid, pending.dest)
             self.agents.pos[row] = pending.dest
+            self.agents.dest[row] = np.nan
             self._finish(row, name, SUCCESS)
         elif name in ("eat", "drink"):
             self._complete_use(row, pending)
@@ -648,7 +651,8 @@ class World:
         moved = ag.moved[rows]
         damage = t.hazard[np.maximum(t.codes_at(pos), 0)]
         if len(ob):
-            hurts = np.flatnonzero((ob.k_contact[ob.kind] > 0) & ob.perceivable())
+            hurts = ob.hurting_rows()
+            hurts = hurts[ob.perceivable()[hurts]]
             if len(hurts):
                 d = np.hypot(*(pos[:, None, :] - ob.pos[None, hurts, :]).transpose(2, 0, 1))
                 touching = d <= ob.radius[hurts] + cfg.agent_radius + cfg.touch_margin
@@ -667,6 +671,7 @@ class World:
         ag.alive[row] = False
         ag.wheels[row] = 0.0
         ag.drive[row] = 0.0
+        ag.dest[row] = np.nan
         pending = ag.pending[row]
         ag.pending[row] = None
         if pending is not None:
