@@ -248,8 +248,11 @@ class Nodenet:
         self._fast_threshold = False  # all gates threshold with θ = 0 and minimum <= 0
         self._uniform_max: float | None = None
         self._gain: np.ndarray | None = None  # act · amp per gate, None when all ones
-        self._gain_table: np.ndarray | None = None
+        self._gain_table: int | None = None  # the activator revision the gain was built for
         self._gain_noact = False
+        self._act_key: tuple[list[float], int] | None = None
+        self._act_rev = 0
+        self._act_fixed_rev = 0
         self.native_errors: list[str] = []
         from .recon import install as _install_recon  # request/confirm type (issue 4)
 
@@ -1201,6 +1204,7 @@ class Nodenet:
             v = _finite(value, f"activator {gate_type!r}")
             self._act_fixed[ns, code] = v
             self._act_value[ns, code] = v
+            self._act_fixed_rev += 1
             self._plan_dirty = True
             self.version += 1
 
@@ -1386,6 +1390,7 @@ class Nodenet:
         p.assoc = assoc
         self._plan = p
         self._plan_dirty = False
+        self._act_key = None
         if p.n_gates > self._csr_cols() or p.n_slots > self._csr_rows():
             pass  # new gates/slots only get links through the pending list until the rebuild
 
@@ -1471,9 +1476,14 @@ class Nodenet:
         table = None
         if p.use_activators:
             table = self._act_value
-            np.copyto(table, self._act_fixed)
-            if p.activ_s.size:
-                table.reshape(-1)[p.activ_flat] = s_in[p.activ_s]
+            # rebuild the table only when an activator node's input changed (cheap list compare)
+            key = (s_in[p.activ_s].tolist(), self._act_fixed_rev)
+            if key != self._act_key:
+                np.copyto(table, self._act_fixed)
+                if p.activ_s.size:
+                    table.reshape(-1)[p.activ_flat] = s_in[p.activ_s]
+                self._act_key = key
+                self._act_rev += 1
         # 4. vectorised kernels, then native modules (the only per-node Python)
         for kernel, idx in p.kernels:
             kernel.compute(self, idx, s_in, g_in)
@@ -1504,6 +1514,7 @@ class Nodenet:
         self._gain_table = None
         self._gain = None
         self._gain_noact = False
+        self._act_key = None
         self._params_dirty = False
 
     def _current_gain(self, p: _Plan, ng: int, table: np.ndarray | None) -> np.ndarray | None:
@@ -1515,9 +1526,9 @@ class Nodenet:
                 self._gain_noact = True
                 self._gain_table = None
             return self._gain
-        if self._gain_table is None or not np.array_equal(self._gain_table, table):
+        if self._gain_table != self._act_rev:
             self._gain = self._g_amp[:ng] * table.reshape(-1)[p.g_actidx]
-            self._gain_table = table.copy()
+            self._gain_table = self._act_rev
             self._gain_noact = False
         return self._gain
 
@@ -1528,7 +1539,11 @@ class Nodenet:
         top = self._uniform_max if self._uniform_max is not None else self._g_max[:ng]
         if self._fast_threshold:
             # threshold-identity with θ = 0 is max(x, 0); with minimum <= 0 the floor is moot
-            np.clip(x, 0.0, top, out=g_out)
+            if ng > 20000:
+                np.clip(x, 0.0, top, out=g_out)
+            else:  # np.clip's Python wrapper costs more than two ufunc calls on small nets
+                np.maximum(x, 0.0, out=g_out)
+                np.minimum(g_out, top, out=g_out)
         else:
             alpha = self._g_alpha[:ng]
             theta = self._g_theta[:ng]
@@ -1654,6 +1669,8 @@ class Nodenet:
                     k = min(len(w), self._nl)
                     ids = np.nonzero(self._l_alive[:k])[0]
                     self._write_weights(ids, np.asarray(w)[ids])
+                self._act_key = None  # the activator table no longer matches its cache key
+                self._act_rev += 1
                 a = snap["act_value"]
                 r, c = (
                     min(a.shape[0], self._act_value.shape[0]),
@@ -1690,6 +1707,8 @@ class Nodenet:
             self._s_in[:] = 0.0
             self._dt_vals[:] = 0.0
             self._act_value[:] = self._act_fixed
+            self._act_key = None
+            self._act_rev += 1
             self._n_state = [{} for _ in self._n_state]
             self.rng = np.random.default_rng(self.seed)
             for t in self.types.values():
