@@ -79,7 +79,7 @@ def measure(agents: int, objects: int, sense: bool, ticks: int) -> float:
 def main() -> dict:
     rows = []
     for agents, objects in CASES:
-        ticks = 2000 if agents <= 10 else 400
+        ticks = 1000 if agents <= 10 else 200
         step_rate = measure(agents, objects, False, ticks)
         sense_rate = measure(agents, objects, True, ticks // 2)
         rows.append(

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .errors import WorldError
 from .terrain import NAME_RE
@@ -204,6 +205,25 @@ class Objects:
     @property
     def regrow(self) -> np.ndarray:
         return self._column("regrow", self.k_regrow)
+
+    def kind_features(self) -> np.ndarray:
+        """Per-kind rows of (gestalt id, extent, red, green, blue, weight) as agents sense them."""
+        table = self._cache.get("kind_features")
+        if table is None:
+            table = np.column_stack(
+                [self.k_gestalt, 2.0 * self.k_radius, self.k_colour, self.k_weight]
+            ).astype(float)
+            self._cache["kind_features"] = table
+        return table
+
+    def within(self, point: np.ndarray, radius: float) -> np.ndarray:
+        """Rows of objects whose centre is within radius of point (a cached k-d tree: objects
+        do not move, so the tree lives until the table changes)."""
+        tree = self._cache.get("tree")
+        if tree is None:
+            tree = cKDTree(self.pos)
+            self._cache["tree"] = tree
+        return np.asarray(tree.query_ball_point(point, radius), dtype=np.int64)
 
     def solid_rows(self) -> np.ndarray:
         """Rows of solid objects (cached)."""

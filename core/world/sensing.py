@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .actions import DATATARGETS
+from .objects import WHOLE
 
 if TYPE_CHECKING:
     from .world import World
@@ -45,6 +46,9 @@ OBJECT_FIELDS = (
 )
 SEEN_FIELDS = ("present", "dx", "dy", "dist", "bearing")
 FOCUS_FIELDS = (*OBJECT_FIELDS, "depth", "probed", "amount", "parts")
+
+
+_KIND_COLUMNS = [1, 6, 7, 8, 9, 10]
 
 
 def datasource_names(gestalts: Sequence[str], near_slots: int) -> list[str]:
@@ -116,27 +120,25 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
     if not alive or len(ob) == 0:
         return out
 
-    delta = ob.pos - pos
+    near = ob.within(pos, cfg.sensing_range * (1 + 1e-9))
+    cap = ob.capacity[near]
+    near = near[(ob.parent[near] < 0) | (cap == 0) | (ob.amount[near] >= WHOLE)]
+    delta = ob.pos[near] - pos
     dist = np.hypot(delta[:, 0], delta[:, 1])
-    visible = ob.perceivable() & (dist <= cfg.sensing_range)
-    idx = np.flatnonzero(visible)
-    order = idx[np.lexsort((ob.ids[idx], dist[idx]))]  # nearest first, ties by id
-    bearing = _wrap(np.arctan2(delta[order, 1], delta[order, 0]) - heading)
-    kinds = ob.kind[order]
-    colour = ob.k_colour[kinds]
-    feats = np.column_stack(
-        [
-            np.ones(len(order)),
-            ob.k_gestalt[kinds],
-            delta[order, 0],
-            delta[order, 1],
-            dist[order],
-            bearing,
-            2.0 * ob.k_radius[kinds],
-            colour,
-            ob.k_weight[kinds],
-        ]
-    )
+    keep = dist <= cfg.sensing_range  # the exact test (the tree query had a little slack)
+    near, delta, dist = near[keep], delta[keep], dist[keep]
+    local = np.lexsort((ob.ids[near], dist))  # nearest first, ties by id
+    order = near[local]
+    delta, dist = delta[local], dist[local]
+    bearing = _wrap(np.arctan2(delta[:, 1], delta[:, 0]) - heading)
+    feats = np.empty((len(order), len(OBJECT_FIELDS)))
+    feats[:, 0] = 1.0
+    feats[:, 2] = delta[:, 0]
+    feats[:, 3] = delta[:, 1]
+    feats[:, 4] = dist
+    feats[:, 5] = bearing
+    # gestalt, extent, red, green, blue, weight: one lookup in the per-kind table
+    feats[:, _KIND_COLUMNS] = ob.kind_features()[ob.kind[order]]
     roots = np.flatnonzero(ob.parent[order] < 0)[:near_slots]
     for slot, j in enumerate(roots.tolist()):
         out.update(zip(near_keys[slot], feats[j].tolist(), strict=True))
@@ -146,8 +148,9 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
         # present, dx, dy, dist, bearing = columns 0 and 2..5
         out.update(zip(seen_keys[g - 1], feats[j, [0, 2, 3, 4, 5]].tolist(), strict=True))
     focus_row = ob.row_of.get(ag.focus[row], -1)
-    if focus_row >= 0 and visible[focus_row]:
-        j = int(np.flatnonzero(order == focus_row)[0])
+    where = np.flatnonzero(order == focus_row) if focus_row >= 0 else ()
+    if len(where):
+        j = int(where[0])
         out.update(zip(focus_keys, feats[j].tolist(), strict=True))
         depth, r = 0, focus_row
         while ob.parent[r] >= 0:

@@ -56,4 +56,6 @@ def test_a_net_in_its_own_thread_drives_an_agent_in_a_running_world() -> None:
         finally:
             stop.set()
             agent.join()
-    assert world.results(aid)["eat"].ok
+    # The net may ask once more before it senses the full stomach; that second eat fails
+    # (the mushroom is gone), so look for the success in the event log.
+    assert any(a == aid and r.action == "eat" and r.ok for a, r in world.events)
