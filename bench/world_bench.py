@@ -6,6 +6,7 @@ Run with `python -m bench.world_bench`; prints a table and writes bench/results/
 from __future__ import annotations
 
 import json
+import os
 import platform
 import time
 from pathlib import Path
@@ -59,35 +60,38 @@ def drive(world: World, rng: np.random.Generator) -> None:
             world.request(aid, action)
 
 
-def measure(agents: int, objects: int, sense: bool, ticks: int) -> float:
+def measure(agents: int, objects: int, sense: bool, ticks: int) -> tuple[float, float]:
+    """(steps per wall-clock second, steps per CPU second of this process)."""
     world = build(agents, objects)
     rng = np.random.default_rng(1)
     ids = world.agents.ids.tolist()
     for _ in range(20):  # warm up
         drive(world, rng)
         world.step()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for _ in range(ticks):
         drive(world, rng)
         world.step()
         if sense:
             for aid in ids:
                 world.sense(aid)
-    return ticks / (time.perf_counter() - start)
+    return ticks / (time.perf_counter() - start), ticks / (time.process_time() - cpu)
 
 
 def main() -> dict:
     rows = []
     for agents, objects in CASES:
         ticks = 1000 if agents <= 10 else 200
-        step_rate = measure(agents, objects, False, ticks)
-        sense_rate = measure(agents, objects, True, ticks // 2)
+        step_rate, step_cpu = measure(agents, objects, False, ticks)
+        sense_rate, sense_cpu = measure(agents, objects, True, ticks // 2)
         rows.append(
             {
                 "agents": agents,
                 "objects": objects,
                 "steps_per_s": round(step_rate, 1),
+                "steps_per_cpu_s": round(step_cpu, 1),
                 "steps_per_s_with_sensing": round(sense_rate, 1),
+                "steps_per_cpu_s_with_sensing": round(sense_cpu, 1),
             }
         )
     result = {
@@ -95,16 +99,17 @@ def main() -> dict:
         "python": platform.python_version(),
         "machine": platform.machine(),
         "target": "1000 steps/s with 10 agents and 500 objects",
+        "load_average": list(os.getloadavg()),
         "rows": rows,
     }
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(result, indent=1) + "\n")
-    print(f"{'agents':>6} {'objects':>7} {'steps/s':>9} {'steps/s + sensing':>18}")
+    print("steps/s: lock-step world steps per second, wall clock (and per CPU second)")
+    print(f"{'agents':>6} {'objects':>7} {'step only':>18} {'step + sensing':>18}")
     for r in rows:
-        print(
-            f"{r['agents']:>6} {r['objects']:>7} {r['steps_per_s']:>9.0f} "
-            f"{r['steps_per_s_with_sensing']:>18.0f}"
-        )
+        plain = f"{r['steps_per_s']:.0f} ({r['steps_per_cpu_s']:.0f})"
+        sensed = f"{r['steps_per_s_with_sensing']:.0f} ({r['steps_per_cpu_s_with_sensing']:.0f})"
+        print(f"{r['agents']:>6} {r['objects']:>7} {plain:>18} {sensed:>18}")
     return result
 
 

@@ -85,9 +85,10 @@ class WorldAdapter:
         order = {name: i for i, name in enumerate(ACTIONS)}
         wanted = [n for n, v in values.items() if v >= self.threshold and n not in WHEELS]
         wanted.sort(key=lambda n: (-values[n], order.get(n, len(order)), n))
-        for name in wanted:
-            if name not in order:
+        for name in values:
+            if name not in DATATARGETS:
                 self._warn_once(f"dt:{name}", f"unknown DataTarget {name!r}")
+        for name in wanted:
             self.world.request(self.agent_id, name)
 
     def sense(self) -> dict[str, float]:

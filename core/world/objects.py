@@ -245,6 +245,11 @@ class Objects:
         """Not a resource, or at least one use left."""
         return (self.capacity == 0) | (self.amount >= WHOLE)
 
+    def perceivable_rows(self, rows: np.ndarray) -> np.ndarray:
+        """perceivable() for some rows only."""
+        cap = self.k_capacity[self.kind[rows]]
+        return (self.parent[rows] < 0) | (cap == 0) | (self.amount[rows] >= WHOLE)
+
     def perceivable(self) -> np.ndarray:
         """Roots are always perceivable; a part only while it is not used up (a nut not eaten)."""
         cap = self.capacity

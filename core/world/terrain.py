@@ -136,6 +136,13 @@ class Terrain:
         row, col, inside = self.cells(xy)
         return np.where(inside, self.codes[row, col], -1)
 
+    def codes_on_map(self, xy: np.ndarray) -> np.ndarray:
+        """Terrain codes under points (n, 2) known to be on the map (e.g. living agents):
+        a faster codes_at; points on the far edge count to the last cell."""
+        col = np.minimum((xy[:, 0] // self.cell_size).astype(np.intp), self.cols - 1)
+        row = np.minimum((xy[:, 1] // self.cell_size).astype(np.intp), self.rows - 1)
+        return self.codes[np.maximum(row, 0), np.maximum(col, 0)]
+
     def code_at(self, x: float, y: float) -> int:
         """Terrain code at one point (-1 off the map); a scalar fast path of codes_at."""
         col, row = math.floor(x / self.cell_size), math.floor(y / self.cell_size)

@@ -80,6 +80,7 @@ class World:
         self._requests: list[tuple[int, int, str]] = []  # (agent id, arrival, action)
         self._arrivals = 0
         self._seq = 0
+        self._warned: set[tuple[int, str, str]] = set()
         self.next_object_id = 1
         self.next_agent_id = 1
 
@@ -296,7 +297,11 @@ class World:
             return None
 
     def _reject(self, aid: int, action: str, reason: str) -> ActionResult:
-        log.warning("agent %s: %s failed: %s", aid, action, reason)
+        # A net that keeps asking would flood the log: warn once per agent, name and reason.
+        key = (aid, action, reason)
+        level = logging.DEBUG if key in self._warned else logging.WARNING
+        self._warned.add(key)
+        log.log(level, "agent %s: %s failed: %s", aid, action, reason)
         res = self._result(action, FAILURE, reason, self.tick + 1)
         row = self.agents.row_of.get(aid)
         if row is not None:
@@ -459,7 +464,7 @@ class World:
         if len(rows) == 0:
             return
         cfg, t = self.config, self.terrain
-        factor = t.locomotion[np.maximum(t.codes_at(ag.pos[rows]), 0)]
+        factor = t.locomotion[t.codes_on_map(ag.pos[rows])]
         left, right = ag.wheels[rows, 0], ag.wheels[rows, 1]
         speed = 0.5 * (left + right) * cfg.max_wheel_speed * factor
         omega = (right - left) * cfg.max_wheel_speed * factor / (2.0 * cfg.agent_radius)
@@ -649,10 +654,10 @@ class World:
             return
         pos = ag.pos[rows]
         moved = ag.moved[rows]
-        damage = t.hazard[np.maximum(t.codes_at(pos), 0)]
+        damage = t.hazard[t.codes_on_map(pos)]
         if len(ob):
             hurts = ob.hurting_rows()
-            hurts = hurts[ob.perceivable()[hurts]]
+            hurts = hurts[ob.perceivable_rows(hurts)]
             if len(hurts):
                 d = np.hypot(*(pos[:, None, :] - ob.pos[None, hurts, :]).transpose(2, 0, 1))
                 touching = d <= ob.radius[hurts] + cfg.agent_radius + cfg.touch_margin

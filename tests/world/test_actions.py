@@ -20,6 +20,11 @@ def test_unknown_action_fails_with_a_logged_reason(caplog: pytest.LogCaptureFixt
     assert res.reason == "unknown action 'fly'"
     assert "unknown action 'fly'" in caplog.text
     assert world.results(aid)["fly"] == res
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="core.world"):
+        again = world.request(aid, "fly")
+    assert again is not None and again.outcome == FAILURE
+    assert caplog.text == ""  # warned once, not on every request
     world.step()  # nothing else happened
     assert world.body(aid).pending is None
 
