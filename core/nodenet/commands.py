@@ -10,6 +10,8 @@ from typing import Any
 from .errors import NodenetError
 from .net import Nodenet
 from .persist import LinkModel, NodeModel, NodespaceModel
+from .persist import link_model as _capture_link
+from .persist import node_model as _capture_node
 from .types import RECIPROCAL
 
 
@@ -26,41 +28,12 @@ class Command:
 
 
 # ------------------------------------------------------------------ capture and restore
-def _capture_node(net: Nodenet, uid: str) -> NodeModel:
-    info = net.node(uid)
-    t = net.types[info.type]
-    gates = {}
-    for g in t.gates:
-        have = net.gate_params(uid, g)
-        default = t.defaults_for(g).as_dict()
-        diff = {k: v for k, v in have.items() if v != default[k]}
-        if diff:
-            gates[g] = diff
-    return NodeModel(
-        uid=uid,
-        type=info.type,
-        name=info.name,
-        nodespace=info.nodespace,
-        position=info.position,
-        parameters=info.parameters,
-        gates=gates,
-        state=net.node_state(uid),
-    )
-
-
 def _restore_node(net: Nodenet, m: NodeModel) -> None:
     net.create_node(m.type, m.nodespace, m.name, m.position, m.parameters, uid=m.uid)
     for g, gp in m.gates.items():
         net.set_gate_params(m.uid, g, **gp.model_dump(exclude_none=True))
     if m.state:
         net.set_state(m.uid, m.state)
-
-
-def _capture_link(net: Nodenet, lid: int) -> LinkModel:
-    li = net.link_info(lid)
-    return LinkModel(
-        source=li.source, gate=li.gate, target=li.target, slot=li.slot, weight=li.weight, st=li.st
-    )
 
 
 def _restore_links(net: Nodenet, links: Sequence[LinkModel]) -> list[int]:

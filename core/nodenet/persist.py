@@ -115,6 +115,37 @@ def schema_text() -> str:
     return json.dumps(schema(), indent=2, sort_keys=True) + "\n"
 
 
+def node_model(net: Nodenet, uid: str) -> NodeModel:
+    """One node as saved: type, place, parameters, non-default gate parameters and state."""
+    info = net.node(uid)
+    t = net.types[info.type]
+    gates: dict[str, GateParams] = {}
+    for g in t.gates:
+        have = net.gate_params(uid, g)
+        default = t.defaults_for(g).as_dict()
+        diff = {k: v for k, v in have.items() if v != default[k]}
+        if diff:
+            gates[g] = GateParams(**diff)
+    return NodeModel(
+        uid=uid,
+        type=info.type,
+        name=info.name,
+        nodespace=info.nodespace,
+        position=info.position,
+        parameters=info.parameters,
+        gates=gates,
+        state=net.node_state(uid),
+    )
+
+
+def link_model(net: Nodenet, lid: int) -> LinkModel:
+    """One link as saved."""
+    li = net.link_info(lid)
+    return LinkModel(
+        source=li.source, gate=li.gate, target=li.target, slot=li.slot, weight=li.weight, st=li.st
+    )
+
+
 # ---------------------------------------------------------------------- net -> model
 def net_to_model(
     net: Nodenet, monitors: Sequence[MonitorModel] = (), include_state: bool = False
@@ -134,42 +165,8 @@ def net_to_model(
                     activators=net.activators(uid),
                 )
             )
-        nodes = []
-        for uid in net.nodes():
-            info = net.node(uid)
-            t = net.types[info.type]
-            gates: dict[str, GateParams] = {}
-            for g in t.gates:
-                have = net.gate_params(uid, g)
-                default = t.defaults_for(g).as_dict()
-                diff = {k: v for k, v in have.items() if v != default[k]}
-                if diff:
-                    gates[g] = GateParams(**diff)
-            nodes.append(
-                NodeModel(
-                    uid=uid,
-                    type=info.type,
-                    name=info.name,
-                    nodespace=info.nodespace,
-                    position=info.position,
-                    parameters=info.parameters,
-                    gates=gates,
-                    state=net.node_state(uid),
-                )
-            )
-        links = []
-        for lid in net.links():
-            li = net.link_info(lid)
-            links.append(
-                LinkModel(
-                    source=li.source,
-                    gate=li.gate,
-                    target=li.target,
-                    slot=li.slot,
-                    weight=li.weight,
-                    st=li.st,
-                )
-            )
+        nodes = [node_model(net, uid) for uid in net.nodes()]
+        links = [link_model(net, lid) for lid in net.links()]
         state = None
         if include_state:
             g_state: dict[str, dict[str, float]] = {}
