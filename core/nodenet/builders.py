@@ -173,6 +173,19 @@ def macro(net: Nodenet, structural: str, concept: str) -> None:
         link_pair(net, structural, concept, "exp")
 
 
+def categorise(net: Nodenet, instance: str, concept: str) -> None:
+    """``instance`` cat-links (is-a) to ``concept``; the concept exp-links back when it has an
+    exp gate (recon nodes have none: they execute through sub/sur/por/ret only)."""
+    if "cat" not in net.node_type(instance).gates:
+        raise NodenetError(
+            f"node {instance} ({net.node(instance).type}) has no cat gate to link an instance"
+        )
+    if "exp" in net.node_type(concept).gates:
+        link_pair(net, instance, concept, "cat")
+    else:
+        net.create_link(instance, "cat", concept, "gen")
+
+
 def label(net: Nodenet, concept: str, symbol: str) -> None:
     """Labelling: ``concept`` sym-links its symbol node; the symbol ref-links back."""
     link_pair(net, concept, symbol, "sym")
@@ -203,7 +216,7 @@ def instantiate(
             node.type, ns, name=node.name + suffix, position=node.position, params=node.parameters
         )
         made[uid] = new
-        link_pair(net, new, uid, "cat")
+        categorise(net, new, uid)
         return new
 
     todo = [concept]

@@ -186,6 +186,13 @@ class _Run:
             return True
         if ph == "back":  # a part returned: the parent is the active option again
             self.focus(o)
+            child, res = f.pop("ret")
+            if res == "accomplished":
+                f["cur"]["done"].append(child)
+            else:  # backtrack: the unit failed, try the next one
+                f["cur"] = None
+                if self._decide(f):
+                    return True
             f["ph"] = "kids"
             return True
         return self.children(f)
@@ -229,15 +236,17 @@ class _Run:
         return self._decide(f)
 
     def _decide(self, f: dict[str, Any]) -> bool:
+        """Finish ``f`` if its confirmations exceed θ or can no longer do so."""
         if f["conf"] > f["theta"]:
             return self.finish("accomplished")
         possible = f["conf"] + sum(max(f["w"][m], 0.0) for u in f["units"] for m in u)
         if possible <= f["theta"]:
             return self.finish("failed")
-        f["ph"] = "back"
         return False
 
     def finish(self, result: str) -> bool:
+        """Pop the active frame with ``result``; the parent resumes in the next step, so every
+        state is visible for at least one step."""
         stack = self.st["stack"]
         f = stack.pop()
         o = f["o"]
@@ -250,18 +259,9 @@ class _Run:
             self.st["result"] = 1.0 if result == "accomplished" else -1.0
             self.focus(None)
             return True
-        parent = stack[-1]
-        cur = parent["cur"]
-        if result == "accomplished":
-            cur["done"].append(o)
-            parent["ph"] = "back"
-            return False
-        # backtrack: the unit failed, try the next one
-        parent["cur"] = None
-        self._decide(parent)
-        if parent["ph"] == "kids":
-            parent["ph"] = "back"
-        return False
+        stack[-1]["ph"] = "back"
+        stack[-1]["ret"] = [o, result]
+        return True
 
     def _deactivate(self, o: str) -> None:
         states = self.st["states"]

@@ -1,0 +1,58 @@
+"""Differential test (issue 4, item 7): the script-execution module and request/confirm nodes
+run the same generated scripts to the same outcome, and so does the formal executor."""
+
+from __future__ import annotations
+
+import random
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from core.nodenet import Nodenet
+from core.nodenet.recon import recon_states
+from core.nodenet.scripts import build_net, request
+
+from .gen import random_script, run_formal, run_module, run_recon
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), conj=st.sampled_from(["clique", "weights"]))
+def test_module_recon_and_formal_agree(seed, conj):
+    script, values = random_script(random.Random(seed))
+    formal = run_formal(script, values)
+    assert run_recon(script, values, conj=conj) == formal
+    assert run_module(script, values, conj=conj, seed=seed % 1000) == formal
+
+
+def test_generator_covers_every_construct():
+    # the differential test means little unless the scripts mix all constructs and outcomes
+    seen = {"succ": 0, "conj": 0, "alt": 0, "action": 0, "nested": 0, "success": 0, "failure": 0}
+    for seed in range(40):
+        s, v = random_script(random.Random(seed))
+        seen["succ"] += bool(s.succ)
+        seen["conj"] += bool(s.conj)
+        seen["alt"] += any(
+            len(k) > 1 and not any(a in k for p in s.succ + s.conj for a in p)
+            for k in s.contains.values()
+        )
+        seen["action"] += bool(s.actions)
+        seen["nested"] += any(c in s.contains for k in s.contains.values() for c in k)
+        seen[run_formal(s, v)] += 1
+    assert all(n >= 3 for n in seen.values()), seen
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_confirm_activation_never_exceeds_request_activation(seed):
+    script, values = random_script(random.Random(seed))
+    net = Nodenet()
+    sn = build_net(script, net, kind="recon", wait=3)
+    net.set_datasources(values)
+    request(net, sn.source)
+    for _ in range(60):
+        net.step()
+        for uid, state in recon_states(net).items():
+            a_r = min(max(net.slot(uid, "sub"), 0.0), 1.0)
+            for gate in ("sur", "por"):
+                a_c = net.gate(uid, gate)
+                assert a_c == -1.0 and state == "failed" or 0.0 <= a_c <= a_r
