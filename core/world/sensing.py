@@ -94,29 +94,31 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
     template, near_keys, seen_keys, focus_keys = _keys(ob.gestalts, near_slots)
     out = template.copy()
     pos = ag.pos[row]
+    x, y = pos.tolist()
     heading = float(ag.heading[row])
     alive = bool(ag.alive[row])
-    code = terrain.code_at(float(pos[0]), float(pos[1]))
-    levels = ag.levels[row]
-    body = {
-        "food": levels[0],
-        "water": levels[1],
-        "integrity": levels[2],
-        "alive": float(alive),
-        "x": pos[0],
-        "y": pos[1],
-        "heading": float(_wrap(heading)),
-        "speed": ag.moved[row],
-        "terrain": code,
-        "locomotion": terrain.locomotion[code],
-        "hazard": terrain.hazard[code],
-        "damage": ag.damage[row],
-        "busy": float(ag.pending[row] is not None),
-    }
-    for key, value in body.items():
-        out[f"body.{key}"] = float(value)
-    for i, key in enumerate(DEMAND_FIELDS):
-        out[f"demand.{key}"] = float(1.0 - levels[i])
+    code = terrain.code_at(x, y)
+    food, water, integrity = ag.levels[row].tolist()
+    out.update(
+        {
+            "body.food": food,
+            "body.water": water,
+            "body.integrity": integrity,
+            "body.alive": float(alive),
+            "body.x": x,
+            "body.y": y,
+            "body.heading": (heading / math.pi + 1.0) % 2.0 - 1.0,
+            "body.speed": float(ag.moved[row]),
+            "body.terrain": float(code),
+            "body.locomotion": float(terrain.locomotion[code]),
+            "body.hazard": float(terrain.hazard[code]),
+            "body.damage": float(ag.damage[row]),
+            "body.busy": float(ag.pending[row] is not None),
+            "demand.food": 1.0 - food,
+            "demand.water": 1.0 - water,
+            "demand.integrity": 1.0 - integrity,
+        }
+    )
     if not alive or len(ob) == 0:
         return out
 
@@ -139,19 +141,24 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
     feats[:, 5] = bearing
     # gestalt, extent, red, green, blue, weight: one lookup in the per-kind table
     feats[:, _KIND_COLUMNS] = ob.kind_features()[ob.kind[order]]
-    roots = np.flatnonzero(ob.parent[order] < 0)[:near_slots]
-    for slot, j in enumerate(roots.tolist()):
-        out.update(zip(near_keys[slot], feats[j].tolist(), strict=True))
-    # Nearest object of each gestalt: first occurrence in distance order.
-    gest, first = np.unique(feats[:, 1].astype(np.int64), return_index=True)
-    for g, j in zip(gest.tolist(), first.tolist(), strict=True):
+    rows = feats.tolist()
+    parents = ob.parent[order].tolist()
+    slot = 0
+    first: dict[int, list[float]] = {}
+    for f, parent in zip(rows, parents, strict=True):
+        if parent < 0 and slot < near_slots:
+            out.update(zip(near_keys[slot], f, strict=True))
+            slot += 1
+        # The nearest object of each gestalt is its first in distance order.
+        first.setdefault(int(f[1]), f)
+    for g, f in first.items():
         # present, dx, dy, dist, bearing = columns 0 and 2..5
-        out.update(zip(seen_keys[g - 1], feats[j, [0, 2, 3, 4, 5]].tolist(), strict=True))
+        out.update(zip(seen_keys[g - 1], (f[0], f[2], f[3], f[4], f[5]), strict=True))
     focus_row = ob.row_of.get(ag.focus[row], -1)
     where = np.flatnonzero(order == focus_row) if focus_row >= 0 else ()
     if len(where):
         j = int(where[0])
-        out.update(zip(focus_keys, feats[j].tolist(), strict=True))
+        out.update(zip(focus_keys, rows[j], strict=True))
         depth, r = 0, focus_row
         while ob.parent[r] >= 0:
             depth, r = depth + 1, int(ob.parent[r])
