@@ -1,0 +1,860 @@
+"""The single controller: one thread applies every edit and every step, in order.
+
+viser runs callbacks concurrently in a thread pool, so UI callbacks only ``post`` requests
+here. The controller owns the Session, keeps per-client view state (node space, selection,
+pending link) and pushes what changed to each client's ``ClientPort``. It does not import
+viser, so tests can drive it with a fake port.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from concurrent.futures import Future
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from core.nodenet import RECIPROCAL, ROOT, Nodenet, NodenetError
+
+from . import edits
+from .forms import (
+    ConditionForm,
+    FileNameForm,
+    FormError,
+    GateParamsForm,
+    LinkForm,
+    NameForm,
+    RateForm,
+    StepsForm,
+    parse_params,
+    validate,
+)
+from .session import Session, activations, load_net
+from .view import (
+    SCRIPT_STATE_COLORS,
+    Layout,
+    activation_colors,
+    build_layout,
+    hit_test,
+    in_rect,
+    project,
+)
+
+NODESPACE_TYPE = "node space"
+REFUSED = (FormError, NodenetError)
+
+
+@dataclass
+class Activity:
+    """Colours for one layout after a step."""
+
+    step: int
+    node: np.ndarray
+    gate: np.ndarray
+    slot: np.ndarray
+    script: dict[int, tuple[int, int, int]]  # node index -> state colour
+    script_names: dict[int, str]
+
+
+@dataclass
+class Status:
+    step: int
+    running: bool
+    rate: float
+    dirty: bool
+    file: str
+    net_name: str
+    breadcrumb: list[tuple[str, str]]  # (uid, name) root first
+    can_undo: bool
+    can_redo: bool
+    can_step_back: bool
+    nets: list[str]
+    types: list[str]
+    gate_types: list[str]
+    condition: str
+    monitors: list[tuple[int, str]]
+    activators: dict[str, float]
+    link_source: str
+
+
+@dataclass
+class Inspector:
+    """What the inspector shows for a client's selection."""
+
+    kind: str  # "none" | "node" | "nodes" | "nodespace" | "link"
+    title: str = ""
+    uid: str = ""
+    name: str = ""
+    type: str = ""
+    params: str = "{}"
+    gates: list[str] = field(default_factory=list)
+    slots: list[str] = field(default_factory=list)
+    gate_params: dict[str, dict[str, Any]] = field(default_factory=dict)
+    weight: float = 0.0
+    st: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    link: tuple[str, str, str, str] | None = None
+    details: str = ""
+
+
+class ClientPort(Protocol):
+    """What the controller needs from one browser's UI (implemented by app.editor.ui)."""
+
+    def show_layout(self, lay: Layout) -> None: ...
+    def show_positions(self, lay: Layout, pos: np.ndarray) -> None: ...
+    def show_activity(self, lay: Layout, act: Activity) -> None: ...
+    def show_selection(
+        self,
+        lay: Layout,
+        nodes: list[int],
+        spaces: list[int],
+        link: int | None,
+        source: tuple[str, str] | None,
+    ) -> None: ...
+    def show_status(self, status: Status) -> None: ...
+    def show_inspector(self, insp: Inspector) -> None: ...
+    def show_monitors(self, series: list[tuple[str, list[int], list[float]]]) -> None: ...
+    def notify(self, title: str, body: str, color: str = "blue") -> None: ...
+    def download(self, filename: str, content: bytes) -> None: ...
+
+
+@dataclass
+class ClientState:
+    id: int
+    port: ClientPort
+    nodespace: str = ROOT
+    selection: list[str] = field(default_factory=list)
+    ns_selection: list[str] = field(default_factory=list)
+    link: int | None = None
+    link_source: tuple[str, str] | None = None
+    place_type: str | None = None
+    reciprocal: bool = True
+    drag: dict[str, Any] | None = None
+    layout: Layout | None = None
+    shown_step: int = -1
+    shown_sel: Any = None
+    shown_status: Status | None = None
+    shown_insp: Inspector | None = None
+    shown_monitors: Any = None
+
+
+class Controller:
+    """Applies requests from all clients one at a time, and runs the net."""
+
+    def __init__(
+        self,
+        session: Session,
+        nets_dir: Path,
+        make_net: Callable[[], Nodenet] | None = None,
+        setup_net: Callable[[Nodenet], None] | None = None,
+        session_hook: Callable[[Session], None] | None = None,
+    ) -> None:
+        self._session_hook = session_hook
+        if session_hook is not None:
+            session_hook(session)
+        self.session = session
+        self.nets_dir = Path(nets_dir)
+        self._make_net = make_net or Nodenet
+        self._setup_net = setup_net
+        self.clients: dict[int, ClientState] = {}
+        self.running = False
+        self.rate = 20.0
+        self.condition: ConditionForm = ConditionForm(kind="none")
+        self.steps_per_publish = 1
+        self._q: queue.Queue[tuple[int | None, str, tuple[Any, ...], Future[Any] | None]] = (
+            queue.Queue()
+        )
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._layouts: dict[str, Layout] = {}
+        self._activity: dict[str, Activity] = {}
+        self._next_step_at = 0.0
+        self._last_activity = 0.0
+        self.publish_interval = 1 / 30  # while running, colours go out at most this often
+        self.step_hooks: list[Callable[[int], None]] = []
+        self.published_step = -1  # step of the colours last handed to the ports
+
+    # ------------------------------------------------------------------ threading
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._loop, name="editor-controller", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._q.put((None, "noop", (), None))
+        if self._thread is not None:
+            self._thread.join(timeout=5)
+
+    def post(self, client_id: int | None, action: str, *args: Any) -> Future[Any]:
+        """Queue ``action`` (a ``do_<action>`` method) for the controller thread."""
+        fut: Future[Any] = Future()
+        self._q.put((client_id, action, args, fut))
+        return fut
+
+    def call(self, client_id: int | None, action: str, *args: Any, timeout: float = 30) -> Any:
+        """Post and wait for the result (used by tests and the benchmark)."""
+        return self.post(client_id, action, *args).result(timeout=timeout)
+
+    def _loop(self) -> None:
+        while not self._stop.is_set():
+            if self.running:
+                timeout = max(0.0, self._next_step_at - time.monotonic())
+            else:
+                timeout = 0.5
+            try:
+                item = self._q.get(timeout=timeout)
+                self.handle(*item)
+                for _ in range(100):  # take what else is waiting before drawing
+                    try:
+                        self.handle(*self._q.get_nowait())
+                    except queue.Empty:
+                        break
+            except queue.Empty:
+                pass
+            if self.running and time.monotonic() >= self._next_step_at:
+                self._run_tick()
+            self.publish()
+
+    def handle(
+        self, client_id: int | None, action: str, args: tuple[Any, ...], fut: Future[Any] | None
+    ) -> None:
+        """Apply one request; refused input is reported to its client and changes nothing."""
+        if action == "noop":
+            if fut is not None:
+                fut.set_result(None)
+            return
+        cs = self.clients.get(client_id) if client_id is not None else None
+        try:
+            result = getattr(self, "do_" + action)(cs, *args)
+        except REFUSED as exc:
+            if cs is not None:
+                cs.port.notify("Refused", str(exc), "red")
+            if fut is not None:
+                fut.set_exception(exc)
+            return
+        except Exception as exc:  # a bug must not kill the controller thread
+            traceback.print_exc()
+            if cs is not None:
+                cs.port.notify("Error", repr(exc), "red")
+            if fut is not None:
+                fut.set_exception(exc)
+            return
+        if fut is not None:
+            fut.set_result(result)
+
+    # ------------------------------------------------------------------ publishing
+    def _layout(self, ns: str) -> Layout:
+        net = self.session.net
+        lay = self._layouts.get(ns)
+        if lay is None or lay.version != net.version:
+            r = lay.r if lay is not None and lay.uids else None  # keep node size while editing
+            lay = build_layout(net, ns, r)
+            self._layouts[ns] = lay
+            self._activity.pop(ns, None)
+        return lay
+
+    def _colours(self, lay: Layout) -> Activity:
+        net = self.session.net
+        act = self._activity.get(lay.nodespace)
+        if act is not None and act.step == net.step_count:
+            return act
+        a, g, s = activations(net, lay.uids)
+        states = self.session.script_states()
+        script: dict[int, tuple[int, int, int]] = {}
+        names: dict[int, str] = {}
+        if states:
+            ix = lay.index
+            for uid, st in states.items():
+                k = ix.get(uid)
+                if k is not None:
+                    script[k] = SCRIPT_STATE_COLORS.get(st, (200, 200, 200))
+                    names[k] = st
+        act = Activity(
+            net.step_count,
+            activation_colors(a),
+            activation_colors(g),
+            activation_colors(s),
+            script,
+            names,
+        )
+        self._activity[lay.nodespace] = act
+        return act
+
+    def publish(self, force_activity: bool = False) -> None:
+        """Send each client what changed since it was last updated."""
+        net = self.session.net
+        now = time.monotonic()
+        activity_due = (
+            force_activity or not self.running or now - self._last_activity >= self.publish_interval
+        )
+        status_base = self._status_base()
+        for cs in list(self.clients.values()):
+            if cs.nodespace not in net.nodespaces():
+                cs.nodespace = ROOT
+            lay = self._layout(cs.nodespace)
+            fresh = cs.layout is not lay
+            if fresh:
+                cs.layout = lay
+                live = set(lay.uids)
+                cs.selection = [u for u in cs.selection if u in live]
+                cs.ns_selection = [u for u in cs.ns_selection if u in lay.ns_uids]
+                if cs.link is not None and cs.link not in lay.link_ids:
+                    cs.link = None
+                cs.port.show_layout(lay)
+                cs.shown_step = -1
+                cs.shown_sel = None
+                if cs.drag is not None and "pos" in cs.drag:
+                    cs.port.show_positions(lay, cs.drag["pos"])
+            if cs.shown_step != net.step_count and (activity_due or fresh):
+                cs.port.show_activity(lay, self._colours(lay))
+                cs.shown_step = net.step_count
+                self._last_activity = now
+                self.published_step = net.step_count
+            sel = (tuple(cs.selection), tuple(cs.ns_selection), cs.link, cs.link_source)
+            if sel != cs.shown_sel:
+                ix = lay.index
+                cs.port.show_selection(
+                    lay,
+                    [ix[u] for u in cs.selection if u in ix],
+                    [lay.ns_uids.index(u) for u in cs.ns_selection if u in lay.ns_uids],
+                    lay.link_ids.index(cs.link) if cs.link in lay.link_ids else None,
+                    cs.link_source,
+                )
+                cs.shown_sel = sel
+                cs.shown_insp = None
+            status = self._status(cs, status_base)
+            if status != cs.shown_status:
+                cs.port.show_status(status)
+                cs.shown_status = status
+            if cs.shown_insp is None or fresh or not self.running:
+                insp = self._inspector(cs)
+                if insp != cs.shown_insp:
+                    cs.port.show_inspector(insp)
+                    cs.shown_insp = insp
+            mon_key = (net.step_count, tuple(self.session.monitors))
+            if mon_key != cs.shown_monitors and (activity_due or fresh):
+                cs.port.show_monitors(
+                    [
+                        (m.label, m.steps[-500:], m.values[-500:])
+                        for m in self.session.monitors.values()
+                    ]
+                )
+                cs.shown_monitors = mon_key
+
+    def _status_base(self) -> dict[str, Any]:
+        s, net = self.session, self.session.net
+        nets = (
+            sorted(p.name for p in self.nets_dir.glob("*.json")) if self.nets_dir.is_dir() else []
+        )
+        return dict(
+            step=net.step_count,
+            running=self.running,
+            rate=self.rate,
+            dirty=s.dirty,
+            file=str(s.path.name) if s.path else "(unsaved)",
+            net_name=net.name,
+            can_undo=s.history.can_undo,
+            can_redo=s.history.can_redo,
+            can_step_back=s.can_step_back,
+            nets=nets,
+            types=sorted(net.types),
+            gate_types=list(net.gate_types),
+            condition=self._condition_text(),
+            monitors=[(m.id, m.label) for m in s.monitors.values()],
+        )
+
+    def _status(self, cs: ClientState, base: dict[str, Any]) -> Status:
+        net = self.session.net
+        crumbs = [(u, net.nodespace(u).name) for u in net.nodespace_path(cs.nodespace)]
+        src = f"{cs.link_source[0]}.{cs.link_source[1]}" if cs.link_source else ""
+        return Status(
+            breadcrumb=crumbs,
+            activators=net.activators(cs.nodespace),
+            link_source=src,
+            **base,
+        )
+
+    def _condition_text(self) -> str:
+        c = self.condition
+        if c.kind == "none":
+            return "none"
+        if c.kind.startswith("monitor"):
+            m = self.session.monitors.get(c.monitor or -1)
+            return f"{m.label if m else c.monitor} {c.kind.split()[1]} {c.value}"
+        return f"{c.node} is {c.state}"
+
+    def _inspector(self, cs: ClientState) -> Inspector:
+        net = self.session.net
+        if cs.link is not None and not cs.selection:
+            li = net.link_info(cs.link)
+            return Inspector(
+                "link",
+                title=f"Link {li.source}.{li.gate} → {li.target}.{li.slot}",
+                weight=li.weight,
+                st=li.st,
+                link=(li.source, li.gate, li.target, li.slot),
+            )
+        if len(cs.selection) == 1 and not cs.ns_selection:
+            u = cs.selection[0]
+            info = net.node(u)
+            t = net.types[info.type]
+            import json
+
+            state = self.session.script_states().get(u)
+            details = f"uid `{u}` · type `{info.type}`"
+            if state:
+                details += f" · script state **{state}**"
+            return Inspector(
+                "node",
+                title=f"{info.name}",
+                uid=u,
+                name=info.name,
+                type=info.type,
+                params=json.dumps(info.parameters),
+                gates=list(t.gates),
+                slots=list(t.slots),
+                gate_params={g: net.gate_params(u, g) for g in t.gates},
+                details=details,
+            )
+        if len(cs.ns_selection) == 1 and not cs.selection:
+            u = cs.ns_selection[0]
+            info = net.nodespace(u)
+            return Inspector("nodespace", title=f"Node space {info.name}", uid=u, name=info.name)
+        if cs.selection or cs.ns_selection:
+            n = len(cs.selection) + len(cs.ns_selection)
+            return Inspector("nodes", title=f"{n} selected")
+        return Inspector("none", title="Nothing selected")
+
+    def do_call_kw(self, cs: ClientState | None, fn: Callable[[ClientState | None], Any]) -> Any:
+        """Run a bound request that takes keyword arguments (built by the UI)."""
+        return fn(cs)
+
+    # ------------------------------------------------------------------ clients
+    def do_connect(self, _cs: ClientState | None, client_id: int, port: ClientPort) -> None:
+        self.clients[client_id] = ClientState(client_id, port)
+
+    def do_disconnect(self, cs: ClientState | None) -> None:
+        if cs is not None:
+            self.clients.pop(cs.id, None)
+
+    # ------------------------------------------------------------------ stepping
+    def _tick_condition(self) -> Callable[[Nodenet], bool] | None:
+        c = self.condition
+        if c.kind == "none":
+            return None
+        if c.kind.startswith("monitor"):
+            mid, v = c.monitor, c.value
+            ge = c.kind == "monitor >="
+            assert mid is not None and v is not None
+
+            def cond(_net: Nodenet) -> bool:
+                if mid not in self.session.monitors:
+                    return False
+                x = self.session.monitor_value(mid)
+                return x >= v if ge else x <= v
+
+            return cond
+        node, state = c.node, c.state
+        return lambda _net: self.session.script_states().get(node or "") == state
+
+    def _after_steps(self, cond_hit: bool) -> None:
+        for hook in self.step_hooks:
+            hook(self.session.net.step_count)
+        if cond_hit:
+            self.running = False
+            for cs in self.clients.values():
+                cs.port.notify(
+                    "Condition met",
+                    f"{self._condition_text()} at step {self.session.net.step_count}",
+                    "green",
+                )
+
+    def _step(self, n: int) -> int:
+        cond = self._tick_condition()
+        done = self.session.step(n, until=cond)
+        self._after_steps(cond is not None and cond(self.session.net))
+        return done
+
+    def _run_tick(self) -> None:
+        self._step(1)
+        now = time.monotonic()
+        self._next_step_at += 1.0 / self.rate
+        if self._next_step_at < now - 0.25:  # fell behind (e.g. a long edit): do not burst
+            self._next_step_at = now
+
+    def do_step(self, cs: ClientState | None, n: Any = 1) -> int:
+        steps = validate(StepsForm, n=n).n
+        self.running = False
+        return self._step(steps)
+
+    def do_run(self, cs: ClientState | None, rate: Any = None) -> None:
+        if rate is not None:
+            self.rate = validate(RateForm, rate=rate).rate
+        if not self.running:
+            self.running = True
+            self._next_step_at = time.monotonic()
+
+    def do_pause(self, cs: ClientState | None) -> None:
+        self.running = False
+
+    def do_set_rate(self, cs: ClientState | None, rate: Any) -> None:
+        self.rate = validate(RateForm, rate=rate).rate
+
+    def do_step_back(self, cs: ClientState | None, n: Any = 1) -> int:
+        steps = validate(StepsForm, n=n).n
+        self.running = False
+        done = self.session.step_back(steps)
+        if not done:
+            raise NodenetError("no earlier step is stored")
+        return done
+
+    def do_reset(self, cs: ClientState | None) -> None:
+        self.running = False
+        self.session.reset()
+
+    def do_set_condition(self, cs: ClientState | None, **kw: Any) -> None:
+        cond = validate(ConditionForm, **kw)
+        if cond.kind.startswith("monitor") and cond.monitor not in self.session.monitors:
+            raise FormError(f"unknown monitor {cond.monitor}")
+        if cond.kind == "script state" and not self.session.net.has_node(cond.node or ""):
+            raise FormError(f"unknown node {cond.node!r}")
+        self.condition = cond
+
+    # ------------------------------------------------------------------ editing
+    def _edit(self, cmd: edits.Command) -> Any:
+        return self.session.edit(cmd)
+
+    def do_set_place(self, cs: ClientState, type_name: str | None) -> None:
+        if type_name in (None, "", "(select)"):
+            cs.place_type = None
+            return
+        if type_name != NODESPACE_TYPE and type_name not in self.session.net.types:
+            raise FormError(f"unknown node type {type_name!r}")
+        cs.place_type = type_name
+        cs.link_source = None
+
+    def do_set_reciprocal(self, cs: ClientState, on: bool) -> None:
+        cs.reciprocal = bool(on)
+
+    def do_create(
+        self, cs: ClientState, type_name: str, x: float, y: float, name: str | None = None
+    ) -> str:
+        if type_name == NODESPACE_TYPE:
+            uid = self._edit(edits.CreateNodespace(cs.nodespace, (x, y), name))
+            cs.selection, cs.ns_selection = [], [uid]
+        else:
+            uid = self._edit(edits.CreateNode(type_name, cs.nodespace, (x, y), name))
+            cs.selection, cs.ns_selection = [uid], []
+        cs.link = None
+        return uid
+
+    def do_click(self, cs: ClientState, x: float, y: float, modifier: str | None = None) -> str:
+        """A click on the canvas at world (x, y); returns what was hit (for tests)."""
+        lay = self._layout(cs.nodespace)
+        hit = hit_test(lay, (x, y))
+        add = modifier == "shift"
+        if cs.place_type is not None and hit.kind == "none":
+            t = cs.place_type
+            cs.place_type = None  # one node per choice: a stray click creates nothing
+            self.do_create(cs, t, x, y)
+            return "create"
+        if hit.kind == "gate" and not add:
+            assert hit.uid is not None and hit.port is not None
+            cs.link_source = (hit.uid, hit.port)
+            cs.selection, cs.ns_selection, cs.link = [hit.uid], [], None
+            return "gate"
+        if cs.link_source is not None and hit.kind in ("node", "slot"):
+            assert hit.uid is not None
+            self._link_to(cs, hit.uid, hit.port)
+            return "link"
+        if hit.kind in ("node", "gate", "slot"):
+            assert hit.uid is not None
+            self._select(cs, hit.uid, add, space=False)
+        elif hit.kind == "nodespace":
+            assert hit.uid is not None
+            self._select(cs, hit.uid, add, space=True)
+        elif hit.kind == "link":
+            cs.selection, cs.ns_selection, cs.link = [], [], hit.link
+        elif not add:
+            cs.selection, cs.ns_selection, cs.link = [], [], None
+            cs.link_source = None
+        return hit.kind
+
+    def _select(self, cs: ClientState, uid: str, add: bool, space: bool) -> None:
+        lst = cs.ns_selection if space else cs.selection
+        if add:
+            if uid in lst:
+                lst.remove(uid)
+            else:
+                lst.append(uid)
+        else:
+            cs.selection, cs.ns_selection = ([], [uid]) if space else ([uid], [])
+        cs.link = None
+
+    def _link_to(self, cs: ClientState, target: str, slot: str | None) -> None:
+        net = self.session.net
+        assert cs.link_source is not None
+        src, gate = cs.link_source
+        t = net.node_type(target)
+        if slot is None:
+            if not t.slots:
+                raise FormError(f"{target} ({t.name}) has no slots to link to")
+            slot = "gen" if "gen" in t.slots else t.slots[0]
+        keys = [(src, gate, target, slot)]
+        back = RECIPROCAL.get(gate)
+        if cs.reciprocal and back is not None:
+            if back not in t.gates or "gen" not in net.node_type(src).slots:
+                raise FormError(
+                    f"cannot create the reciprocal {back} link: {target} has no {back} gate"
+                )
+            keys.append((target, back, src, "gen"))
+        self._edit(edits.CreateLinks(keys, [1.0] * len(keys)))
+        cs.link_source = None
+
+    def do_link(
+        self,
+        cs: ClientState | None,
+        src: str,
+        gate: str,
+        dst: str,
+        slot: str,
+        weight: Any = 1.0,
+        reciprocal: bool = False,
+    ) -> None:
+        w = validate(LinkForm, weight=weight, st=(0, 0, 0, 0)).weight
+        keys = [(src, gate, dst, slot)]
+        if reciprocal and gate in RECIPROCAL:
+            keys.append((dst, RECIPROCAL[gate], src, "gen"))
+        self._edit(edits.CreateLinks(keys, [w] * len(keys)))
+
+    def do_cancel(self, cs: ClientState) -> None:
+        cs.link_source = None
+        cs.place_type = None
+
+    def do_rect_select(
+        self,
+        cs: ClientState,
+        camera: dict[str, Any],
+        lo: tuple[float, float],
+        hi: tuple[float, float],
+        add: bool = False,
+    ) -> int:
+        lay = self._layout(cs.nodespace)
+        args = (camera["wxyz"], camera["position"], camera["fov"], camera["aspect"])
+        nodes = [lay.uids[i] for i in np.nonzero(in_rect(project(lay.pos, *args), lo, hi))[0]]
+        spaces = [
+            lay.ns_uids[i] for i in np.nonzero(in_rect(project(lay.ns_pos, *args), lo, hi))[0]
+        ]
+        if add:
+            cs.selection += [u for u in nodes if u not in cs.selection]
+            cs.ns_selection += [u for u in spaces if u not in cs.ns_selection]
+        else:
+            cs.selection, cs.ns_selection = nodes, spaces
+        cs.link = None
+        return len(nodes) + len(spaces)
+
+    def do_select(self, cs: ClientState, uids: list[str], spaces: list[str] | None = None) -> None:
+        net = self.session.net
+        for u in uids:
+            if not net.has_node(u):
+                raise FormError(f"unknown node {u!r}")
+        cs.selection, cs.ns_selection, cs.link = list(uids), list(spaces or []), None
+
+    def do_select_link(self, cs: ClientState, lid: int) -> None:
+        self.session.net.link_info(lid)
+        cs.selection, cs.ns_selection, cs.link = [], [], lid
+
+    def do_drag(self, cs: ClientState, phase: str, uid: str | None, x: float, y: float) -> None:
+        """Drag the grabbed node and the rest of the selection with it; one undo step at the end."""
+        lay = self._layout(cs.nodespace)
+        if phase == "start":
+            ix = lay.index
+            if uid is None or uid not in ix:
+                cs.drag = None
+                return
+            if uid not in cs.selection:
+                cs.selection, cs.ns_selection, cs.link = [uid], [], None
+            idx = [ix[u] for u in cs.selection if u in ix]
+            cs.drag = {"grab": np.array([x, y]), "idx": idx, "pos": lay.pos.copy()}
+            return
+        if cs.drag is None:
+            return
+        d = cs.drag
+        pos = lay.pos.copy()
+        pos[d["idx"]] += np.array([x, y]) - d["grab"]
+        d["pos"] = pos
+        if phase == "update":
+            cs.port.show_positions(lay, pos)
+            return
+        cs.drag = None  # phase "end"
+        moved = [lay.uids[i] for i in d["idx"]]
+        if not moved or np.allclose(pos[d["idx"]], lay.pos[d["idx"]]):
+            cs.port.show_positions(lay, lay.pos)
+            return
+        old = [tuple(lay.pos[i]) for i in d["idx"]]
+        new = [tuple(pos[i]) for i in d["idx"]]
+        self._edit(edits.MoveNodes(moved, old, new))
+
+    def do_move(
+        self, cs: ClientState | None, uids: list[str], positions: list[tuple[float, float]]
+    ) -> None:
+        net = self.session.net
+        old = [net.node(u).position for u in uids]
+        self._edit(edits.MoveNodes(list(uids), old, [tuple(p) for p in positions]))
+
+    def do_delete(self, cs: ClientState) -> int:
+        net = self.session.net
+        keys: list[edits.LinkKey] = []
+        if cs.link is not None and not cs.selection and not cs.ns_selection:
+            keys = [edits.link_key(net, cs.link)]
+        if not (cs.selection or cs.ns_selection or keys):
+            raise FormError("nothing selected to delete")
+        n = len(cs.selection) + len(cs.ns_selection) + len(keys)
+        self._edit(edits.Delete(list(cs.selection), list(cs.ns_selection), keys))
+        cs.selection, cs.ns_selection, cs.link = [], [], None
+        return n
+
+    def do_undo(self, cs: ClientState | None) -> str:
+        label = self.session.undo()
+        if label is None:
+            raise FormError("nothing to undo")
+        if cs is not None:
+            cs.port.notify("Undone", label, "gray")
+        return label
+
+    def do_redo(self, cs: ClientState | None) -> str:
+        label = self.session.redo()
+        if label is None:
+            raise FormError("nothing to redo")
+        if cs is not None:
+            cs.port.notify("Redone", label, "gray")
+        return label
+
+    def _one_node(self, cs: ClientState) -> str:
+        if len(cs.selection) != 1:
+            raise FormError("select exactly one node")
+        return cs.selection[0]
+
+    def do_rename(self, cs: ClientState, name: Any) -> None:
+        checked = validate(NameForm, name=name).name
+        if len(cs.ns_selection) == 1 and not cs.selection:
+            self._edit(edits.Rename(cs.ns_selection[0], checked, is_nodespace=True))
+        else:
+            self._edit(edits.Rename(self._one_node(cs), checked))
+
+    def do_set_params(self, cs: ClientState, text: str) -> None:
+        uid = self._one_node(cs)
+        t = self.session.net.node_type(uid)
+        params = parse_params(text, dict(t.parameters))
+        if params:
+            self._edit(edits.SetParams(uid, params))
+
+    def do_set_gate(self, cs: ClientState, gate: str, **values: Any) -> None:
+        uid = self._one_node(cs)
+        if gate not in self.session.net.node_type(uid).gates:
+            raise FormError(f"{uid} has no gate {gate!r}")
+        form = validate(GateParamsForm, **values)
+        self._edit(edits.SetGateParams(uid, gate, form.model_dump()))
+
+    def do_set_link(self, cs: ClientState, weight: Any, st: Any) -> None:
+        if cs.link is None:
+            raise FormError("select a link first")
+        form = validate(LinkForm, weight=weight, st=st)
+        key = edits.link_key(self.session.net, cs.link)
+        self._edit(edits.SetLink(key, form.weight, form.st))
+        cs.link = self.session.net.find_link(*key)
+
+    def do_set_activator(self, cs: ClientState, gate_type: str, value: Any) -> None:
+        if gate_type not in self.session.net.gate_types:
+            raise FormError(f"unknown gate type {gate_type!r}")
+        v = validate(LinkForm, weight=value, st=(0, 0, 0, 0)).weight
+        self._edit(edits.SetActivator(cs.nodespace, gate_type, v))
+
+    # ------------------------------------------------------------------ node spaces
+    def do_enter(self, cs: ClientState, uid: str | None = None) -> None:
+        if uid is None:
+            if len(cs.ns_selection) != 1:
+                raise FormError("select one node space to enter")
+            uid = cs.ns_selection[0]
+        if not self.session.net.has_nodespace(uid):
+            raise FormError(f"unknown node space {uid!r}")
+        cs.nodespace = uid
+        cs.selection, cs.ns_selection, cs.link, cs.link_source = [], [], None, None
+
+    def do_leave(self, cs: ClientState) -> None:
+        info = self.session.net.nodespace(cs.nodespace)
+        if info.parent is None:
+            raise FormError("already at the root node space")
+        prev = cs.nodespace
+        self.do_enter(cs, info.parent)
+        cs.ns_selection = [prev]
+
+    # ------------------------------------------------------------------ monitors
+    def do_add_monitor(self, cs: ClientState, kind: str, port: str | None = None) -> int:
+        if kind == "link":
+            if cs.link is None:
+                raise FormError("select a link first")
+            target: tuple[Any, ...] = edits.link_key(self.session.net, cs.link)
+        else:
+            uid = self._one_node(cs)
+            if not port:
+                raise FormError(f"choose a {kind}")
+            target = (uid, port)
+        return self.session.add_monitor(kind, target)
+
+    def do_remove_monitor(self, cs: ClientState | None, mid: int) -> None:
+        self.session.remove_monitor(mid)
+
+    def do_export_csv(self, cs: ClientState | None) -> str:
+        text = self.session.monitors_csv()
+        if cs is not None:
+            cs.port.download("monitors.csv", text.encode())
+        return text
+
+    # ------------------------------------------------------------------ files
+    def _replace_session(self, session: Session) -> None:
+        self.running = False
+        if self._session_hook is not None:
+            self._session_hook(session)
+        self.session = session
+        self._layouts.clear()
+        self._activity.clear()
+        for cs in self.clients.values():
+            cs.nodespace = ROOT
+            cs.selection, cs.ns_selection, cs.link, cs.link_source = [], [], None, None
+            cs.layout = None
+
+    def do_new(self, cs: ClientState | None) -> None:
+        net = self._make_net()
+        if self._setup_net is not None:
+            self._setup_net(net)
+        self._replace_session(Session(net))
+
+    def do_open(self, cs: ClientState | None, name: str) -> None:
+        fname = validate(FileNameForm, name=name).name + ".json"
+        path = self.nets_dir / fname
+        if not path.is_file():
+            raise FormError(f"no net file {fname} in {self.nets_dir}")
+        net = load_net(path, self._setup_net)
+        self._replace_session(Session(net, path))
+
+    def do_save(self, cs: ClientState | None) -> str:
+        if self.session.path is None:
+            raise FormError("this net has no file yet: use Save as")
+        return str(self.session.save())
+
+    def do_save_as(self, cs: ClientState | None, name: str) -> str:
+        fname = validate(FileNameForm, name=name).name + ".json"
+        self.nets_dir.mkdir(parents=True, exist_ok=True)
+        return str(self.session.save(self.nets_dir / fname))
+
+    def do_notify_all(
+        self, cs: ClientState | None, title: str, body: str, color: str = "blue"
+    ) -> None:
+        for c in self.clients.values():
+            c.port.notify(title, body, color)

@@ -1,0 +1,184 @@
+"""Validation of every value typed into the editor (pydantic at the UI boundary).
+
+Each form turns raw widget values into checked values or raises ``FormError`` with a
+message meant for a notification; nothing is changed in the net until a form validated.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from core.nodenet.types import ACTIVATION_FUNCTIONS
+
+FactName = Literal[ACTIVATION_FUNCTIONS]  # type: ignore[valid-type]
+
+
+class FormError(ValueError):
+    """A refused input; the message is shown to the user."""
+
+
+def _finite(v: Any) -> float:
+    if isinstance(v, bool):
+        raise ValueError("must be a number")
+    if isinstance(v, str):
+        v = v.strip()
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise ValueError(f"{v!r} is not a number") from None
+    if not math.isfinite(f):
+        raise ValueError("must be finite")
+    return f
+
+
+class _Form(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class GateParamsForm(_Form):
+    theta: float
+    minimum: float
+    maximum: float
+    amp: float
+    fact: FactName
+
+    _num = field_validator("theta", "minimum", "maximum", "amp", mode="before")(_finite)
+
+    @model_validator(mode="after")
+    def _range(self) -> GateParamsForm:
+        if self.minimum > self.maximum:
+            raise ValueError(f"minimum {self.minimum} is above maximum {self.maximum}")
+        return self
+
+
+class LinkForm(_Form):
+    weight: float
+    st: tuple[float, float, float, float]
+
+    _w = field_validator("weight", mode="before")(_finite)
+
+    @field_validator("st", mode="before")
+    @classmethod
+    def _st(cls, v: Any) -> tuple[float, ...]:
+        if isinstance(v, str):
+            parts = [p for p in re.split(r"[,\s]+", v.strip()) if p]
+        else:
+            parts = list(v)
+        if len(parts) != 4:
+            raise ValueError("st needs four numbers x, y, z, t")
+        return tuple(_finite(p) for p in parts)
+
+
+class NameForm(_Form):
+    name: str = Field(min_length=1, max_length=200)
+
+    @field_validator("name", mode="before")
+    @classmethod
+    def _strip(cls, v: Any) -> Any:
+        if isinstance(v, str):
+            v = v.strip()
+            if any(ord(c) < 32 for c in v):
+                raise ValueError("control characters are not allowed")
+        return v
+
+
+class StepsForm(_Form):
+    n: int = Field(ge=1, le=100_000)
+
+    @field_validator("n", mode="before")
+    @classmethod
+    def _int(cls, v: Any) -> Any:
+        if isinstance(v, str):
+            v = v.strip()
+        f = _finite(v)
+        if not f.is_integer():
+            raise ValueError("must be a whole number")
+        return int(f)
+
+
+class RateForm(_Form):
+    rate: float = Field(gt=0, le=1000)
+
+    _r = field_validator("rate", mode="before")(_finite)
+
+
+class ConditionForm(_Form):
+    """Run until: a monitor crosses a value, or a node enters a script state."""
+
+    kind: Literal["none", "monitor >=", "monitor <=", "script state"]
+    monitor: int | None = None
+    value: float | None = None
+    node: str | None = None
+    state: str | None = None
+
+    @model_validator(mode="after")
+    def _complete(self) -> ConditionForm:
+        if self.kind.startswith("monitor") and (self.monitor is None or self.value is None):
+            raise ValueError("choose a monitor and a value")
+        if self.kind == "script state" and not (self.node and self.state):
+            raise ValueError("choose a node and a script state")
+        return self
+
+
+class FileNameForm(_Form):
+    name: str
+
+    @field_validator("name", mode="before")
+    @classmethod
+    def _safe(cls, v: Any) -> str:
+        if not isinstance(v, str):
+            raise ValueError("must be text")
+        v = v.strip()
+        if v.endswith(".json"):
+            v = v[:-5]
+        if not re.fullmatch(r"[A-Za-z0-9_\-][A-Za-z0-9_.\-]{0,80}", v):
+            raise ValueError("use letters, digits, '_', '-' and '.' only")
+        return v
+
+
+def parse_params(text: str, defaults: dict[str, Any]) -> dict[str, Any]:
+    """Node parameters typed as JSON; keys and value kinds must match the type's defaults."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise FormError(f"parameters: not valid JSON ({exc.msg})") from None
+    if not isinstance(data, dict):
+        raise FormError("parameters: expected a JSON object")
+    out: dict[str, Any] = {}
+    for k, v in data.items():
+        if k not in defaults:
+            raise FormError(f"parameters: unknown parameter {k!r}")
+        d = defaults[k]
+        if isinstance(d, bool):
+            if not isinstance(v, bool):
+                raise FormError(f"parameter {k!r} must be true or false")
+        elif isinstance(d, (int, float)):
+            try:
+                v = _finite(v)
+            except ValueError as exc:
+                raise FormError(f"parameter {k!r}: {exc}") from None
+            if isinstance(d, int):
+                if not float(v).is_integer():
+                    raise FormError(f"parameter {k!r} must be a whole number")
+                v = int(v)
+        elif isinstance(d, str) and not isinstance(v, str):
+            raise FormError(f"parameter {k!r} must be text")
+        out[k] = v
+    return out
+
+
+def validate(form: type[_Form], **values: Any) -> Any:
+    """Build ``form`` from raw values, raising FormError with a short readable message."""
+    try:
+        return form(**values)
+    except ValidationError as exc:
+        msgs = []
+        for e in exc.errors():
+            where = ".".join(str(p) for p in e["loc"]) or form.__name__
+            msgs.append(f"{where}: {e['msg'].removeprefix('Value error, ')}")
+        raise FormError("; ".join(msgs)) from None

@@ -1,0 +1,75 @@
+"""The editor as a panel of the app server: one controller, one ClientUI per browser."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import viser
+
+from core.nodenet import Nodenet
+
+from .controller import Controller
+from .session import Session, load_net
+
+DEFAULT_NETS_DIR = Path(__file__).resolve().parents[2] / "saved_nets"
+DEFAULT_NET_NAMES = ("braitenberg.json",)
+
+
+def default_session(net_file: Path | None, nets_dir: Path) -> Session:
+    """The net given on the command line, else saved_nets/braitenberg.json, else the demo net."""
+    from .demo import demo_net
+
+    if net_file is not None:
+        return Session(load_net(net_file), Path(net_file))
+    for name in DEFAULT_NET_NAMES:
+        p = nets_dir / name
+        if p.is_file():
+            try:
+                return Session(load_net(p), p)
+            except Exception as exc:  # noqa: BLE001 - fall back, but say why
+                print(f"could not open the default net {p}: {exc}")
+    return Session(demo_net())
+
+
+class EditorPanel:
+    """Owns the controller thread and creates the editor UI for each browser."""
+
+    title = "Node net"
+    icon = viser.Icon.GRAPH
+
+    def __init__(
+        self,
+        session: Session,
+        nets_dir: Path = DEFAULT_NETS_DIR,
+        before_step: Callable[[Nodenet], None] | None = None,
+    ) -> None:
+        self.before_step = before_step
+        session.before_step = before_step
+        self.controller = Controller(
+            session, nets_dir, setup_net=None, session_hook=self._hook_session
+        )
+        self.uis: dict[int, Any] = {}
+        self.server: Any = None
+
+    def _hook_session(self, session: Session) -> None:
+        session.before_step = self.before_step
+
+    def start(self, server: Any) -> None:
+        self.server = server
+        self.controller.start()
+
+    def attach(self, client: viser.ClientHandle, tab: Any) -> None:
+        from .ui import ClientUI
+
+        ui = ClientUI(client, self.controller, tab)
+        self.uis[client.client_id] = ui
+        self.controller.post(None, "connect", client.client_id, ui)
+
+    def detach(self, client: viser.ClientHandle) -> None:
+        self.uis.pop(client.client_id, None)
+        self.controller.post(client.client_id, "disconnect")
+
+    def stop(self) -> None:
+        self.controller.stop()

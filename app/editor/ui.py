@@ -1,0 +1,789 @@
+"""The viser front end of the editor: one ``ClientUI`` per browser (its scene and its panels).
+
+Callbacks here only read widget values and ``post`` requests to the controller; the
+controller calls the ``show_*`` methods back from its own thread (viser's setters are
+thread-safe). Each browser has its own scene (node space, selection), so two editors can
+look at different node spaces of the same net.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import viser
+import viser.uplot
+
+from core.nodenet.types import ACTIVATION_FUNCTIONS
+
+from .controller import NODESPACE_TYPE, Activity, Controller, Inspector, Status
+from .view import (
+    NODESPACE_COLOR,
+    SHAPES,
+    WEIGHT_BUCKETS,
+    Layout,
+    arrowheads,
+    bar_mesh,
+    ground_point,
+    link_colors,
+    polygon,
+    weight_bucket,
+    z_rotation,
+)
+
+ROOT_NAME = "/net"
+WEIGHT_LABEL_LIMIT = 150  # weight labels are separate scene nodes; beyond this they cost too much
+_MESH_KW: dict[str, Any] = dict(
+    lod="off", cast_shadow=False, receive_shadow=False, side="double", flat_shading=True
+)
+
+
+def _xyz(p: np.ndarray, z: float) -> np.ndarray:
+    return np.c_[p.reshape(-1, 2), np.full(len(p), z)].astype(np.float32)
+
+
+class ClientUI:
+    """Scene and GUI of the editor for one connected browser."""
+
+    def __init__(
+        self, client: viser.ClientHandle, controller: Controller, container: Any = None
+    ) -> None:
+        self.client = client
+        self.ctl = controller
+        self.cid = client.client_id
+        self.scene = client.scene
+        self._meshes = {name: polygon(*spec) for name, spec in SHAPES.items()}
+        self._meshes["triangle_right"] = polygon(3, 0.0)
+        self._meshes["bar"] = bar_mesh()
+        self._handles: dict[str, Any] = {}
+        self._labels: dict[str, Any] = {}
+        self._label_text: dict[str, str] = {}
+        self._wlabels: list[Any] = []
+        self._shape_uids: dict[str, list[str]] = {}
+        self._shape_idx: dict[str, np.ndarray] = {}
+        self._lay: Layout | None = None
+        self._fitted_ns: str | None = None
+        self._status: Status | None = None
+        self._insp = Inspector("none")
+        self._build_gui(container)
+        self._bind_scene()
+
+    # ================================================================== scene
+    def _post(self, action: str, *args: Any) -> None:
+        self.ctl.post(self.cid, action, *args)
+
+    def _bind_scene(self) -> None:
+        sc = self.scene
+
+        for mod in (None, "shift"):
+
+            @sc.on_click(modifier=mod)
+            def _(e: viser.SceneClickEvent, mod: str | None = mod) -> None:
+                p = ground_point(e.ray_origin, e.ray_direction)
+                if p is not None:
+                    self._post("click", p[0], p[1], mod)
+
+            @sc.on_rect_select(modifier=mod)
+            def _(e: viser.SceneRectSelectEvent, mod: str | None = mod) -> None:
+                cam = e.client.camera
+                camera = dict(
+                    wxyz=tuple(cam.wxyz),
+                    position=tuple(cam.position),
+                    fov=cam.fov,
+                    aspect=cam.aspect,
+                )
+                self._post(
+                    "rect_select", camera, tuple(e.screen_min), tuple(e.screen_max), mod == "shift"
+                )
+
+    def _fit_camera(self, lay: Layout) -> None:
+        """Top-down view of the whole node space, left of the control panel."""
+        lo, hi = lay.bounds()
+        c = (lo + hi) / 2
+        aspect = 1.2  # the canvas left free by the control panel (about 880 x 720 px)
+        ext_y = float(max(hi[1] - lo[1], (hi[0] - lo[0]) / aspect, 6 * lay.r)) * 1.15
+        fov = float(np.deg2rad(40))
+        h = 0.5 * ext_y / np.tan(fov / 2)
+        shift = 0.16 * ext_y * 16 / 9  # move the net left, out from under the panel
+        cam = self.client.camera
+        cam.fov = fov
+        cam.up_direction = (0.0, 1.0, 0.0)
+        cam.position = (float(c[0] + shift), float(c[1]), h)
+        cam.look_at = (float(c[0] + shift), float(c[1]), 0.0)
+        cam.far = 10 * h
+
+    def _set(self, key: str, make: Any, n: int, **props: Any) -> None:
+        """Create, update or remove one batched scene node so it shows ``n`` instances."""
+        h = self._handles.get(key)
+        if n == 0:
+            if h is not None:
+                h.remove()
+                del self._handles[key]
+            return
+        if h is None:
+            self._handles[key] = make()
+            return
+        for k, v in props.items():
+            setattr(h, k, v)
+
+    def _batch(
+        self,
+        key: str,
+        shape: str,
+        pos: np.ndarray,
+        scale: float | np.ndarray,
+        colors: Any,
+        z: float,
+        drag: bool = False,
+        wxyz: np.ndarray | None = None,
+    ) -> None:
+        n = len(pos)
+        v, f = self._meshes[shape]
+        P = _xyz(pos, z)
+        W = (
+            np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)).astype(np.float32)
+            if wxyz is None
+            else wxyz.astype(np.float32)
+        )
+        S = np.full(n, scale, np.float32) if np.isscalar(scale) else np.asarray(scale, np.float32)
+        C = np.broadcast_to(np.asarray(colors, np.uint8), (n, 3)).copy() if n else colors
+
+        def make() -> Any:
+            h = self.scene.add_batched_meshes_simple(
+                f"{ROOT_NAME}/{key}",
+                v,
+                f,
+                batched_wxyzs=W,
+                batched_positions=P,
+                batched_scales=S,
+                batched_colors=C,
+                **_MESH_KW,
+            )
+            if drag:
+                self._bind_drag(h, key)
+            return h
+
+        old = self._handles.get(key)
+        if old is not None and n and len(old.batched_positions) != n:
+            with self.client.atomic():
+                old.batched_wxyzs, old.batched_positions = W, P
+                old.batched_scales, old.batched_colors = S, C
+            return
+        self._set(
+            key, make, n, batched_wxyzs=W, batched_positions=P, batched_scales=S, batched_colors=C
+        )
+
+    def _bind_drag(self, h: Any, key: str) -> None:
+        shape = key.split("/")[-1]
+
+        @h.on_drag("left")
+        async def _(e: viser.SceneNodeDragEvent) -> None:
+            uids = self._shape_uids.get(shape, [])
+            i = e.instance_index
+            uid = uids[i] if i is not None and 0 <= i < len(uids) else None
+            p = e.start_position if e.phase == "start" else e.end_position
+            self.ctl.post(self.cid, "drag", e.phase, uid, float(p[0]), float(p[1]))
+
+    def show_layout(self, lay: Layout) -> None:
+        with self.client.atomic():
+            self._lay = lay
+            shapes = sorted(set(lay.shapes))
+            self._shape_idx = {
+                s: np.array([i for i, x in enumerate(lay.shapes) if x == s], np.int64)
+                for s in SHAPES
+            }
+            self._shape_uids = {s: [lay.uids[i] for i in ix] for s, ix in self._shape_idx.items()}
+            del shapes
+            self._draw_positions(lay, lay.pos, full=True)
+            # node labels: separate scene nodes, so only changed ones are touched
+            want = {u: n for u, n in zip(lay.uids, lay.names, strict=True)}
+            for u in list(self._labels):
+                if u not in want:
+                    self._labels.pop(u).remove()
+                    self._label_text.pop(u, None)
+            for k, u in enumerate(lay.uids):
+                if u not in self._labels:
+                    self._labels[u] = self.scene.add_label(
+                        f"{ROOT_NAME}/labels/{u}",
+                        want[u],
+                        position=self._label_pos(lay, lay.pos, k),
+                        font_size_mode="scene",
+                        font_scene_height=0.42 * lay.r,
+                        anchor="bottom-center",
+                    )
+                    self._label_text[u] = want[u]
+                elif self._label_text[u] != want[u]:
+                    self._labels[u].text = want[u]
+                    self._label_text[u] = want[u]
+            for k, u in enumerate(lay.ns_uids):
+                key = f"ns:{u}"
+                text = f"[{lay.ns_names[k]}]"
+                if key not in self._labels:
+                    self._labels[key] = self.scene.add_label(
+                        f"{ROOT_NAME}/labels/{key}",
+                        text,
+                        position=(0.0, 0.0, 0.0),
+                        font_size_mode="scene",
+                        font_scene_height=0.5 * lay.r,
+                        anchor="center-center",
+                    )
+                    self._label_text[key] = text
+                elif self._label_text[key] != text:
+                    self._labels[key].text = text
+                    self._label_text[key] = text
+                self._labels[key].position = (
+                    float(lay.ns_pos[k, 0]),
+                    float(lay.ns_pos[k, 1]),
+                    0.03 * lay.r,
+                )
+            for key in [
+                k for k in self._labels if k.startswith("ns:") and k[3:] not in lay.ns_uids
+            ]:
+                self._labels.pop(key).remove()
+                self._label_text.pop(key, None)
+            self._draw_weight_labels(lay, lay.pos)
+        if self._fitted_ns != lay.nodespace:
+            self._fitted_ns = lay.nodespace
+            self._fit_camera(lay)
+
+    def _label_pos(self, lay: Layout, pos: np.ndarray, k: int) -> tuple[float, float, float]:
+        return (float(pos[k, 0]), float(pos[k, 1] + 1.38 * lay.r), 0.02 * lay.r)
+
+    def _draw_positions(self, lay: Layout, pos: np.ndarray, full: bool = False) -> None:
+        r = lay.r
+        for shape, ix in self._shape_idx.items():
+            tc = lay.type_colors[ix] if len(ix) else np.zeros((0, 3), np.uint8)
+            self._batch(f"body/{shape}", shape, pos[ix], r, tc, 0.0, drag=True)
+            if full:
+                fill = self._handles.get(f"fill/{shape}")
+                fc = (
+                    fill.batched_colors
+                    if fill is not None and len(fill.batched_colors) == len(ix)
+                    else (55, 60, 75)
+                )
+            else:
+                fill = self._handles.get(f"fill/{shape}")
+                fc = fill.batched_colors if fill is not None else (55, 60, 75)
+            self._batch(f"fill/{shape}", shape, pos[ix], 0.7 * r, fc, 0.004 * r, drag=True)
+        gp, sp = lay.gate_pos(pos), lay.slot_pos(pos)
+        port = lay.port
+        gc = link_colors_for_ports(lay.gate_name)
+        self._batch("gates/outer", "square", gp, port * 1.42, gc, 0.006 * r)
+        inner = self._handles.get("gates/inner")
+        ic = (
+            inner.batched_colors
+            if inner is not None and len(inner.batched_colors) == len(gp)
+            else (55, 60, 75)
+        )
+        self._batch("gates/inner", "square", gp, port * 0.95, ic, 0.008 * r)
+        self._batch("slots/outer", "disc", sp, port * 1.0, (200, 200, 210), 0.006 * r)
+        sinner = self._handles.get("slots/inner")
+        sc = (
+            sinner.batched_colors
+            if sinner is not None and len(sinner.batched_colors) == len(sp)
+            else (55, 60, 75)
+        )
+        self._batch("slots/inner", "disc", sp, port * 0.65, sc, 0.008 * r)
+        # node spaces: large squares
+        self._batch("spaces", "square", lay.ns_pos, 1.35 * r, NODESPACE_COLOR, 0.0)
+        # links by weight bucket (thickness shows |weight|), arrowheads show direction and sign
+        seg = lay.segments(pos)
+        cols = link_colors(lay)
+        bucket = weight_bucket(lay.link_weight)
+        for b, (_, px) in enumerate(WEIGHT_BUCKETS):
+            m = bucket == b
+            pts = np.concatenate([seg[m], np.zeros((int(m.sum()), 2, 1))], axis=2).astype(
+                np.float32
+            )
+            pts[:, :, 2] = -0.01 * r
+            c = np.repeat(cols[m][:, None, :], 2, axis=1)
+            key = f"links/{b}"
+            h = self._handles.get(key)
+            n = int(m.sum())
+            if n == 0:
+                if h is not None:
+                    h.remove()
+                    del self._handles[key]
+            elif h is None:
+                self._handles[key] = self.scene.add_line_segments(
+                    f"{ROOT_NAME}/{key}", pts, c, thickness=px, thickness_units="screen"
+                )
+            else:
+                with self.client.atomic():
+                    h.points, h.colors = pts, c
+        tip, ang = arrowheads(lay, pos)
+        pos_w = lay.link_weight >= 0
+        self._batch(
+            "arrows/pos",
+            "triangle_right",
+            tip[pos_w],
+            1.6 * port,
+            cols[pos_w],
+            0.003 * r,
+            wxyz=z_rotation(ang[pos_w]),
+        )
+        self._batch(
+            "arrows/neg",
+            "bar",
+            tip[~pos_w],
+            1.6 * port,
+            cols[~pos_w],
+            0.003 * r,
+            wxyz=z_rotation(ang[~pos_w]),
+        )
+
+    def _draw_weight_labels(self, lay: Layout, pos: np.ndarray) -> None:
+        n = len(lay.link_ids) if len(lay.link_ids) <= WEIGHT_LABEL_LIMIT else 0
+        seg = lay.segments(pos)
+        while len(self._wlabels) > n:
+            self._wlabels.pop().remove()
+        for k in range(n):
+            mid = seg[k].mean(axis=0)
+            text = f"{lay.link_weight[k]:.3g}"
+            p = (float(mid[0]), float(mid[1]), 0.02 * lay.r)
+            if k < len(self._wlabels):
+                h = self._wlabels[k]
+                h.text, h.position = text, p
+            else:
+                self._wlabels.append(
+                    self.scene.add_label(
+                        f"{ROOT_NAME}/wlabels/{k}",
+                        text,
+                        position=p,
+                        font_size_mode="scene",
+                        font_scene_height=0.3 * lay.r,
+                        anchor="center-center",
+                    )
+                )
+
+    def show_positions(self, lay: Layout, pos: np.ndarray) -> None:
+        with self.client.atomic():
+            self._draw_positions(lay, pos)
+            for k, u in enumerate(lay.uids):
+                if not np.array_equal(pos[k], lay.pos[k]) or True:
+                    h = self._labels.get(u)
+                    if h is not None:
+                        p = self._label_pos(lay, pos, k)
+                        if tuple(h.position) != p:
+                            h.position = p
+            self._draw_weight_labels(lay, pos)
+            self._sel_pos = pos
+            if self._last_sel is not None:
+                self._draw_selection(lay, pos, *self._last_sel)
+
+    def show_activity(self, lay: Layout, act: Activity) -> None:
+        with self.client.atomic():
+            for shape, ix in self._shape_idx.items():
+                h = self._handles.get(f"fill/{shape}")
+                if h is not None and len(ix):
+                    h.batched_colors = act.node[ix]
+            h = self._handles.get("gates/inner")
+            if h is not None and len(act.gate) == len(h.batched_colors):
+                h.batched_colors = act.gate
+            h = self._handles.get("slots/inner")
+            if h is not None and len(act.slot) == len(h.batched_colors):
+                h.batched_colors = act.slot
+            ks = sorted(act.script)
+            p = lay.pos[ks] + np.array([-0.95 * lay.r, 0.95 * lay.r]) if ks else np.zeros((0, 2))
+            cols = np.array([act.script[k] for k in ks], np.uint8).reshape(-1, 3)
+            self._batch("script", "disc", p, 0.3 * lay.r, cols, 0.01 * lay.r)
+        if self._status is not None:
+            self.step_md.content = self._step_text(self._status, act.step)
+
+    _last_sel: tuple[list[int], list[int], int | None, tuple[str, str] | None] | None = None
+
+    def show_selection(
+        self,
+        lay: Layout,
+        nodes: list[int],
+        spaces: list[int],
+        link: int | None,
+        source: tuple[str, str] | None,
+    ) -> None:
+        self._last_sel = (nodes, spaces, link, source)
+        self._draw_selection(lay, lay.pos, nodes, spaces, link, source)
+
+    def _draw_selection(
+        self,
+        lay: Layout,
+        pos: np.ndarray,
+        nodes: list[int],
+        spaces: list[int],
+        link: int | None,
+        source: tuple[str, str] | None,
+    ) -> None:
+        r = lay.r
+        with self.client.atomic():
+            self._batch("halo", "disc", pos[nodes], 1.22 * r, (255, 255, 255), -0.004 * r)
+            self._batch(
+                "halo_ns", "square", lay.ns_pos[spaces], 1.6 * r, (255, 255, 255), -0.004 * r
+            )
+            segs = lay.segments(pos)[[link]] if link is not None else np.zeros((0, 2, 2))
+            pts = np.concatenate([segs, np.full((len(segs), 2, 1), -0.005 * r)], axis=2).astype(
+                np.float32
+            )
+            key = "sel_link"
+            h = self._handles.get(key)
+            if len(pts) == 0:
+                if h is not None:
+                    h.remove()
+                    del self._handles[key]
+            elif h is None:
+                self._handles[key] = self.scene.add_line_segments(
+                    f"{ROOT_NAME}/{key}",
+                    pts,
+                    (255, 255, 255),
+                    thickness=9.0,
+                    thickness_units="screen",
+                )
+            else:
+                h.points = pts
+            src = np.zeros((0, 2))
+            if source is not None:
+                ix = lay.index.get(source[0])
+                if ix is not None:
+                    gk = [
+                        g
+                        for g in range(len(lay.gate_name))
+                        if lay.gate_node[g] == ix and lay.gate_name[g] == source[1]
+                    ]
+                    src = lay.gate_pos(pos)[gk]
+            self._batch("link_source", "square", src, 2.4 * lay.port, (255, 255, 255), 0.005 * r)
+
+    # ================================================================== GUI
+    def _build_gui(self, container: Any) -> None:
+        gui = self.client.gui
+        ctx = container if container is not None else _Null()
+        with ctx:
+            self.status_md = gui.add_markdown("…")
+            self.crumbs = gui.add_button_group("Node space", ["root"])
+            self.crumbs.on_click(lambda e: self._crumb(e.target.value))
+            with gui.add_folder("Run"):
+                self.step_md = gui.add_markdown("step 0")
+                b = gui.add_button("Step", icon=viser.Icon.PLAYER_TRACK_NEXT)
+                b.on_click(lambda _: self._post("step", 1))
+                self.n_steps = gui.add_text("N steps", "10")
+                b = gui.add_button("Step N")
+                b.on_click(lambda _: self._post("step", self.n_steps.value))
+                self.run_btn = gui.add_button("Run", icon=viser.Icon.PLAYER_PLAY, color="green")
+                self.run_btn.on_click(lambda _: self._post("run"))
+                self.pause_btn = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+                self.pause_btn.on_click(lambda _: self._post("pause"))
+                self.speed = gui.add_slider("Steps/s", min=1, max=100, step=1, initial_value=20)
+                self.speed.on_update(
+                    lambda e: e.client is not None and self._post("set_rate", e.target.value)
+                )
+                b = gui.add_button("Step back", icon=viser.Icon.PLAYER_TRACK_PREV)
+                b.on_click(lambda _: self._post("step_back", 1))
+                b = gui.add_button("Reset", icon=viser.Icon.REFRESH)
+                b.on_click(lambda _: self._post("reset"))
+            with gui.add_folder("Run until", expand_by_default=False):
+                self.cond_kind = gui.add_dropdown(
+                    "Condition", ("none", "monitor >=", "monitor <=", "script state")
+                )
+                self.cond_monitor = gui.add_dropdown("Monitor", ("(none)",))
+                self.cond_value = gui.add_text("Value", "0.5")
+                self.cond_node = gui.add_text("Node uid", "")
+                self.cond_state = gui.add_dropdown(
+                    "State", ("confirmed", "failed", "requested", "waiting", "inactive")
+                )
+                b = gui.add_button("Set condition")
+                b.on_click(lambda _: self._set_condition())
+                self.cond_md = gui.add_markdown("condition: none")
+            with gui.add_folder("Edit"):
+                self.place = gui.add_dropdown("Create", ("(select)",))
+                self.place.on_update(
+                    lambda e: e.client is not None and self._post("set_place", e.target.value)
+                )
+                self.place_md = gui.add_markdown(
+                    "Choose a type, then click the canvas. Click a gate port, then a node or slot, "
+                    "to link. Shift-click / shift-drag adds to the selection."
+                )
+                self.recip = gui.add_checkbox("Reciprocal links", True)
+                self.recip.on_update(
+                    lambda e: e.client is not None and self._post("set_reciprocal", e.target.value)
+                )
+                b = gui.add_button("Delete selected", icon=viser.Icon.TRASH, color="red")
+                b.on_click(lambda _: self._post("delete"))
+                self.undo_btn = gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP)
+                self.undo_btn.on_click(lambda _: self._post("undo"))
+                self.redo_btn = gui.add_button("Redo", icon=viser.Icon.ARROW_FORWARD_UP)
+                self.redo_btn.on_click(lambda _: self._post("redo"))
+                b = gui.add_button("Up (leave node space)", icon=viser.Icon.ARROW_UP)
+                b.on_click(lambda _: self._post("leave"))
+            with gui.add_folder("Inspector"):
+                self.insp_md = gui.add_markdown("Nothing selected")
+                self.f_name = gui.add_text("Name", "")
+                self.b_name = gui.add_button("Rename")
+                self.b_name.on_click(lambda _: self._post("rename", self.f_name.value))
+                self.b_enter = gui.add_button("Enter node space", icon=viser.Icon.ARROW_DOWN)
+                self.b_enter.on_click(lambda _: self._post("enter"))
+                self.f_params = gui.add_text("Parameters", "{}")
+                self.b_params = gui.add_button("Apply parameters")
+                self.b_params.on_click(lambda _: self._post("set_params", self.f_params.value))
+                self.f_gate = gui.add_dropdown("Gate", ("gen",))
+                self.f_gate.on_update(lambda e: e.client is not None and self._fill_gate())
+                self.f_theta = gui.add_text("θ (theta)", "0")
+                self.f_min = gui.add_text("min", "-1")
+                self.f_max = gui.add_text("max", "1")
+                self.f_amp = gui.add_text("amp", "1")
+                self.f_fact = gui.add_dropdown("Activation function", ACTIVATION_FUNCTIONS)
+                self.b_gate = gui.add_button("Apply gate")
+                self.b_gate.on_click(lambda _: self._post_gate())
+                self.b_mgate = gui.add_button("Monitor gate", icon=viser.Icon.CHART_LINE)
+                self.b_mgate.on_click(
+                    lambda _: self._post("add_monitor", "gate", self.f_gate.value)
+                )
+                self.f_slot = gui.add_dropdown("Slot", ("gen",))
+                self.b_mslot = gui.add_button("Monitor slot", icon=viser.Icon.CHART_LINE)
+                self.b_mslot.on_click(
+                    lambda _: self._post("add_monitor", "slot", self.f_slot.value)
+                )
+                self.f_weight = gui.add_text("Weight", "1")
+                self.f_st = gui.add_text("st (x, y, z, t)", "0, 0, 0, 0")
+                self.b_link = gui.add_button("Apply link")
+                self.b_link.on_click(
+                    lambda _: self._post("set_link", self.f_weight.value, self.f_st.value)
+                )
+                self.b_mlink = gui.add_button("Monitor link", icon=viser.Icon.CHART_LINE)
+                self.b_mlink.on_click(lambda _: self._post("add_monitor", "link"))
+            with gui.add_folder("Activators", expand_by_default=False):
+                self.act_md = gui.add_markdown("")
+                self.act_gate = gui.add_dropdown("Gate type", ("gen",))
+                self.act_value = gui.add_text("Activator", "1")
+                b = gui.add_button("Set activator")
+                b.on_click(
+                    lambda _: self._post("set_activator", self.act_gate.value, self.act_value.value)
+                )
+            with gui.add_folder("Monitors"):
+                self.plot = gui.add_uplot(
+                    (np.zeros(1), np.zeros(1)),
+                    (
+                        viser.uplot.Series(label="step"),
+                        viser.uplot.Series(label="—", stroke="gray"),
+                    ),
+                    scales={"x": viser.uplot.Scale(time=False, auto=True)},
+                    title="monitors",
+                    aspect=1.6,
+                )
+                self.mon_md = gui.add_markdown("no monitors")
+                self.mon_remove = gui.add_dropdown("Monitor", ("(none)",))
+                b = gui.add_button("Remove monitor")
+                b.on_click(lambda _: self._remove_monitor())
+                b = gui.add_button("Export CSV", icon=viser.Icon.DOWNLOAD)
+                b.on_click(lambda _: self._post("export_csv"))
+            with gui.add_folder("Files"):
+                self.f_open = gui.add_dropdown("Net", ("(none)",))
+                b = gui.add_button("Open", icon=viser.Icon.FOLDER_OPEN)
+                b.on_click(lambda _: self._post("open", self.f_open.value))
+                b = gui.add_button("New", icon=viser.Icon.FILE_PLUS)
+                b.on_click(lambda _: self._post("new"))
+                b = gui.add_button("Save", icon=viser.Icon.DEVICE_FLOPPY)
+                b.on_click(lambda _: self._post("save"))
+                self.f_saveas = gui.add_text("File name", "my_net")
+                b = gui.add_button("Save as")
+                b.on_click(lambda _: self._post("save_as", self.f_saveas.value))
+        for label, key, mod, action in (
+            ("Delete selected", "delete", None, "delete"),
+            ("Delete selected ", "backspace", None, "delete"),
+            ("Undo", "Z", "cmd/ctrl", "undo"),
+            ("Redo", "Y", "cmd/ctrl", "redo"),
+            ("Redo ", "Z", "cmd/ctrl+shift", "redo"),
+            ("Cancel link / create", "escape", None, "cancel"),
+            ("Save", "S", "cmd/ctrl", "save"),
+        ):
+            cmd = gui.add_command(label, hotkey=key, modifier=mod)
+            cmd.on_trigger(lambda _e, a=action: self._post(a))
+
+    def _crumb(self, label: str) -> None:
+        st = self._status
+        if st is None:
+            return
+        for uid, name in st.breadcrumb:
+            if _crumb_label(uid, name) == label:
+                self._post("enter", uid)
+                return
+
+    def _set_condition(self) -> None:
+        kind = self.cond_kind.value
+        kw: dict[str, Any] = {"kind": kind}
+        if kind.startswith("monitor"):
+            mon = self.cond_monitor.value
+            kw["monitor"] = int(mon.split(":")[0]) if mon and mon[0].isdigit() else None
+            kw["value"] = self.cond_value.value
+        elif kind == "script state":
+            kw["node"] = self.cond_node.value.strip()
+            kw["state"] = self.cond_state.value
+        self._post_kw("set_condition", kw)
+
+    def _post_kw(self, action: str, kw: dict[str, Any]) -> None:
+        ctl = self.ctl
+
+        def run(cs: Any) -> Any:
+            return getattr(ctl, "do_" + action)(cs, **kw)
+
+        ctl.post(self.cid, "call_kw", run)
+
+    def _remove_monitor(self) -> None:
+        v = self.mon_remove.value
+        if v and v[0].isdigit():
+            self._post("remove_monitor", int(v.split(":")[0]))
+
+    def _post_gate(self) -> None:
+        self._post_kw(
+            "set_gate",
+            dict(
+                gate=self.f_gate.value,
+                theta=self.f_theta.value,
+                minimum=self.f_min.value,
+                maximum=self.f_max.value,
+                amp=self.f_amp.value,
+                fact=self.f_fact.value,
+            ),
+        )
+
+    def _fill_gate(self) -> None:
+        gp = self._insp.gate_params.get(self.f_gate.value)
+        if gp:
+            self.f_theta.value = repr(gp["theta"])
+            self.f_min.value = repr(gp["minimum"])
+            self.f_max.value = repr(gp["maximum"])
+            self.f_amp.value = repr(gp["amp"])
+            self.f_fact.value = gp["fact"]
+
+    def _step_text(self, st: Status, step: int) -> str:
+        run = f"running at {st.rate:g} steps/s" if st.running else "paused"
+        return f"**step {step}** · {run}"
+
+    def show_status(self, st: Status) -> None:
+        old = self._status
+        self._status = st
+        mark = " ●" if st.dirty else ""
+        self.status_md.content = f"**{st.file}{mark}** · net `{st.net_name}`" + (
+            f" · linking from `{st.link_source}`" if st.link_source else ""
+        )
+        self.step_md.content = self._step_text(st, st.step)
+        crumbs = tuple(_crumb_label(u, n) for u, n in st.breadcrumb)
+        if old is None or old.breadcrumb != st.breadcrumb:
+            self.crumbs.options = crumbs
+        self.undo_btn.disabled = not st.can_undo
+        self.redo_btn.disabled = not st.can_redo
+        self.run_btn.disabled = st.running
+        self.pause_btn.disabled = not st.running
+        if old is None or old.types != st.types:
+            self.place.options = ("(select)", NODESPACE_TYPE, *st.types)
+        if old is None or old.gate_types != st.gate_types:
+            self.act_gate.options = tuple(st.gate_types)
+        if old is None or old.nets != st.nets:
+            self.f_open.options = tuple(n.removesuffix(".json") for n in st.nets) or ("(none)",)
+        mons = tuple(f"{i}: {label}" for i, label in st.monitors) or ("(none)",)
+        if old is None or old.monitors != st.monitors:
+            self.cond_monitor.options = mons
+            self.mon_remove.options = mons
+            self.mon_md.content = (
+                "\n".join(f"- {i}: `{label}`" for i, label in st.monitors) or "no monitors"
+            )
+        if int(self.speed.value) != int(round(st.rate)) and 1 <= st.rate <= 100:
+            self.speed.value = int(round(st.rate))
+        self.cond_md.content = f"condition: {st.condition}"
+        if st.activators:
+            rows = "\n".join(f"| {g} | {v:g} |" for g, v in sorted(st.activators.items()))
+            self.act_md.content = f"| gate type | activator |\n|---|---|\n{rows}"
+        else:
+            self.act_md.content = "All activators are 1 (every gate type spreads)."
+
+    def show_inspector(self, insp: Inspector) -> None:
+        self._insp = insp
+        node, link, space = insp.kind == "node", insp.kind == "link", insp.kind == "nodespace"
+        self.insp_md.content = f"**{insp.title}**" + (f"\n\n{insp.details}" if insp.details else "")
+        for w in (self.f_name, self.b_name):
+            w.visible = node or space
+        self.b_enter.visible = space
+        for w in (
+            self.f_params,
+            self.b_params,
+            self.f_gate,
+            self.f_theta,
+            self.f_min,
+            self.f_max,
+            self.f_amp,
+            self.f_fact,
+            self.b_gate,
+            self.b_mgate,
+            self.f_slot,
+            self.b_mslot,
+        ):
+            w.visible = node
+        for w in (self.f_weight, self.f_st, self.b_link, self.b_mlink):
+            w.visible = link
+        if node or space:
+            self.f_name.value = insp.name
+        if node:
+            self.f_params.value = insp.params
+            gates = tuple(insp.gates) or ("(none)",)
+            self.f_gate.options = gates
+            if insp.gates:
+                self.f_gate.value = insp.gates[0]
+            self.f_slot.options = tuple(insp.slots) or ("(none)",)
+            self._fill_gate()
+            for w in (
+                self.f_gate,
+                self.f_theta,
+                self.f_min,
+                self.f_max,
+                self.f_amp,
+                self.f_fact,
+                self.b_gate,
+                self.b_mgate,
+            ):
+                w.disabled = not insp.gates
+            self.b_mslot.disabled = not insp.slots
+        if link:
+            self.f_weight.value = repr(insp.weight)
+            self.f_st.value = ", ".join(f"{v:g}" for v in insp.st)
+
+    def show_monitors(self, series: list[tuple[str, list[int], list[float]]]) -> None:
+        if not series:
+            return
+        steps = sorted({s for _, ss, _ in series for s in ss})
+        x = np.asarray(steps, float)
+        ys = []
+        for _, ss, vs in series:
+            d = dict(zip(ss, vs, strict=True))
+            ys.append(np.array([d.get(s, np.nan) for s in steps], float))
+        palette = ("#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#42d4f4", "#f032e6")
+        labels = tuple(s[0] for s in series)
+        if getattr(self, "_plot_labels", None) != labels:
+            self.plot.series = (
+                viser.uplot.Series(label="step"),
+                *(
+                    viser.uplot.Series(label=lb, stroke=palette[k % len(palette)], width=2)
+                    for k, lb in enumerate(labels)
+                ),
+            )
+            self._plot_labels = labels
+        self.plot.data = (x, *ys)
+
+    def notify(self, title: str, body: str, color: str = "blue") -> None:
+        self.client.add_notification(title, body, auto_close_seconds=5.0, color=color)  # type: ignore[arg-type]
+
+    def download(self, filename: str, content: bytes) -> None:
+        self.client.send_file_download(filename, content)
+
+
+def link_colors_for_ports(names: list[str]) -> np.ndarray:
+    from .view import LINK_COLORS, OTHER_LINK
+
+    return np.array([LINK_COLORS.get(g, OTHER_LINK) for g in names], np.uint8).reshape(-1, 3)
+
+
+def _crumb_label(uid: str, name: str) -> str:
+    return name if name == uid else f"{name} ({uid})"
+
+
+class _Null:
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, *exc: Any) -> None:
+        return None

@@ -1,0 +1,369 @@
+"""What the canvas shows, computed without viser: layout, shapes, colours and hit-testing.
+
+Positions are net coordinates, used directly as world x/y of a top-down view (z is up).
+Node size follows the spacing of the node space so nets laid out in pixels and in units
+both look right.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.nodenet import Nodenet
+
+# ---------------------------------------------------------------------------- styles
+# Shapes: the number of polygon corners and a rotation; one batched mesh each.
+SHAPES: dict[str, tuple[int, float]] = {
+    "disc": (24, 0.0),
+    "hexagon": (6, 0.0),
+    "triangle": (3, np.pi / 2),
+    "triangle_down": (3, -np.pi / 2),
+    "diamond": (4, 0.0),
+    "square": (4, np.pi / 4),
+    "octagon": (8, np.pi / 8),
+    "pentagon": (5, np.pi / 2),
+}
+TYPE_STYLE: dict[str, tuple[str, tuple[int, int, int]]] = {
+    "register": ("disc", (90, 140, 220)),
+    "concept": ("hexagon", (60, 170, 160)),
+    "sensor": ("triangle", (230, 150, 40)),
+    "actuator": ("triangle_down", (200, 90, 200)),
+    "activator": ("diamond", (220, 200, 60)),
+    "associator": ("square", (160, 110, 70)),
+    "recon": ("pentagon", (230, 90, 90)),
+}
+NATIVE_STYLE: tuple[str, tuple[int, int, int]] = ("octagon", (120, 200, 90))
+NODESPACE_COLOR = (110, 120, 150)
+LINK_COLORS: dict[str, tuple[int, int, int]] = {
+    "gen": (150, 150, 150),
+    "por": (40, 170, 60),
+    "ret": (20, 110, 40),
+    "sub": (50, 110, 230),
+    "sur": (100, 180, 250),
+    "cat": (240, 140, 30),
+    "exp": (170, 100, 40),
+    "sym": (160, 80, 220),
+    "ref": (230, 110, 200),
+}
+OTHER_LINK = (90, 170, 170)
+SCRIPT_STATE_COLORS: dict[str, tuple[int, int, int]] = {
+    "inactive": (120, 120, 120),
+    "off": (120, 120, 120),
+    "requested": (240, 200, 40),
+    "pending": (240, 200, 40),
+    "waiting": (80, 160, 250),
+    "active": (80, 160, 250),
+    "confirmed": (40, 200, 80),
+    "success": (40, 200, 80),
+    "failed": (230, 50, 50),
+    "failure": (230, 50, 50),
+}
+# Thickness buckets for |weight| (pixels): weight is visible as line width.
+WEIGHT_BUCKETS: tuple[tuple[float, float], ...] = ((0.34, 1.5), (0.67, 3.0), (np.inf, 5.0))
+
+
+def style_for(net: Nodenet, type_name: str) -> tuple[str, tuple[int, int, int]]:
+    if type_name in TYPE_STYLE:
+        return TYPE_STYLE[type_name]
+    t = net.types.get(type_name)
+    if t is not None and t.kind in ("native", "kernel"):
+        return NATIVE_STYLE
+    return ("disc", (150, 150, 150))
+
+
+def polygon(corners: int, rot: float) -> tuple[np.ndarray, np.ndarray]:
+    """A flat unit-radius polygon (a fan around the centre) as vertices and faces."""
+    ang = rot + np.linspace(0, 2 * np.pi, corners, endpoint=False)
+    v = np.r_[[[0.0, 0.0, 0.0]], np.c_[np.cos(ang), np.sin(ang), np.zeros(corners)]]
+    f = np.array([[0, 1 + i, 1 + (i + 1) % corners] for i in range(corners)], np.uint32)
+    return v.astype(np.float32), f
+
+
+def bar_mesh() -> tuple[np.ndarray, np.ndarray]:
+    """A short bar across the +x direction: the end of an inhibitory (negative) link."""
+    v = np.array([[-0.25, -1, 0], [0.25, -1, 0], [0.25, 1, 0], [-0.25, 1, 0]], np.float32)
+    return v, np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+
+
+def activation_colors(a: np.ndarray) -> np.ndarray:
+    """Diverging colour map: red (−1) – dark slate (0) – bright yellow-green (+1), uint8.
+
+    The end colours are mid-range so viser's lighting and tone mapping cannot flatten them;
+    |a| > 1 saturates.
+    """
+    a = np.clip(np.nan_to_num(np.asarray(a, dtype=float)), -1.0, 1.0)[:, None]
+    zero = np.array([55.0, 60.0, 75.0])
+    pos = np.array([215.0, 235.0, 60.0])
+    neg = np.array([225.0, 45.0, 45.0])
+    c = np.where(a >= 0, zero + a * (pos - zero), zero + (-a) * (neg - zero))
+    return c.astype(np.uint8)
+
+
+# ---------------------------------------------------------------------------- layout
+@dataclass
+class Layout:
+    """Everything drawn for one node space, in index order shared with the colour arrays."""
+
+    nodespace: str
+    version: int
+    r: float  # node radius
+    uids: list[str] = field(default_factory=list)
+    names: list[str] = field(default_factory=list)
+    types: list[str] = field(default_factory=list)
+    shapes: list[str] = field(default_factory=list)
+    type_colors: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.uint8))
+    pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    # ports: gate k belongs to node gate_node[k]
+    gate_node: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    gate_name: list[str] = field(default_factory=list)
+    gate_off: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    slot_node: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    slot_name: list[str] = field(default_factory=list)
+    slot_off: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    # links inside this node space
+    link_ids: list[int] = field(default_factory=list)
+    link_gate: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    link_slot: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    link_type: list[str] = field(default_factory=list)
+    link_weight: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    # child node spaces
+    ns_uids: list[str] = field(default_factory=list)
+    ns_names: list[str] = field(default_factory=list)
+    ns_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+
+    @property
+    def index(self) -> dict[str, int]:
+        return {u: i for i, u in enumerate(self.uids)}
+
+    def gate_pos(self, pos: np.ndarray | None = None) -> np.ndarray:
+        p = self.pos if pos is None else pos
+        return p[self.gate_node] + self.gate_off
+
+    def slot_pos(self, pos: np.ndarray | None = None) -> np.ndarray:
+        p = self.pos if pos is None else pos
+        return p[self.slot_node] + self.slot_off
+
+    @property
+    def port(self) -> float:
+        """Half the side of a port square."""
+        return 0.13 * self.r
+
+    def segments(self, pos: np.ndarray | None = None) -> np.ndarray:
+        """(E, 2, 2) link segments from gate port to slot port."""
+        g = self.gate_pos(pos)[self.link_gate]
+        s = self.slot_pos(pos)[self.link_slot]
+        return np.stack([g, s], axis=1)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        pts = np.r_[self.pos, self.ns_pos]
+        if not len(pts):
+            return np.array([-5.0, -5.0]), np.array([5.0, 5.0])
+        return pts.min(axis=0) - 2 * self.r, pts.max(axis=0) + 2 * self.r
+
+
+def node_radius(pos: np.ndarray) -> float:
+    """A node radius of a fifth of the typical nearest-neighbour distance."""
+    if len(pos) < 2:
+        return 0.5
+    sample = pos if len(pos) <= 400 else pos[np.linspace(0, len(pos) - 1, 400).astype(int)]
+    d = np.sqrt(((sample[:, None, :] - pos[None, :, :]) ** 2).sum(-1))
+    d[d == 0] = np.inf
+    nn = np.min(d, axis=1)
+    nn = nn[np.isfinite(nn)]
+    if not len(nn):
+        return 0.5
+    return float(np.clip(0.2 * np.median(nn), 1e-3, 1e6))
+
+
+def _port_offsets(n: int, r: float, y: float) -> np.ndarray:
+    pitch = 0.3 * r
+    xs = (np.arange(n) - (n - 1) / 2) * pitch
+    return np.c_[xs, np.full(n, y)]
+
+
+def build_layout(net: Nodenet, nodespace: str, r: float | None = None) -> Layout:
+    """Lay out ``nodespace``: its nodes, their ports, the links among them, child spaces."""
+    with net.lock:
+        uids = net.nodes(nodespace)
+        infos = [net.node(u) for u in uids]
+        pos = np.array([i.position for i in infos], float).reshape(-1, 2)
+        children = net.nodespaces(nodespace)
+        ns_infos = [net.nodespace(c) for c in children]
+        ns_pos = np.array([i.position for i in ns_infos], float).reshape(-1, 2)
+        if r is None:
+            r = node_radius(np.r_[pos, ns_pos])
+        lay = Layout(nodespace=nodespace, version=net.version, r=r)
+        lay.uids = uids
+        lay.names = [i.name for i in infos]
+        lay.types = [i.type for i in infos]
+        styles = [style_for(net, t) for t in lay.types]
+        lay.shapes = [s for s, _ in styles]
+        lay.type_colors = np.array([c for _, c in styles], np.uint8).reshape(-1, 3)
+        lay.pos = pos
+        g_node, g_name, g_off, s_node, s_name, s_off = [], [], [], [], [], []
+        gate_ix: dict[tuple[str, str], int] = {}
+        slot_ix: dict[tuple[str, str], int] = {}
+        for k, info in enumerate(infos):
+            t = net.types[info.type]
+            for j, (g, off) in enumerate(
+                zip(t.gates, _port_offsets(len(t.gates), r, -1.18 * r), strict=True)
+            ):
+                gate_ix[(info.uid, g)] = len(g_name)
+                g_node.append(k)
+                g_name.append(g)
+                g_off.append(off)
+                del j
+            for s, off in zip(t.slots, _port_offsets(len(t.slots), r, 1.18 * r), strict=True):
+                slot_ix[(info.uid, s)] = len(s_name)
+                s_node.append(k)
+                s_name.append(s)
+                s_off.append(off)
+        lay.gate_node = np.asarray(g_node, np.int64)
+        lay.gate_name = g_name
+        lay.gate_off = np.asarray(g_off, float).reshape(-1, 2)
+        lay.slot_node = np.asarray(s_node, np.int64)
+        lay.slot_name = s_name
+        lay.slot_off = np.asarray(s_off, float).reshape(-1, 2)
+        ids, lg, ls, lt, lw = [], [], [], [], []
+        inside = set(uids)
+        for u in uids:
+            for li in net.outgoing_links(u):
+                if li.target in inside:
+                    ids.append(li.id)
+                    lg.append(gate_ix[(li.source, li.gate)])
+                    ls.append(slot_ix[(li.target, li.slot)])
+                    lt.append(li.gate)
+                    lw.append(li.weight)
+        lay.link_ids, lay.link_type = ids, lt
+        lay.link_gate = np.asarray(lg, np.int64)
+        lay.link_slot = np.asarray(ls, np.int64)
+        lay.link_weight = np.asarray(lw, float)
+        lay.ns_uids = children
+        lay.ns_names = [i.name for i in ns_infos]
+        lay.ns_pos = ns_pos
+    return lay
+
+
+def link_colors(lay: Layout) -> np.ndarray:
+    return np.array([LINK_COLORS.get(t, OTHER_LINK) for t in lay.link_type], np.uint8).reshape(
+        -1, 3
+    )
+
+
+def weight_bucket(w: np.ndarray) -> np.ndarray:
+    """Index into WEIGHT_BUCKETS for each weight."""
+    edges = np.array([b for b, _ in WEIGHT_BUCKETS[:-1]])
+    return np.searchsorted(edges, np.abs(w), side="right")
+
+
+def arrowheads(lay: Layout, pos: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Arrowhead positions (E, 2) just before the slot port and their angles (E,)."""
+    seg = lay.segments(pos)
+    d = seg[:, 1] - seg[:, 0]
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    length = np.maximum(np.linalg.norm(d, axis=1), 1e-9)
+    back = np.minimum(2.2 * lay.port, 0.5 * length)
+    tip = seg[:, 1] - d / length[:, None] * back[:, None]
+    return tip, ang
+
+
+def z_rotation(angles: np.ndarray) -> np.ndarray:
+    """wxyz quaternions for rotations about +z."""
+    h = np.asarray(angles) / 2
+    return np.c_[np.cos(h), np.zeros_like(h), np.zeros_like(h), np.sin(h)]
+
+
+# ---------------------------------------------------------------------------- hit-testing
+@dataclass(frozen=True)
+class Hit:
+    kind: str  # "gate" | "slot" | "node" | "nodespace" | "link" | "none"
+    uid: str | None = None
+    port: str | None = None
+    link: int | None = None
+
+
+def hit_test(lay: Layout, p: tuple[float, float], pos: np.ndarray | None = None) -> Hit:
+    """What is under the world point ``p``: ports first (they are small), then nodes, spaces, links."""
+    q = np.asarray(p, float)
+    P = lay.pos if pos is None else pos
+    tol = 1.6 * lay.port
+    if len(lay.gate_name):
+        d = np.abs(lay.gate_pos(P) - q).max(axis=1)
+        k = int(np.argmin(d))
+        if d[k] <= tol:
+            return Hit("gate", lay.uids[lay.gate_node[k]], lay.gate_name[k])
+    if len(lay.slot_name):
+        d = np.abs(lay.slot_pos(P) - q).max(axis=1)
+        k = int(np.argmin(d))
+        if d[k] <= tol:
+            return Hit("slot", lay.uids[lay.slot_node[k]], lay.slot_name[k])
+    if len(lay.uids):
+        d = np.linalg.norm(P - q, axis=1)
+        k = int(np.argmin(d))
+        if d[k] <= lay.r:
+            return Hit("node", lay.uids[k])
+    if len(lay.ns_uids):
+        d = np.abs(lay.ns_pos - q).max(axis=1)
+        k = int(np.argmin(d))
+        if d[k] <= 1.3 * lay.r:
+            return Hit("nodespace", lay.ns_uids[k])
+    if len(lay.link_ids):
+        seg = lay.segments(P)
+        a, b = seg[:, 0], seg[:, 1]
+        ab = b - a
+        t = np.clip(((q - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-12), 0, 1)
+        d = np.linalg.norm(a + t[:, None] * ab - q, axis=1)
+        k = int(np.argmin(d))
+        if d[k] <= 0.25 * lay.r:
+            return Hit("link", link=lay.link_ids[k])
+    return Hit("none")
+
+
+def ground_point(
+    origin: tuple[float, ...], direction: tuple[float, ...]
+) -> tuple[float, float] | None:
+    """Where a camera ray meets the z = 0 plane."""
+    o, d = np.asarray(origin, float), np.asarray(direction, float)
+    if abs(d[2]) < 1e-12:
+        return None
+    t = -o[2] / d[2]
+    if t < 0:
+        return None
+    x = o + t * d
+    return float(x[0]), float(x[1])
+
+
+def _quat_to_matrix(wxyz: tuple[float, ...]) -> np.ndarray:
+    w, x, y, z = np.asarray(wxyz, float) / np.linalg.norm(wxyz)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def project(
+    points: np.ndarray,
+    wxyz: tuple[float, ...],
+    position: tuple[float, ...],
+    fov: float,
+    aspect: float,
+) -> np.ndarray:
+    """World xy points (z = 0) to normalised OpenCV screen coordinates of a viser camera."""
+    P = np.c_[np.asarray(points, float).reshape(-1, 2), np.zeros(len(points))]
+    R = _quat_to_matrix(wxyz)  # camera-to-world, OpenCV camera axes (+z forward, +y down)
+    c = (P - np.asarray(position, float)) @ R
+    z = np.where(np.abs(c[:, 2]) < 1e-12, 1e-12, c[:, 2])
+    uv = c[:, :2] / z[:, None] / np.tan(fov / 2)
+    uv[:, 0] /= aspect
+    return (1 + uv) / 2
+
+
+def in_rect(uv: np.ndarray, lo: tuple[float, float], hi: tuple[float, float]) -> np.ndarray:
+    lo_a = np.minimum(lo, hi)
+    hi_a = np.maximum(lo, hi)
+    return np.all((uv >= lo_a) & (uv <= hi_a), axis=1)

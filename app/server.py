@@ -1,0 +1,88 @@
+"""The app's viser server: owns the ViserServer, the shared scene settings and the tabs.
+
+Each feature (the node-net editor now, the world view later) is a ``Panel``: on every
+browser connection the server makes one tab per panel and lets the panel fill it.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Sequence
+from typing import Any, Protocol
+
+import numpy as np
+import viser
+
+
+class Panel(Protocol):
+    """A part of the app shown in its own tab of every browser."""
+
+    title: str
+    icon: Any
+
+    def start(self, server: AppServer) -> None: ...
+    def attach(self, client: viser.ClientHandle, tab: Any) -> None: ...
+    def detach(self, client: viser.ClientHandle) -> None: ...
+    def stop(self) -> None: ...
+
+
+class AppServer:
+    """A viser server with one tab per panel; binds loopback unless told otherwise."""
+
+    def __init__(
+        self,
+        panels: Sequence[Panel],
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        label: str = "MicroPsi node nets",
+    ) -> None:
+        self.host = host
+        self.panels = list(panels)
+        self.viser = viser.ViserServer(host=host, port=port, label=label, verbose=False)
+        self.loopback = host in ("127.0.0.1", "localhost", "::1")
+        self._lock = threading.Lock()
+        self._configure_scene()
+        for p in self.panels:
+            p.start(self)
+        self.viser.on_client_connect(self._connect)
+        self.viser.on_client_disconnect(self._disconnect)
+
+    @property
+    def port(self) -> int:
+        return self.viser.get_port()
+
+    @property
+    def url(self) -> str:
+        return f"http://{self.host}:{self.port}/"
+
+    def _configure_scene(self) -> None:
+        sc = self.viser.scene
+        # Unlit-looking colours: activation colour maps must survive viser's lighting.
+        sc.configure_environment_map(None)
+        sc.configure_default_lights(enabled=False)
+        sc.add_light_ambient("/ambient", intensity=float(np.pi))
+        sc.world_axes.visible = False
+        cam = self.viser.initial_camera
+        cam.position = (0.0, 0.0, 30.0)
+        cam.look_at = (0.0, 0.0, 0.0)
+        cam.up = (0.0, 1.0, 0.0)
+        cam.fov = float(np.deg2rad(40))
+        self.viser.gui.configure_theme(control_width="large", show_share_button=False)
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            if len(self.panels) == 1:
+                self.panels[0].attach(client, None)
+                return
+            tabs = client.gui.add_tab_group()
+            for p in self.panels:
+                p.attach(client, tabs.add_tab(p.title, p.icon))
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        for p in self.panels:
+            p.detach(client)
+
+    def stop(self) -> None:
+        for p in self.panels:
+            p.stop()
+        self.viser.stop()

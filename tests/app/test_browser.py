@@ -1,0 +1,247 @@
+"""End-to-end tests in headless Chromium: create, link, step, colours, refuse, save, reopen, undo.
+
+The tests of this module run in order against one server and one page (a session of edits).
+Screenshots go to test-artifacts/.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from app.editor.demo import pulse_driver
+from app.editor.view import project
+from core.nodenet import Nodenet
+from core.world.png import read_png
+
+from .conftest import open_page, start_editor, wait_until
+
+pytestmark = pytest.mark.browser
+W, H = 1280, 720
+
+
+def _net() -> Nodenet:
+    net = Nodenet(name="e2e")
+    s = net.create_node("sensor", name="light", position=(0, 0), params={"datasource": "light"})
+    r1 = net.create_node("register", name="r1", position=(8, 0))
+    net.create_link(s, "gen", r1, "gen", 1.0)
+    net.create_node("concept", name="c1", position=(4, 6))
+    return net
+
+
+@pytest.fixture(scope="module")
+def editor(nets_dir: Path) -> Any:
+    server, panel = start_editor(_net(), nets_dir, pulse_driver(period=100))
+    try:
+        yield server, panel
+    finally:
+        server.stop()
+
+
+@pytest.fixture(scope="module")
+def page(browser: Any, editor: Any) -> Any:
+    server, panel = editor
+    pg = open_page(browser, server.url, W, H)
+    pg.wait_for_function("(n) => !!window.__viserSceneTree?.getState()[n]", arg="/net/fill/disc")
+    wait_until(lambda: panel.controller.clients, what="client registered")
+    time.sleep(1.5)  # shader compile and camera settle
+    yield pg
+    pg.context.close()
+
+
+def _ctl(editor: Any) -> Any:
+    return editor[1].controller
+
+
+def _net_of(editor: Any) -> Nodenet:
+    return _ctl(editor).session.net
+
+
+def _px(editor: Any, xy: tuple[float, float]) -> tuple[float, float]:
+    """World point -> page pixel, using the camera the browser reported."""
+    cam = next(iter(editor[1].uis.values())).client.camera
+    uv = project(np.array([xy]), tuple(cam.wxyz), tuple(cam.position), cam.fov, cam.aspect)[0]
+    return float(uv[0] * W), float(uv[1] * H)
+
+
+def _uid(editor: Any, name: str) -> str:
+    return _net_of(editor).find_nodes(name)[0]
+
+
+def _click_world(page: Any, editor: Any, xy: tuple[float, float], **kw: Any) -> None:
+    x, y = _px(editor, xy)
+    page.mouse.click(x, y, **kw)
+
+
+def _shot(page: Any, artifacts: Path, name: str) -> np.ndarray:
+    path = artifacts / name
+    page.screenshot(path=str(path))
+    pixels, _ = read_png(path)
+    return pixels[..., :3].astype(int)
+
+
+def _colour_at(img: np.ndarray, px: tuple[float, float]) -> np.ndarray:
+    x, y = int(round(px[0])), int(round(px[1]))
+    return img[y - 2 : y + 3, x - 2 : x + 3].reshape(-1, 3).mean(axis=0)
+
+
+def _field(page: Any, label: str) -> Any:
+    """A text field by its label (viser's text inputs are not tied to their labels by id)."""
+    return page.locator(
+        f"xpath=//label[normalize-space(.)='{label}']"
+        "/following::input[not(@type) or @type='text'][1]"
+    ).first
+
+
+def _type(page: Any, editor: Any, label: str, attr: str, text: str) -> None:
+    """Fill a text field and wait until the server has the new value (it syncs asynchronously)."""
+    f = _field(page, label)
+    f.fill(text)
+    f.press("Tab")
+    ui = next(iter(editor[1].uis.values()))
+    wait_until(lambda: getattr(ui, attr).value == text, what=f"{label} = {text!r} on the server")
+
+
+def _choose(page: Any, label: str, option: str) -> None:
+    page.get_by_label(label, exact=True).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
+def test_open_shows_the_net(page: Any, editor: Any, artifacts: Path) -> None:
+    tree = page.evaluate("() => Object.keys(window.__viserSceneTree.getState())")
+    for name in ("/net/body/triangle", "/net/body/disc", "/net/body/hexagon", "/net/gates/inner"):
+        assert name in tree
+    assert any(n.startswith("/net/links/") for n in tree)
+    _shot(page, artifacts, "editor-01-open.png")
+
+
+def test_create_node_at_clicked_point(page: Any, editor: Any, artifacts: Path) -> None:
+    n0 = _net_of(editor).node_count
+    _choose(page, "Create", "register")
+    wait_until(lambda: next(iter(_ctl(editor).clients.values())).place_type == "register")
+    _click_world(page, editor, (8.0, 5.0))
+    wait_until(lambda: _net_of(editor).node_count == n0 + 1, what="node created")
+    net = _net_of(editor)
+    new = net.nodes()[-1]
+    x, y = net.node(new).position
+    assert abs(x - 8.0) < 0.3 and abs(y - 5.0) < 0.3
+    _ctl(editor).call(None, "noop")
+    _ctl(editor).post(next(iter(_ctl(editor).clients)), "rename", "new")
+    wait_until(lambda: net.node(new).name == "new", what="rename")
+    page.wait_for_function(
+        "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/{new}"
+    )
+    _shot(page, artifacts, "editor-02-created.png")
+
+
+def test_link_from_gate_port_to_node(page: Any, editor: Any, artifacts: Path) -> None:
+    net = _net_of(editor)
+    r1, new = _uid(editor, "r1"), _uid(editor, "new")
+    lay = next(iter(_ctl(editor).clients.values())).layout
+    k = next(i for i, u in enumerate(lay.uids) if u == r1)
+    gate_xy = tuple(lay.gate_pos()[list(lay.gate_node).index(k)])
+    _click_world(page, editor, gate_xy)
+    wait_until(lambda: next(iter(_ctl(editor).clients.values())).link_source == (r1, "gen"))
+    _click_world(page, editor, net.node(new).position)
+    wait_until(lambda: net.find_link(r1, "gen", new, "gen") is not None, what="link created")
+    _shot(page, artifacts, "editor-03-linked.png")
+
+
+def test_step_changes_activation_colours(page: Any, editor: Any, artifacts: Path) -> None:
+    net = _net_of(editor)
+    s, r1 = _uid(editor, "light"), _uid(editor, "r1")
+    _click_world(page, editor, (0.0, 7.0))  # empty space: clear the selection halo
+    time.sleep(0.5)
+    before = _shot(page, artifacts, "editor-04-before-step.png")
+    c_s0 = _colour_at(before, _px(editor, net.node(s).position))
+    c_r0 = _colour_at(before, _px(editor, net.node(r1).position))
+    _type(page, editor, "N steps", "n_steps", "3")
+    page.get_by_role("button", name="Step N", exact=True).click()
+    wait_until(lambda: net.step_count == 3 and _ctl(editor).published_step == 3, what="3 steps")
+    page.wait_for_function("() => document.body.innerText.includes('step 3')")
+    time.sleep(1.0)  # let the browser draw the new colours
+    after = _shot(page, artifacts, "editor-05-after-step.png")
+    assert net.activation(s) == 1.0 and net.activation(r1) == 1.0
+    c_s1 = _colour_at(after, _px(editor, net.node(s).position))
+    c_r1 = _colour_at(after, _px(editor, net.node(r1).position))
+    assert np.abs(c_s1 - c_s0).sum() > 60, (c_s0, c_s1)
+    assert np.abs(c_r1 - c_r0).sum() > 60, (c_r0, c_r1)
+
+
+def test_bad_gate_input_is_refused(page: Any, editor: Any, artifacts: Path) -> None:
+    net = _net_of(editor)
+    r1 = _uid(editor, "r1")
+    _click_world(page, editor, net.node(r1).position)
+    _field(page, "θ (theta)").wait_for(state="visible")
+    before = net.gate_params(r1, "gen")
+    _type(page, editor, "θ (theta)", "f_theta", "abc")
+    page.get_by_role("button", name="Apply gate").click()
+    note = page.locator(".mantine-Notification-root", has_text="Refused")
+    note.first.wait_for(timeout=10000)
+    assert "not a number" in note.first.inner_text()
+    _shot(page, artifacts, "editor-06-refused.png")
+    _ctl(editor).call(None, "noop")
+    assert net.gate_params(r1, "gen") == before
+    _type(page, editor, "θ (theta)", "f_theta", "0.25")
+    page.get_by_role("button", name="Apply gate").click()
+    wait_until(lambda: net.gate_params(r1, "gen")["theta"] == 0.25, what="theta applied")
+
+
+def test_save_delete_undo_reopen(page: Any, editor: Any, artifacts: Path, nets_dir: Path) -> None:
+    net = _net_of(editor)
+    _type(page, editor, "File name", "f_saveas", "e2e_net")
+    page.get_by_role("button", name="Save as").click()
+    wait_until(lambda: (nets_dir / "e2e_net.json").is_file(), what="saved file")
+    page.wait_for_function("() => document.body.innerText.includes('e2e_net.json')")
+    n0 = net.node_count
+    r1 = _uid(editor, "r1")
+    _click_world(page, editor, net.node(r1).position)
+    wait_until(lambda: next(iter(_ctl(editor).clients.values())).selection == [r1])
+    page.mouse.move(*_px(editor, (0.0, 7.0)))
+    page.keyboard.press("Delete")
+    wait_until(lambda: not net.has_node(r1), what="node deleted")
+    assert net.node_count == n0 - 1
+    page.wait_for_function("() => document.body.innerText.includes('●')")  # unsaved mark
+    _shot(page, artifacts, "editor-07-deleted.png")
+    page.keyboard.press("Control+z")
+    wait_until(lambda: net.has_node(r1), what="undo restores the node")
+    assert net.find_link(_uid(editor, "light"), "gen", r1, "gen") is not None
+    page.keyboard.press("Delete")  # r1 is no longer selected after undo: nothing happens
+    _click_world(page, editor, net.node(r1).position)
+    wait_until(lambda: next(iter(_ctl(editor).clients.values())).selection == [r1])
+    page.get_by_role("button", name="Delete selected").click()
+    wait_until(lambda: not net.has_node(r1), what="deleted again")
+    _choose(page, "Net", "e2e_net")
+    page.get_by_role("button", name="Open").click()
+    wait_until(lambda: _ctl(editor).session.net is not net, what="reopened")
+    reopened = _ctl(editor).session.net
+    assert reopened.has_node(r1) and reopened.node_count == n0
+    assert reopened.gate_params(r1, "gen")["theta"] == 0.25
+    page.wait_for_function(
+        "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/{r1}"
+    )
+    _shot(page, artifacts, "editor-08-reopened.png")
+
+
+def test_second_browser_sees_edits_live(
+    page: Any, browser: Any, editor: Any, artifacts: Path
+) -> None:
+    server, panel = editor
+    other = open_page(browser, server.url, W, H)
+    try:
+        wait_until(lambda: len(panel.controller.clients) == 2, what="second client")
+        cid2 = max(panel.controller.clients)
+        uid = panel.controller.call(cid2, "create", "concept", -4.0, 6.0, "from-second")
+        page.wait_for_function(
+            "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/{uid}"
+        )
+        other.wait_for_function(
+            "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/{uid}"
+        )
+        _shot(other, artifacts, "editor-09-second-browser.png")
+    finally:
+        other.context.close()

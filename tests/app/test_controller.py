@@ -1,0 +1,305 @@
+"""The controller and view logic without a browser (a fake port stands in for viser)."""
+
+from __future__ import annotations
+
+import threading
+from concurrent.futures import Future
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from app.editor.controller import Controller
+from app.editor.session import Session
+from app.editor.view import activation_colors, build_layout, hit_test, project
+from core.nodenet import Nodenet
+
+
+class FakePort:
+    def __init__(self) -> None:
+        self.notes: list[tuple[str, str, str]] = []
+        self.layouts: list[Any] = []
+        self.activity: list[Any] = []
+        self.status: Any = None
+        self.downloads: list[tuple[str, bytes]] = []
+
+    def show_layout(self, lay: Any) -> None:
+        self.layouts.append(lay)
+
+    def show_positions(self, lay: Any, pos: Any) -> None:
+        pass
+
+    def show_activity(self, lay: Any, act: Any) -> None:
+        self.activity.append(act)
+
+    def show_selection(self, *a: Any) -> None:
+        pass
+
+    def show_status(self, st: Any) -> None:
+        self.status = st
+
+    def show_inspector(self, insp: Any) -> None:
+        self.insp = insp
+
+    def show_monitors(self, series: Any) -> None:
+        self.series = series
+
+    def notify(self, title: str, body: str, color: str = "blue") -> None:
+        self.notes.append((title, body, color))
+
+    def download(self, name: str, content: bytes) -> None:
+        self.downloads.append((name, content))
+
+
+def _net() -> Nodenet:
+    net = Nodenet(name="t")
+    a = net.create_node("concept", name="a", position=(0, 0))
+    b = net.create_node("concept", name="b", position=(10, 0))
+    net.create_node("register", name="c", position=(0, 10))
+    net.create_link(a, "gen", b, "gen", 0.5)
+    return net
+
+
+@pytest.fixture
+def ctl(tmp_path: Path) -> tuple[Controller, FakePort]:
+    c = Controller(Session(_net()), tmp_path)
+    port = FakePort()
+    do(c, None, "connect", 1, port)
+    return c, port
+
+
+def do(c: Controller, cid: int | None, action: str, *args: Any, **kw: Any) -> Any:
+    """Apply one request synchronously, then publish, as the controller thread would."""
+    fut: Future[Any] = Future()
+    if kw:  # keyword requests travel as a bound call, as the UI sends them
+        fn = getattr(c, "do_" + action)
+        c.handle(cid, "call_kw", (lambda cs: fn(cs, *args, **kw),), fut)
+    else:
+        c.handle(cid, action, args, fut)
+    c.publish()
+    return fut.result() if fut.exception() is None else fut.exception()
+
+
+def uid(c: Controller, name: str) -> str:
+    return c.session.net.find_nodes(name)[0]
+
+
+def test_create_at_point_and_select(ctl: Any) -> None:
+    c, port = ctl
+    do(c, 1, "set_place", "register")
+    assert do(c, 1, "click", 20.0, 20.0) == "create"
+    new = c.clients[1].selection[0]
+    assert c.session.net.node(new).position == (20.0, 20.0)
+    assert do(c, 1, "click", 30.0, 30.0) == "none"  # one node per choice of type
+    assert c.session.net.node_count == 4
+    assert port.layouts[-1].uids[-1] == new
+    do(c, 1, "click", 0.0, 0.0)
+    do(c, 1, "click", 10.0, 0.0, "shift")
+    assert c.clients[1].selection == [uid(c, "a"), uid(c, "b")]
+    do(c, 1, "click", 10.0, 0.0, "shift")
+    assert c.clients[1].selection == [uid(c, "a")]
+
+
+def test_link_from_gate_creates_reciprocal_pair(ctl: Any) -> None:
+    c, _ = ctl
+    net = c.session.net
+    a, b, r = uid(c, "a"), uid(c, "b"), uid(c, "c")
+    lay = c.clients[1].layout
+    k = lay.uids.index(a)
+    gk = [
+        i for i in range(len(lay.gate_name)) if lay.gate_node[i] == k and lay.gate_name[i] == "por"
+    ]
+    gx, gy = lay.gate_pos()[gk[0]]
+    assert do(c, 1, "click", gx, gy) == "gate"
+    assert do(c, 1, "click", 10.0, 0.0) == "link"
+    assert net.find_link(a, "por", b, "gen") is not None
+    assert net.find_link(b, "ret", a, "gen") is not None
+    do(c, 1, "undo")
+    assert net.find_link(a, "por", b, "gen") is None and net.find_link(b, "ret", a, "gen") is None
+    # a register has no ret gate: the reciprocal cannot be made, so nothing is created
+    do(c, 1, "click", gx, gy)
+    n_links = net.link_count
+    do(c, 1, "click", 0.0, 10.0)
+    assert net.link_count == n_links and c.clients[1].link_source is not None
+    assert "reciprocal" in c.clients[1].port.notes[-1][1]
+    assert r
+
+
+def test_drag_moves_selection_in_one_undo_step(ctl: Any) -> None:
+    c, _ = ctl
+    net = c.session.net
+    a, b = uid(c, "a"), uid(c, "b")
+    do(c, 1, "select", [a, b])
+    do(c, 1, "drag", "start", a, 0.0, 0.0)
+    do(c, 1, "drag", "update", a, 1.0, 1.0)
+    assert net.node(a).position == (0.0, 0.0)  # nothing is committed while dragging
+    do(c, 1, "drag", "end", a, 2.0, 3.0)
+    assert net.node(a).position == (2.0, 3.0) and net.node(b).position == (12.0, 3.0)
+    do(c, 1, "undo")
+    assert net.node(a).position == (0.0, 0.0) and net.node(b).position == (10.0, 0.0)
+    do(c, 1, "redo")
+    assert net.node(b).position == (12.0, 3.0)
+
+
+def test_delete_undo_restores_links_and_gate_parameters(ctl: Any) -> None:
+    c, _ = ctl
+    net = c.session.net
+    a, b = uid(c, "a"), uid(c, "b")
+    do(c, 1, "select", [b])
+    do(c, 1, "set_gate", "gen", theta="0.3", minimum="-0.5", maximum="2", amp="1.5", fact="sigmoid")
+    do(c, 1, "delete")
+    assert not net.has_node(b) and net.link_count == 0
+    do(c, 1, "undo")
+    assert net.has_node(b) and net.find_link(a, "gen", b, "gen") is not None
+    assert net.gate_params(b, "gen") == {
+        "theta": 0.3,
+        "minimum": -0.5,
+        "maximum": 2.0,
+        "amp": 1.5,
+        "fact": "sigmoid",
+    }
+    assert c.session.dirty
+
+
+@pytest.mark.parametrize(
+    "action,args",
+    [
+        ("set_gate", ("gen",)),
+        ("step", ("0",)),
+        ("step", ("2.5",)),
+        ("set_rate", ("-1",)),
+        ("rename", ("",)),
+        ("set_params", ('{"nope": 1}',)),
+        ("save_as", ("../evil",)),
+        ("set_link", ("nan", "0,0,0,0")),
+    ],
+)
+def test_bad_input_is_refused_and_changes_nothing(ctl: Any, action: str, args: tuple) -> None:
+    c, port = ctl
+    net = c.session.net
+    do(c, 1, "select", [uid(c, "a")])
+    if action == "set_link":
+        c.clients[1].link = net.links()[0]
+    before = (net.version, net.step_count, c.rate, c.session.history.can_undo)
+    if action == "set_gate":
+        res = do(c, 1, action, *args, theta="abc", minimum="0", maximum="1", amp="1", fact="relu")
+    else:
+        res = do(c, 1, action, *args)
+    assert isinstance(res, Exception)
+    assert port.notes[-1][0] == "Refused" and port.notes[-1][2] == "red"
+    assert (net.version, net.step_count, c.rate, c.session.history.can_undo) == before
+
+
+def test_min_above_max_is_refused(ctl: Any) -> None:
+    c, port = ctl
+    a = uid(c, "a")
+    do(c, 1, "select", [a])
+    old = c.session.net.gate_params(a, "gen")
+    do(c, 1, "set_gate", "gen", theta="0", minimum="2", maximum="1", amp="1", fact="relu")
+    assert "above maximum" in port.notes[-1][1]
+    assert c.session.net.gate_params(a, "gen") == old
+
+
+def test_step_back_monitors_and_csv(ctl: Any) -> None:
+    c, port = ctl
+    net = c.session.net
+    a = uid(c, "a")
+    net.set_gate_output(a, "gen", 1.0)
+    do(c, 1, "select", [a])
+    mid = do(c, 1, "add_monitor", "slot", "gen")
+    do(c, 1, "step", "3")
+    assert net.step_count == 3 and port.status.step == 3
+    assert port.activity[-1].step == 3
+    do(c, 1, "step_back", 2)
+    assert net.step_count == 1
+    assert c.session.monitors[mid].steps == [0, 1]
+    text = do(c, 1, "export_csv")
+    assert text.splitlines()[0] == "step,a.gen" and port.downloads[-1][0] == "monitors.csv"
+
+
+def test_run_until_monitor_condition_stops(ctl: Any) -> None:
+    c, port = ctl
+    net = c.session.net
+    b = uid(c, "b")
+    do(c, 1, "select", [b])
+    mid = do(c, 1, "add_monitor", "gate", "gen")
+    c.session.before_step = lambda n: n.set_gate_output(uid(c, "a"), "gen", 1.0)
+    do(
+        c,
+        1,
+        "call_kw",
+        lambda cs: c.do_set_condition(cs, kind="monitor >=", monitor=mid, value="0.5"),
+    )
+    done = do(c, 1, "step", "50")
+    assert done == 1 and net.gate(b, "gen") == 0.5  # stopped at the first crossing, not 50
+    assert port.notes[-1][0] == "Condition met"
+
+
+def test_nodespaces_enter_leave_and_breadcrumb(ctl: Any) -> None:
+    c, port = ctl
+    do(c, 1, "create", "node space", 5.0, 5.0, "inner")
+    ns = c.clients[1].ns_selection[0]
+    do(c, 1, "enter")
+    assert port.status.breadcrumb == [("root", "root"), (ns, "inner")]
+    do(c, 1, "create", "register", 0.0, 0.0, "deep")
+    assert c.session.net.node(uid(c, "deep")).nodespace == ns
+    do(c, 1, "leave")
+    assert port.status.breadcrumb == [("root", "root")] and c.clients[1].ns_selection == [ns]
+    do(c, 1, "set_activator", "por", "0.5")
+    assert c.session.net.activators("root") == {"por": 0.5}
+
+
+def test_files_save_open_new(ctl: Any, tmp_path: Path) -> None:
+    c, port = ctl
+    do(c, 1, "save_as", "one")
+    assert (tmp_path / "one.json").is_file() and not c.session.dirty
+    do(c, 1, "create", "register", 3.0, 3.0, "extra")
+    assert c.session.dirty and port.status.dirty
+    do(c, 1, "open", "one")
+    assert not c.session.net.find_nodes("extra") and c.session.net.node_count == 3
+    assert port.status.nets == ["one.json"]
+    do(c, 1, "new")
+    assert c.session.net.node_count == 0 and c.session.path is None
+
+
+def test_concurrent_posts_are_all_applied_in_one_thread(tmp_path: Path) -> None:
+    c = Controller(Session(Nodenet()), tmp_path)
+    c.start()
+    try:
+        c.call(None, "connect", 1, FakePort())
+
+        def worker(k: int) -> None:
+            for j in range(25):
+                c.post(1, "create", "register", float(k), float(j))
+
+        threads = [threading.Thread(target=worker, args=(k,)) for k in range(8)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        c.call(None, "noop")
+        net = c.session.net
+        assert net.node_count == 200
+        assert len({net.node(u).position for u in net.nodes()}) == 200
+    finally:
+        c.stop()
+
+
+def test_view_hit_test_projection_and_colours() -> None:
+    net = _net()
+    lay = build_layout(net, "root")
+    assert hit_test(lay, (0.0, 0.0)).uid == uid_of(net, "a")
+    assert hit_test(lay, (5.0, 5.0)).kind == "none"
+    mid = lay.segments()[0].mean(axis=0)
+    assert hit_test(lay, tuple(mid)).kind == "link"
+    # a top-down camera at (0, 0, 10) looking at the origin sees the origin in the centre
+    wxyz = (0.0, 1.0, 0.0, 0.0)  # 180° about x: camera +z (forward) points down
+    uv = project(np.array([[0.0, 0.0], [1.0, 1.0]]), wxyz, (0, 0, 10), 1.0, 1.0)
+    assert np.allclose(uv[0], 0.5) and uv[1, 0] > 0.5 and uv[1, 1] < 0.5
+    c = activation_colors(np.array([-1.0, 0.0, 1.0, np.nan]))
+    assert len({tuple(x) for x in c[:3]}) == 3 and tuple(c[3]) == tuple(c[1])
+
+
+def uid_of(net: Nodenet, name: str) -> str:
+    return net.find_nodes(name)[0]
