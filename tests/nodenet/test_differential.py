@@ -305,7 +305,7 @@ RUNS = {"cases": 0, "steps": 0}
 
 
 @settings(
-    max_examples=120,
+    max_examples=200,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
@@ -326,7 +326,7 @@ def test_engine_matches_reference_with_edits(data: st.DataObject, fast: bool) ->
     RUNS["steps"] += twin.net.step_count
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data(), st.booleans())
 def test_engine_matches_reference_static(data: st.DataObject, fast: bool) -> None:
     """Long runs without edits: 50 steps on one structure."""
