@@ -478,16 +478,28 @@ class World:
     def _wheel_feedback(self) -> None:
         ag, cfg = self.agents, self.config
         rows = np.flatnonzero((ag.mode == WHEELED) & ag.alive & (ag.wheels != 0).any(axis=1))
-        for row in rows:
-            expected = abs(ag.drive[row, 0])
-            if expected == 0 or ag.moved[row] >= cfg.blocked_fraction * expected - 1e-12:
-                outcome, reason = SUCCESS, ""
-            else:
-                outcome = FAILURE
-                reason = f"blocked: moved {ag.moved[row]:.3g} of {expected:.3g}"
-            for i, name in enumerate(WHEELS):
-                if ag.wheels[row, i] != 0:
-                    self._finish(int(row), name, outcome, reason)
+        if len(rows) == 0:
+            return
+        expected = np.abs(ag.drive[rows, 0])
+        moved = ag.moved[rows]
+        ok = (expected == 0) | (moved >= cfg.blocked_fraction * expected - 1e-12)
+        turning = ag.wheels[rows] != 0
+        for row, good, (left, right), e, m in zip(
+            rows.tolist(),
+            ok.tolist(),
+            turning.tolist(),
+            expected.tolist(),
+            moved.tolist(),
+            strict=True,
+        ):
+            reason = "" if good else f"blocked: moved {m:.3g} of {e:.3g}"
+            results = ag.results[row]
+            # Not in the event log: wheels report every tick and would drown everything else.
+            for name, on in ((WHEELS[0], left), (WHEELS[1], right)):
+                if on:
+                    results[name] = self._result(
+                        name, SUCCESS if good else FAILURE, reason, self.tick
+                    )
 
     def _complete(self, row: int, pending: PendingAction) -> None:
         name = pending.name
