@@ -124,6 +124,15 @@ class World:
                 oid = self.next_object_id
             elif oid in self.objects.row_of or oid < 1:
                 raise WorldError(f"object id {oid} is taken or not positive")
+            if k.solid:
+                ag = self.agents
+                d = np.hypot(ag.pos[:, 0] - ax, ag.pos[:, 1] - ay)
+                trapped = np.flatnonzero(ag.alive & (d < k.radius + self.config.agent_radius))
+                if len(trapped):
+                    raise WorldError(
+                        f"a solid {kind} at ({ax}, {ay}) would overlap agent "
+                        f"{int(ag.ids[trapped[0]])}"
+                    )
             self.next_object_id = max(self.next_object_id, oid + 1)
             row = self.objects.append(oid, code, prow, (x, y), amount)
             if k.solid:

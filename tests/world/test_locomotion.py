@@ -238,3 +238,27 @@ def test_wheeled_agents_never_enter_impassable_cells(commands: list[tuple[float,
             assert 0.1 - 0.006 <= body.x <= 7.9 + 0.006
             assert 0.1 - 0.006 <= body.y <= 7.9 + 0.006
             assert world.terrain.passable[world.terrain.code_at(body.x, body.y)]
+
+
+def test_removing_an_agent_keeps_the_others_poses_right() -> None:
+    world = make_world()
+    a = world.add_agent(2.0, 2.0, locomotion="wheels")
+    b = world.add_agent(2.0, 5.0, locomotion="wheels")
+    c = world.add_agent(2.5, 8.5)
+    world.set_wheels(b, 1.0, 1.0)
+    world.step(2)
+    world.remove_agent(a)
+    world.step(2)
+    assert world.body(b).x == pytest.approx(2.0 + 4 * 0.25)
+    assert (world.body(c).x, world.body(c).y) == (2.5, 8.5)
+    with pytest.raises(WorldError, match="unknown agent"):
+        world.body(a)
+
+
+def test_a_solid_object_cannot_be_dropped_on_an_agent() -> None:
+    world = make_world()
+    aid = world.add_agent(5.5, 5.5)
+    with pytest.raises(WorldError, match=f"would overlap agent {aid}"):
+        world.add_object("boulder", 6.0, 5.5)
+    assert len(world.objects) == 0
+    world.add_object("champignon", 5.5, 5.5)  # not solid: fine
