@@ -25,9 +25,12 @@ CHAIN = 5
 TARGET_MS = 1.0
 
 
-def build_tree(n_nodes: int = N_NODES, chain: int = CHAIN, seed: int = 0) -> tuple[Nodenet, str]:
-    """A breadth-first tree of recon nodes: every parent has ``chain`` por-linked children;
-    each leaf has one condition sensor (its feature is present). Returns (net, source)."""
+def build_tree(
+    n_nodes: int = N_NODES, chain: int = CHAIN, seed: int = 0, chained: bool = True
+) -> tuple[Nodenet, str]:
+    """A breadth-first tree of recon nodes: every parent has ``chain`` por-linked children
+    (unlinked alternatives if not ``chained``); each leaf has one condition sensor (present
+    when chained; undecided with a long wait otherwise, so that every node stays busy)."""
     net = Nodenet(seed=seed)
     uids = net.create_nodes("recon", net.root, n_nodes)
     sens = net.create_node("sensor", params={"datasource": "feature"})
@@ -50,7 +53,7 @@ def build_tree(n_nodes: int = N_NODES, chain: int = CHAIN, seed: int = 0) -> tup
         for k in kids:
             link(uids[p], "sub", uids[k], "sub")
             link(uids[k], "sur", uids[p], "sur")
-        for a, b in zip(kids, kids[1:], strict=False):
+        for a, b in zip(kids, kids[1:], strict=False) if chained else ():
             link(uids[a], "por", uids[b], "por")
             link(uids[b], "ret", uids[a], "ret")
     for i in np.nonzero(~has_kids)[0].tolist():
@@ -59,7 +62,10 @@ def build_tree(n_nodes: int = N_NODES, chain: int = CHAIN, seed: int = 0) -> tup
     link(source, "gen", source, "gen")
     link(source, "gen", uids[0], "sub")
     net.create_links(src, gate, dst, slot)
-    net.set_datasources({"feature": 1.0})
+    if not chained:
+        for u in uids:
+            net.set_params(u, {"wait": 10**6})
+    net.set_datasources({"feature": 1.0 if chained else 0.0})
     net.set_gate_output(source, "gen", 1.0)
     return net, source
 
@@ -97,6 +103,12 @@ def main(steps: int = 300, warmup: int = 20) -> dict[str, Any]:
     states = recon_states(net)
     busy = sum(1 for s in states.values() if s != "inactive")
     bare = _bare_matvec(net, steps)
+    # worst case: alternatives instead of chains, nothing decided, so every node is busy
+    dense, _ = build_tree(chained=False)
+    _time_steps(dense, warmup)
+    dense_times = _time_steps(dense, steps // 3)
+    dense_busy = sum(1 for s in recon_states(dense).values() if s != "inactive")
+    dense_ms = statistics.median(dense_times) * 1e3
     step_ms = statistics.median(times) * 1e3
     bare_ms = statistics.median(bare) * 1e3
     res = {
@@ -114,6 +126,8 @@ def main(steps: int = 300, warmup: int = 20) -> dict[str, Any]:
         "target_ms": TARGET_MS,
         "meets_target": step_ms <= TARGET_MS,
         "busy_nodes_at_end": busy,
+        "dense_step_ms_median": round(dense_ms, 4),
+        "dense_busy_nodes": dense_busy,
         "micropsi2_ms": {"theano": 2.2, "dict": 426.0},
     }
     print(f"{'measure':<36}{'value':>12}")
@@ -127,6 +141,7 @@ def main(steps: int = 300, warmup: int = 20) -> dict[str, Any]:
     print(f"{'target (ms)':<36}{TARGET_MS:>12.3f}  {'met' if res['meets_target'] else 'MISSED'}")
     print(f"{'micropsi2 theano / dict (ms)':<36}{'2.2 / 426':>12}")
     print(f"{'nodes not inactive after the run':<36}{busy:>12}")
+    print(f"{'dense: all nodes busy, median (ms)':<36}{dense_ms:>12.3f}  ({dense_busy} busy)")
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "scripts.json").write_text(json.dumps(res, indent=2) + "\n")
     return res

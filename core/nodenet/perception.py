@@ -183,3 +183,64 @@ def build_perception_scene(net: Nodenet, wait: int = 5) -> tuple[ScriptNet, Scri
             net.delete_node(u)
     sn2.uids["see_nose"] = keep
     return face, sn2
+
+
+# ---------------------------------------------------------------------------- example nets
+def example_nets() -> dict[str, Nodenet]:
+    """The example nets saved in ``saved_nets/`` (regenerate with :func:`write_examples`)."""
+    from . import script_module
+
+    out: dict[str, Nodenet] = {}
+    net = Nodenet(name="face recognition")
+    build_perception_scene(net)
+    out["face_recognition"] = net
+
+    net = Nodenet(name="face script module")
+    script_module.install(net)
+    sn = build_face(net, kind="concept")
+    script_module.attach(net, sn.uid("face"), sn.source, wait=5)
+    out["face_script_module"] = net
+
+    net = Nodenet(name="conjunctions")
+    parts = {"x": ["fx"], "y": ["fy"], "z": ["fz"]}
+    conj = [("x", "y"), ("x", "z"), ("y", "z")]
+    for enc in ("clique", "weights"):
+        s = Script(top="T", contains={"T": ["x", "y", "z"]}, conj=conj, conditions=parts)
+        build_net(s, net, kind="recon", conjunction=enc, prefix=f"{enc}:")
+    s = Script(
+        top="T",
+        contains={"T": ["x", "y", "z"]},
+        succ=[("x", "z"), ("y", "z")],
+        conditions=parts,
+    )
+    build_net(s, net, kind="recon", prefix="converging:")
+    out["conjunctions"] = net
+
+    net = Nodenet(name="backtracking")
+    script_module.install(net)
+    s = Script(
+        top="plan",
+        contains={"plan": ["grab", "push"]},
+        actions={"grab": ["gripper"], "push": ["pusher"]},
+    )
+    sn = build_net(s, net, kind="concept", blocked=[])
+    lid = net.find_link(sn.uid("plan"), "sub", sn.uid("push"), "gen")
+    assert lid is not None
+    net.set_link_weight(lid, 0.5)  # grab first: it has the higher pre-activation
+    script_module.attach(net, sn.uid("plan"), sn.source, wait=5)
+    out["backtracking"] = net
+    return out
+
+
+def write_examples(directory: str) -> list[str]:
+    """Save :func:`example_nets` as JSON files in ``directory``; returns the paths."""
+    import os
+
+    from .persist import save_net
+
+    paths = []
+    for name, net in example_nets().items():
+        path = os.path.join(directory, f"{name}.json")
+        save_net(net, path)
+        paths.append(path)
+    return paths

@@ -12,8 +12,6 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from . import builders
 from .errors import NodenetError
 from .net import Nodenet
@@ -223,8 +221,12 @@ class FormalExecutor:
         self._preds = {o: s.preds(o) for o in opts}
         self._succs = {o: s.succs(o) for o in opts}
         self._groups = {o: conj_groups(s, self._parts[o]) for o in opts}
+        # conjunction members among the parts that are not blocked (a blocked partner is
+        # removed from its conjunction, as in the net mechanisms)
+        self._in_conj = {p for o in opts for g in self._groups[o] for p in g}
         self._free = {
-            o: [p for p in self._parts[o] if not s.in_conj(p) and not s.in_succ(p)] for o in opts
+            o: [p for p in self._parts[o] if p not in self._in_conj and not s.in_succ(p)]
+            for o in opts
         }
         self._leaves = {o: s.conditions.get(o, []) + s.actions.get(o, []) for o in opts}
 
@@ -314,9 +316,8 @@ class FormalExecutor:
         for g in self._groups[o]:
             if all(prev[p] == "accomplished" for p in g):
                 return True
-        s = self.script
         for p in parts:
-            if s.in_conj(p) or prev[p] != "accomplished":
+            if p in self._in_conj or prev[p] != "accomplished":
                 continue
             # gap: "no predecessors that are not accomplished" would let a chain's head
             # finish it; only the end of a chain (no successor) finishes its parent.
@@ -515,7 +516,6 @@ __all__ = [
     "ScriptNet",
     "build_net",
     "node_in_state",
-    "np",
     "request",
     "run_until_done",
     "script_state",

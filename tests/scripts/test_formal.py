@@ -162,3 +162,21 @@ def test_bad_executor_arguments():
         FormalExecutor(CHAIN, {}, wait=0)
     with pytest.raises(NodenetError, match="blocked"):
         FormalExecutor(CHAIN, {}, blocked=["nope"])
+
+
+@pytest.mark.parametrize(("fx", "expect"), [(1, "success"), (-1, "failure")])
+def test_blocked_conjunction_member_is_removed(fx, expect):
+    from core.nodenet import script_module as sm
+    from core.nodenet.scripts import outcome, request, run_until_done
+
+    from .helpers import make
+
+    values = {"fx": fx, "fy": 1}
+    assert outcome(FormalExecutor(CONJ, values, blocked=["y"]).run()) == expect
+    net, sn = make(CONJ, values, blocked=["y"])
+    request(net, sn.source)
+    assert outcome(run_until_done(net, sn.uid("T"))[0]) == expect
+    net, sn = make(CONJ, values, kind="concept", blocked=["y"])
+    sm.attach(net, sn.uid("T"), sn.source)
+    request(net, sn.source)
+    assert outcome(run_until_done(net, sn.uid("T"))[0]) == expect
