@@ -6,10 +6,14 @@ import argparse
 import time
 from pathlib import Path
 
+from core.nodenet.native import NativeModules
+
 from .editor import EditorPanel
 from .editor.demo import pulse_driver
 from .editor.panel import DEFAULT_NETS_DIR, default_session
 from .server import AppServer
+
+NATIVE_DIR = Path(__file__).resolve().parents[1] / "native_modules"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -19,11 +23,17 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--net", type=Path, default=None, help="a net file to open")
     ap.add_argument("--nets-dir", type=Path, default=DEFAULT_NETS_DIR, help="folder of saved nets")
     ap.add_argument("--no-world", action="store_true", help="do not load a world")
+    ap.add_argument("--native-modules", type=Path, default=NATIVE_DIR, help="native-module folder")
     args = ap.parse_args(argv)
-    session = default_session(args.net, args.nets_dir)
+    natives = NativeModules(args.native_modules)
+    report = natives.load()
+    for f, err in report.errors.items():
+        print(f"native module {f} failed to load:\n{err}")
+    natives.watch()
+    session = default_session(args.net, args.nets_dir, natives.install)
     # Until the world view lands, a stand-in environment feeds the demo's DataSources.
     driver = None if args.no_world else pulse_driver()
-    panel = EditorPanel(session, args.nets_dir, before_step=driver)
+    panel = EditorPanel(session, args.nets_dir, before_step=driver, natives=natives)
     server = AppServer([panel], host=args.host, port=args.port)
     print(f"MicroPsi editor: {server.url}", flush=True)
     try:
@@ -33,6 +43,7 @@ def main(argv: list[str] | None = None) -> None:
         pass
     finally:
         server.stop()
+        natives.stop()
 
 
 if __name__ == "__main__":

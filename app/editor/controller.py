@@ -853,6 +853,10 @@ class Controller:
         self.nets_dir.mkdir(parents=True, exist_ok=True)
         return str(self.session.save(self.nets_dir / fname))
 
+    def do_native_reloaded(self, cs: ClientState | None, body: str, color: str) -> None:
+        self._layouts.clear()  # gates/slots of a type may have changed
+        self.do_notify_all(cs, "Native modules", body, color)
+
     def do_notify_all(
         self, cs: ClientState | None, title: str, body: str, color: str = "blue"
     ) -> None:

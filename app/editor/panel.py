@@ -17,17 +17,19 @@ DEFAULT_NETS_DIR = Path(__file__).resolve().parents[2] / "saved_nets"
 DEFAULT_NET_NAMES = ("braitenberg.json",)
 
 
-def default_session(net_file: Path | None, nets_dir: Path) -> Session:
+def default_session(
+    net_file: Path | None, nets_dir: Path, prepare: Callable[[Nodenet], None] | None = None
+) -> Session:
     """The net given on the command line, else saved_nets/braitenberg.json, else the demo net."""
     from .demo import demo_net
 
     if net_file is not None:
-        return Session(load_net(net_file), Path(net_file))
+        return Session(load_net(net_file, prepare), Path(net_file))
     for name in DEFAULT_NET_NAMES:
         p = nets_dir / name
         if p.is_file():
             try:
-                return Session(load_net(p), p)
+                return Session(load_net(p, prepare), p)
             except Exception as exc:  # noqa: BLE001 - fall back, but say why
                 print(f"could not open the default net {p}: {exc}")
     return Session(demo_net())
@@ -44,17 +46,34 @@ class EditorPanel:
         session: Session,
         nets_dir: Path = DEFAULT_NETS_DIR,
         before_step: Callable[[Nodenet], None] | None = None,
+        natives: Any = None,
     ) -> None:
         self.before_step = before_step
-        session.before_step = before_step
+        self.natives = natives  # core.nodenet.native.NativeModules, or None
+        setup = natives.install if natives is not None else None
         self.controller = Controller(
-            session, nets_dir, setup_net=None, session_hook=self._hook_session
+            session, nets_dir, setup_net=setup, session_hook=self._hook_session
         )
+        if natives is not None:
+            natives.add_listener(self._reloaded)
         self.uis: dict[int, Any] = {}
         self.server: Any = None
 
     def _hook_session(self, session: Session) -> None:
         session.before_step = self.before_step
+        if self.natives is not None:
+            self.natives.install(session.net)
+
+    def _reloaded(self, report: Any) -> None:
+        """The notice when native modules reload (called from the watcher thread)."""
+        loaded = ", ".join(n for names in report.loaded.values() for n in names) or "nothing"
+        if report.errors:
+            files = ", ".join(Path(f).name for f in report.errors)
+            self.controller.post(
+                None, "native_reloaded", f"Failed: {files} (their old types stay active)", "red"
+            )
+        else:
+            self.controller.post(None, "native_reloaded", f"Reloaded: {loaded}", "green")
 
     def start(self, server: Any) -> None:
         self.server = server

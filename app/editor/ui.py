@@ -8,6 +8,7 @@ look at different node spaces of the same net.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -32,7 +33,11 @@ from .view import (
 )
 
 ROOT_NAME = "/net"
-WEIGHT_LABEL_LIMIT = 150  # weight labels are separate scene nodes; beyond this they cost too much
+WEIGHT_LABEL_LIMIT = 150
+# Node labels are separate scene nodes; software-GL browsers slow down with many of them.
+NODE_LABEL_LIMIT = int(
+    os.environ.get("EDITOR_NODE_LABEL_LIMIT", "400")
+)  # weight labels are separate scene nodes; beyond this they cost too much
 _MESH_KW: dict[str, Any] = dict(
     lod="off", cast_shadow=False, receive_shadow=False, side="double", flat_shading=True
 )
@@ -197,11 +202,15 @@ class ClientUI:
             self._draw_positions(lay, lay.pos, full=True)
             # node labels: separate scene nodes, so only changed ones are touched
             want = {u: n for u, n in zip(lay.uids, lay.names, strict=True)}
+            if len(want) > NODE_LABEL_LIMIT:
+                want = {}
             for u in list(self._labels):
                 if u not in want:
                     self._labels.pop(u).remove()
                     self._label_text.pop(u, None)
             for k, u in enumerate(lay.uids):
+                if u not in want:
+                    continue
                 if u not in self._labels:
                     self._labels[u] = self.scene.add_label(
                         f"{ROOT_NAME}/labels/{u}",

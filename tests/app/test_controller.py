@@ -303,3 +303,35 @@ def test_view_hit_test_projection_and_colours() -> None:
 
 def uid_of(net: Nodenet, name: str) -> str:
     return net.find_nodes(name)[0]
+
+
+def test_native_module_types_and_reload_notice(tmp_path: Path) -> None:
+    from app.editor import EditorPanel
+    from core.nodenet.native import NativeModules
+
+    folder = tmp_path / "natives"
+    folder.mkdir()
+    src = (
+        "from core.nodenet.native import native_module\n"
+        "@native_module(slots=['gen'], gates=['gen'])\n"
+        "def Doubler(node, net):\n"
+        "    node.set_gate('gen', 2 * node.slot('gen'))\n"
+    )
+    (folder / "doubler.py").write_text(src)
+    natives = NativeModules(folder)
+    natives.load()
+    panel = EditorPanel(Session(Nodenet()), tmp_path, natives=natives)
+    c = panel.controller
+    port = FakePort()
+    do(c, None, "connect", 1, port)
+    uid_ = do(c, 1, "create", "Doubler", 1.0, 2.0)
+    assert c.session.net.node(uid_).type == "Doubler"
+    (folder / "doubler.py").write_text(src.replace("2 *", "3 *"))
+    natives.load()  # what the watcher does on a change
+    fut = c._q.get_nowait()
+    c.handle(*fut)
+    assert port.notes[-1][0] == "Native modules" and "Doubler" in port.notes[-1][1]
+    (folder / "doubler.py").write_text("this is not python")
+    natives.load()
+    c.handle(*c._q.get_nowait())
+    assert port.notes[-1][2] == "red" and "doubler.py" in port.notes[-1][1]

@@ -1,0 +1,263 @@
+"""The world being shown and edited: a core World plus the nets of its agents (no viser).
+
+Only the world view's controller thread calls into a WorldSession. Edits core.world has no
+method for (moving an object, setting its amount, painting with a brush) are built here from
+the public World methods, so the core stays untouched; see docs/worldview.md.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from core.nodenet import Nodenet
+from core.world import World, WorldAdapter, WorldError, load_world, save_world
+from core.world.persistence import atomic_write_text
+
+from .nets import NONE, NetCatalogue
+
+NETS_SUFFIX = ".nets.json"  # sidecar: which net each agent runs (nets restart on load)
+
+
+@dataclass
+class AgentNet:
+    """An agent's net and its adapter (None for an agent without a net)."""
+
+    name: str
+    net: Nodenet | None
+    adapter: WorldAdapter | None
+
+
+class WorldSession:
+    """A world, its agents' nets, lock-step ticking and the editing operations of the view."""
+
+    def __init__(self, world: World, catalogue: NetCatalogue | None = None) -> None:
+        self.world = world
+        self.catalogue = catalogue or NetCatalogue()
+        self.nets: dict[int, AgentNet] = {}
+        self.path: Path | None = None
+        self.terrain_version = 0  # bumped on every terrain change: the view resends the image
+        self.objects_version = 0  # bumped on edits (amounts change by themselves every tick)
+
+    # ---------------------------------------------------------------- running
+    def tick(self, n: int = 1) -> None:
+        """Lock-step: every net senses, steps once and acts, then the world steps once."""
+        for _ in range(n):
+            live = [a.adapter for a in self.nets.values() if a.adapter is not None]
+            for ad in live:
+                ad.sense()
+            for ad in live:
+                ad.net.step()  # type: ignore[attr-defined]
+            for ad in live:
+                ad.act()
+            self.world.step()
+
+    def net_steps(self, aid: int) -> int:
+        a = self.nets.get(aid)
+        return 0 if a is None or a.net is None else int(a.net.step_count)
+
+    # ---------------------------------------------------------------- terrain
+    def paint(self, x: float, y: float, terrain: str, brush: int = 1) -> int:
+        """Paint the cells within ``brush`` cells (a square of side 2·brush−1) around (x, y).
+
+        Cells that would trap an agent are skipped; returns the number of cells changed.
+        Raises WorldError when nothing could be painted for that reason or the type is unknown.
+        """
+        t = self.world.terrain
+        code = t.code_of(terrain)  # unknown names raise WorldError
+        if not (0 <= x < t.width and 0 <= y < t.height):
+            raise WorldError(f"({x:.2f}, {y:.2f}) is off the map")
+        col, row = int(x // t.cell_size), int(y // t.cell_size)
+        changed, refused = 0, ""
+        r = max(1, int(brush)) - 1
+        for rr in range(max(0, row - r), min(t.rows, row + r + 1)):
+            for cc in range(max(0, col - r), min(t.cols, col + r + 1)):
+                if int(t.codes[rr, cc]) == code:
+                    continue
+                try:
+                    self.world.paint_terrain(rr, cc, terrain)
+                    changed += 1
+                except WorldError as exc:
+                    refused = str(exc)
+        if changed:
+            self.terrain_version += 1
+        elif refused:
+            raise WorldError(refused)
+        return changed
+
+    # ---------------------------------------------------------------- objects
+    def add_object(self, kind: str, x: float, y: float) -> int:
+        oid = self.world.add_object(kind, x, y)
+        self.objects_version += 1
+        return oid
+
+    def remove_object(self, oid: int) -> None:
+        self.world.remove_object(oid)
+        self.objects_version += 1
+
+    def _subtree(self, oid: int) -> list[tuple[int, str, int | None, float, float, float]]:
+        ob = self.world.objects
+        if oid not in ob.row_of:
+            raise WorldError(f"unknown object {oid}")
+        rows = ob.subtree_rows(ob.row_of[oid])
+        out = []
+        for r in rows:
+            p = int(ob.parent[r])
+            out.append(
+                (
+                    int(ob.ids[r]),
+                    ob.kinds[int(ob.kind[r])].name,
+                    None if p < 0 else int(ob.ids[p]),
+                    float(ob.rel[r, 0]),
+                    float(ob.rel[r, 1]),
+                    float(ob.amount[r]),
+                )
+            )
+        return out
+
+    def move_object(self, oid: int, x: float, y: float) -> None:
+        """Move an object (with its parts) so its centre is at absolute (x, y).
+
+        core.world has no move, so the subtree is removed and re-added with the same ids,
+        kinds, relative positions and amounts; a refused position puts it back unchanged.
+        """
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise WorldError(f"object position must be finite numbers, got ({x}, {y})")
+        w = self.world
+        with w.lock:
+            tree = self._subtree(oid)
+            ob = w.objects
+            row = ob.row_of[oid]
+            prow = int(ob.parent[row])
+            base = ob.pos[prow] if prow >= 0 else np.zeros(2)
+            new_rel = (float(x - base[0]), float(y - base[1]))
+            if not (0 <= x <= w.terrain.width and 0 <= y <= w.terrain.height):
+                raise WorldError(f"object position ({x:.2f}, {y:.2f}) is off the map")
+            w.remove_object(oid)
+            moved = [(new_rel if k == 0 else (t[3], t[4]), t) for k, t in enumerate(tree)]
+            try:
+                self._readd(moved)
+            except WorldError:  # a part would leave the map: put everything back
+                if oid in ob.row_of:
+                    w.remove_object(oid)
+                self._readd([((t[3], t[4]), t) for t in tree])
+                raise
+        self.objects_version += 1
+
+    def _readd(self, items: list[tuple[tuple[float, float], tuple[Any, ...]]]) -> None:
+        for (rx, ry), (i, kind, parent, _x, _y, amount) in items:
+            self.world.add_object(
+                kind, rx, ry, parent=parent, amount=amount, with_parts=False, oid=i
+            )
+
+    def set_object(self, oid: int, x: float, y: float, amount: float) -> None:
+        """Set an object's absolute position and uses left (checked like a world file)."""
+        w = self.world
+        with w.lock:
+            ob = w.objects
+            if oid not in ob.row_of:
+                raise WorldError(f"unknown object {oid}")
+            row = ob.row_of[oid]
+            cap = float(ob.k_capacity[ob.kind[row]])
+            if not (math.isfinite(amount) and 0 <= amount <= max(cap, 0.0)):
+                name = ob.kinds[int(ob.kind[row])].name
+                raise WorldError(f"amount {amount} of a {name} must be in [0, {cap}]")
+            if (x, y) != tuple(ob.pos[row]):
+                self.move_object(oid, x, y)
+                row = ob.row_of[oid]
+            # No setter in core.world: amounts are a plain column read every tick.
+            ob.amount[row] = float(amount)
+        self.objects_version += 1
+
+    def object_info(self, oid: int) -> dict[str, Any]:
+        w = self.world
+        with w.lock:
+            ob = w.objects
+            if oid not in ob.row_of:
+                raise WorldError(f"unknown object {oid}")
+            r = ob.row_of[oid]
+            k = ob.kinds[int(ob.kind[r])]
+            p = int(ob.parent[r])
+            return {
+                "id": oid,
+                "kind": k.name,
+                "gestalt": k.gestalt,
+                "x": float(ob.pos[r, 0]),
+                "y": float(ob.pos[r, 1]),
+                "amount": float(ob.amount[r]),
+                "capacity": float(k.capacity),
+                "radius": float(k.radius),
+                "parent": None if p < 0 else int(ob.ids[p]),
+            }
+
+    # ---------------------------------------------------------------- agents
+    def add_agent(self, x: float, y: float, net_name: str = NONE, locomotion: str = "grid") -> int:
+        net = self.catalogue.make(net_name)  # before placing: an unknown net changes nothing
+        aid = self.world.add_agent(x, y, locomotion=locomotion)
+        self._bind(aid, net_name, net)
+        return aid
+
+    def _bind(self, aid: int, net_name: str, net: Nodenet | None) -> None:
+        ad = None if net is None else WorldAdapter(self.world, aid, net)
+        self.nets[aid] = AgentNet(net_name, net, ad)
+
+    def set_net(self, aid: int, net_name: str) -> None:
+        """Give an agent a fresh net of the catalogue."""
+        self.world.body(aid)  # unknown agents raise WorldError
+        self._bind(aid, net_name, self.catalogue.make(net_name))
+
+    def remove_agent(self, aid: int) -> None:
+        self.world.remove_agent(aid)
+        self.nets.pop(aid, None)
+
+    def agent_ids(self) -> list[int]:
+        return [int(i) for i in self.world.agents.ids]
+
+    # ---------------------------------------------------------------- files
+    def save(self, path: Path) -> Path:
+        """The world file (core format) and a sidecar naming each agent's net."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_world(self.world, path)
+        side = {
+            "format": "micropsi-world-nets",
+            "format_version": 1,
+            "agents": {str(a): n.name for a, n in sorted(self.nets.items())},
+        }
+        atomic_write_text(sidecar(path), json.dumps(side, indent=1))
+        self.path = path
+        return path
+
+    @classmethod
+    def load(cls, path: Path, catalogue: NetCatalogue | None = None) -> WorldSession:
+        """Load a world file (refused with WorldFileError) and give agents their nets.
+
+        Agents keep running the named nets, restarted fresh; a missing or bad sidecar, or a
+        net that no longer exists, leaves an agent without a net (the world still loads).
+        """
+        s = cls(load_world(path), catalogue)
+        s.path = Path(path)
+        names: dict[str, str] = {}
+        try:
+            data = json.loads(sidecar(path).read_text())
+            if isinstance(data, dict) and isinstance(data.get("agents"), dict):
+                names = {str(k): str(v) for k, v in data["agents"].items()}
+        except (OSError, ValueError):
+            pass
+        for aid in s.agent_ids():
+            name = names.get(str(aid), NONE)
+            try:
+                s._bind(aid, name, s.catalogue.make(name))
+            except Exception:  # noqa: BLE001 - a stale or broken net must not block the world
+                s._bind(aid, NONE, None)
+        return s
+
+
+def sidecar(path: Path) -> Path:
+    p = Path(path)
+    return p.with_name(p.stem + NETS_SUFFIX)

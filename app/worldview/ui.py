@@ -1,0 +1,423 @@
+"""The viser front end of the world view: the shared world scene and one ClientUI per browser.
+
+Callbacks here only read widget values and ``post`` requests to the controller; the
+controller calls the ``show_*`` methods back from its own thread (viser's setters are
+thread-safe). The world itself is drawn once on ``server.scene`` (every browser sees the
+same world); the selection halo, camera and panels are per browser.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import viser
+
+from .controller import TOOLS, Inspector, Status, WorldController
+from .view import (
+    ORIGIN,
+    AgentFrame,
+    ObjectGroup,
+    agent_mesh,
+    bar_mesh,
+    fit_view,
+    from_scene,
+    ground_point,
+    polygon,
+    ring_mesh,
+)
+
+ROOT = "/world"
+_MESH_KW: dict[str, Any] = dict(
+    lod="off", cast_shadow=False, receive_shadow=False, side="double", flat_shading=True
+)
+FOV = float(np.deg2rad(40))
+TOOL_LABELS = {
+    "select": "Select / move",
+    "paint": "Paint terrain",
+    "object": "Place object",
+    "agent": "Place agent",
+}
+
+
+class WorldScene:
+    """The world on the shared scene: terrain image, objects by Gestalt, agents and bars."""
+
+    def __init__(self, server: viser.ViserServer, controller: WorldController) -> None:
+        self.server = server
+        self.scene = server.scene
+        self.ctl = controller
+        self._terrain: Any = None
+        self._objects: dict[tuple[int, float], Any] = {}
+        self._object_ids: dict[tuple[int, float], np.ndarray] = {}
+        self._agents: Any = None
+        self._bars: dict[str, Any] = {}
+        self.clock = self.scene.add_label(
+            f"{ROOT}/clock", "tick 0", position=(*ORIGIN, 0.2), anchor="bottom-left"
+        )
+
+    # ------------------------------------------------------------------ callbacks
+    def _drag(self, phase: str, client_id: int, oid: int | None, end: Any) -> None:
+        x, y = from_scene(float(end[0]), float(end[1]))
+        self.ctl.post(client_id, "drag", phase, oid, x, y)
+
+    def _bind_terrain(self, h: Any) -> None:
+        @h.on_drag("left")
+        async def _(e: viser.SceneNodeDragEvent) -> None:
+            self._drag(e.phase, e.client_id, None, e.end_position)
+
+    def _bind_objects(self, key: tuple[int, float], h: Any) -> None:
+        @h.on_drag("left")
+        async def _(e: viser.SceneNodeDragEvent) -> None:
+            ids = self._object_ids.get(key)
+            oid = None
+            if ids is not None and e.instance_index is not None and e.instance_index < len(ids):
+                oid = int(ids[e.instance_index])
+            self._drag(e.phase, e.client_id, oid, e.end_position)
+
+    # ------------------------------------------------------------------ drawing
+    def show_terrain(self, image: np.ndarray, width: float, height: float) -> None:
+        if self._terrain is not None:
+            self._terrain.remove()
+        self._terrain = self.scene.add_image(
+            f"{ROOT}/terrain",
+            image,
+            render_width=width,
+            render_height=height,
+            format="png",
+            position=(float(ORIGIN[0] + width / 2), float(ORIGIN[1] + height / 2), 0.0),
+        )
+        self._bind_terrain(self._terrain)
+        self.clock.position = (float(ORIGIN[0]), float(ORIGIN[1] + height + 0.3), 0.2)
+
+    def show_objects(self, groups: list[ObjectGroup]) -> None:
+        seen = set()
+        with self.server.atomic():
+            for g in groups:
+                key = g.shape
+                # Gestalts sharing a shape after the palette wraps get their own node.
+                while key in seen:
+                    key = (key[0], key[1] + 1e-3)
+                seen.add(key)
+                h = self._objects.get(key)
+                n = len(g.ids)
+                self._object_ids[key] = g.ids
+                if n == 0:
+                    if h is not None:
+                        h.remove()
+                        del self._objects[key]
+                    continue
+                wx = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)).astype(np.float32)
+                if h is None:
+                    v, f = polygon(*g.shape)
+                    h = self.scene.add_batched_meshes_simple(
+                        f"{ROOT}/objects/{len(self._objects)}_{g.gestalt}",
+                        v,
+                        f,
+                        batched_wxyzs=wx,
+                        batched_positions=g.positions,
+                        batched_scales=g.scales,
+                        batched_colors=g.colours,
+                        batched_opacities=g.opacities,
+                        **_MESH_KW,
+                    )
+                    self._objects[key] = h
+                    self._bind_objects(key, h)
+                else:
+                    h.batched_wxyzs = wx
+                    h.batched_positions = g.positions
+                    h.batched_scales = g.scales
+                    h.batched_colors = g.colours
+                    h.batched_opacities = g.opacities
+            for key in list(self._objects):
+                if key not in seen:
+                    self._objects.pop(key).remove()
+
+    def _batch(self, name: str, mesh: tuple[np.ndarray, np.ndarray], **arrays: Any) -> None:
+        n = len(arrays["batched_positions"])
+        h = self._bars.get(name)
+        if n == 0:
+            if h is not None:
+                h.remove()
+                del self._bars[name]
+            return
+        if h is None:
+            self._bars[name] = self.scene.add_batched_meshes_simple(
+                f"{ROOT}/{name}", mesh[0], mesh[1], **arrays, **_MESH_KW
+            )
+            return
+        for k, v in arrays.items():
+            setattr(h, k, v)
+
+    def show_agents(self, fr: AgentFrame) -> None:
+        n, nb = len(fr.ids), len(fr.bar_positions)
+        r = self.ctl.session.world.config.agent_radius
+        ident = np.tile([1.0, 0.0, 0.0, 0.0], (nb, 1)).astype(np.float32)
+        back_scale = np.c_[np.ones(nb), fr.bar_scales[:, 1:]].astype(np.float32)
+        with self.server.atomic():
+            self._batch(
+                "agents",
+                agent_mesh(),
+                batched_wxyzs=fr.wxyzs,
+                batched_positions=fr.positions,
+                batched_scales=np.full(n, r, np.float32),
+                batched_colors=fr.colours,
+            )
+            self._batch(
+                "bars/back",
+                bar_mesh(),
+                batched_wxyzs=ident,
+                batched_positions=fr.back_positions,
+                batched_scales=back_scale,
+                batched_colors=np.full((nb, 3), 40, np.uint8),
+            )
+            self._batch(
+                "bars/fill",
+                bar_mesh(),
+                batched_wxyzs=ident,
+                batched_positions=fr.bar_positions,
+                batched_scales=fr.bar_scales,
+                batched_colors=fr.bar_colours,
+            )
+            self.clock.text = f"tick {fr.tick}"
+
+
+class ClientUI:
+    """The world tab and the per-browser scene parts (halo, camera) of one browser."""
+
+    def __init__(
+        self,
+        client: viser.ClientHandle,
+        controller: WorldController,
+        container: Any = None,
+        open_net: Any = None,
+    ) -> None:
+        self.client = client
+        self.ctl = controller
+        self.cid = client.client_id
+        self._open_net = open_net
+        self._halo: Any = None
+        self._insp = Inspector("none")
+        self._build_gui(container)
+        self._bind_scene()
+
+    def _post(self, action: str, *args: Any) -> None:
+        self.ctl.post(self.cid, action, *args)
+
+    def _bind_scene(self) -> None:
+        @self.client.scene.on_click()
+        def _(e: viser.SceneClickEvent) -> None:
+            p = ground_point(e.ray_origin, e.ray_direction)
+            if p is not None:
+                self._post("click", p[0], p[1])
+
+    # ------------------------------------------------------------------ gui
+    def _build_gui(self, container: Any) -> None:
+        gui = self.client.gui
+        if container is not None:
+            with container:
+                self._build(gui)
+        else:
+            self._build(gui)
+
+    def _build(self, gui: Any) -> None:
+        self.status = gui.add_markdown("World clock: tick 0")
+        run = gui.add_button_group("Run", ("Run", "Pause", "Step"))
+
+        @run.on_click
+        def _(e: Any) -> None:
+            v = e.target.value
+            self._post("run" if v == "Run" else "pause" if v == "Pause" else "step", *())
+
+        self.rate = gui.add_text("Ticks per second", "20")
+
+        @self.rate.on_update
+        def _(e: Any) -> None:
+            if e.client is not None:
+                self._post("set_rate", self.rate.value)
+
+        look = gui.add_button("Look at world", icon=viser.Icon.MAP)
+
+        @look.on_click
+        def _(_e: Any) -> None:
+            self._post("look_world")
+
+        with gui.add_folder("Tools", expand_by_default=True):
+            self.tool = gui.add_dropdown(
+                "Tool", [TOOL_LABELS[t] for t in TOOLS], initial_value=TOOL_LABELS["select"]
+            )
+            self.terrain = gui.add_dropdown("Terrain", ["grass"])
+            self.brush = gui.add_slider("Brush", min=1, max=8, step=1, initial_value=1)
+            self.kind = gui.add_dropdown("Object", ["-"])
+            self.net = gui.add_dropdown("Agent net", ["none"])
+            self.locomotion = gui.add_dropdown("Locomotion", ["grid", "wheels"])
+            for h in (self.tool, self.terrain, self.brush, self.kind, self.net, self.locomotion):
+
+                @h.on_update
+                def _(e: Any) -> None:
+                    if e.client is not None:
+                        self._send_tool()
+
+        with gui.add_folder("Selection", expand_by_default=True):
+            self.insp_md = gui.add_markdown("Nothing selected")
+            self.bars = {
+                name: gui.add_progress_bar(0.0, color=c, visible=False)
+                for name, c in (
+                    ("food demand", "orange"),
+                    ("water demand", "blue"),
+                    ("integrity demand", "green"),
+                )
+            }
+            self.fields = {
+                k: gui.add_text(k, "", visible=False)
+                for k in ("x", "y", "amount", "food", "water", "integrity")
+            }
+            self.apply = gui.add_button("Apply", visible=False)
+            self.sel_net = gui.add_dropdown("Net", ["none"], visible=False)
+            self.set_net = gui.add_button("Give this net", visible=False)
+            self.follow = gui.add_checkbox("Follow with camera", False, visible=False)
+            self.open = gui.add_button("Open net in editor", visible=False, icon=viser.Icon.GRAPH)
+            self.delete = gui.add_button("Delete", color="red", visible=False)
+
+        @self.apply.on_click
+        def _(_e: Any) -> None:
+            f = {k: h.value for k, h in self.fields.items()}
+            if self._insp.kind == "object":
+                self._post("set_object", f["x"], f["y"], f["amount"])
+            elif self._insp.kind == "agent":
+                self._post("set_levels", f["food"], f["water"], f["integrity"])
+
+        @self.set_net.on_click
+        def _(_e: Any) -> None:
+            self._post("set_net", self.sel_net.value)
+
+        @self.follow.on_update
+        def _(e: Any) -> None:
+            if e.client is not None:
+                self._post("set_follow", self.follow.value)
+
+        @self.open.on_click
+        def _(_e: Any) -> None:
+            if self._insp.kind == "agent" and self._open_net is not None:
+                self._open_net(self.cid, self._insp.id)
+
+        @self.delete.on_click
+        def _(_e: Any) -> None:
+            self._post("delete")
+
+        with gui.add_folder("World file", expand_by_default=False):
+            self.file = gui.add_text("Name", "world")
+            self.files = gui.add_dropdown("Saved worlds", ["-"])
+            save, load = gui.add_button("Save"), gui.add_button("Load")
+
+        @self.files.on_update
+        def _(e: Any) -> None:
+            if e.client is not None and self.files.value != "-":
+                self.file.value = self.files.value
+
+        @save.on_click
+        def _(_e: Any) -> None:
+            self._post("save", self.file.value)
+
+        @load.on_click
+        def _(_e: Any) -> None:
+            self._post("load", self.file.value)
+
+        with gui.add_folder("Agents", expand_by_default=False):
+            self.table = gui.add_markdown("")
+
+    def _send_tool(self) -> None:
+        tool = next(t for t, lab in TOOL_LABELS.items() if lab == self.tool.value)
+        kw: dict[str, Any] = {"tool": tool, "brush": int(self.brush.value)}
+        if self.terrain.value != "-":
+            kw["terrain"] = self.terrain.value
+        if self.kind.value != "-":
+            kw["kind"] = self.kind.value
+        kw["net"], kw["locomotion"] = self.net.value, self.locomotion.value
+        self._post("set_tool", kw.pop("tool"), kw)
+
+    # ------------------------------------------------------------------ ClientPort
+    def show_status(self, status: Status) -> None:
+        self.status.content = status.markdown()
+
+    def show_choices(self, worlds: list[str], nets: list[str], kinds: list[str]) -> None:
+        self.files.options = ["-", *worlds]
+        self.net.options = nets
+        self.sel_net.options = nets
+        self.kind.options = kinds or ["-"]
+        types = [t.name for t in self.ctl.session.world.terrain.types]
+        self.terrain.options = types
+
+    def show_inspector(self, insp: Inspector) -> None:
+        old = self._insp
+        self._insp = insp
+        self.insp_md.content = f"**{insp.title}**  \n{insp.text}" if insp.text else insp.title
+        agent, obj = insp.kind == "agent", insp.kind == "object"
+        for name, bar in self.bars.items():
+            bar.visible = agent
+            if agent:
+                bar.value = float(np.clip(insp.bars.get(name, 0.0), 0, 1) * 100)
+        fresh = (old.kind, old.id) != (insp.kind, insp.id)
+        for k, h in self.fields.items():
+            h.visible = k in insp.values
+            # Refill only for a new selection, so typing is not overwritten while it runs.
+            if (
+                k in insp.values
+                and (fresh or old.values.get(k) != insp.values[k])
+                and (fresh or obj)
+            ):
+                h.value = f"{insp.values[k]:.4g}"
+        self.apply.visible = agent or obj
+        for h in (self.sel_net, self.set_net, self.follow, self.open):
+            h.visible = agent
+        if agent and fresh:
+            self.sel_net.value = insp.net
+        self.delete.visible = agent or obj
+
+    def show_agents_table(self, text: str) -> None:
+        self.table.content = text
+
+    def show_selection(self, pos: np.ndarray | None, radius: float) -> None:
+        if pos is None:
+            if self._halo is not None:
+                self._halo.visible = False
+            return
+        wx = np.array([[1.0, 0, 0, 0]], np.float32)
+        p = np.asarray(pos, np.float32).reshape(1, 3)
+        s = np.array([radius], np.float32)
+        if self._halo is None:
+            v, f = ring_mesh()
+            self._halo = self.client.scene.add_batched_meshes_simple(
+                "/world_selection",
+                v,
+                f,
+                batched_wxyzs=wx,
+                batched_positions=p,
+                batched_scales=s,
+                batched_colors=np.array([[255, 60, 200]], np.uint8),
+                **_MESH_KW,
+            )
+        else:
+            self._halo.batched_positions = p
+            self._halo.batched_scales = s
+            self._halo.visible = True
+
+    def look_at(self, x: float, y: float, height: float | None) -> None:
+        t = self.ctl.session.world.terrain
+        if height is None:
+            h, shift = fit_view(t.width, t.height, FOV)
+        else:
+            h = height
+            shift = 0.16 * (2 * h * np.tan(FOV / 2)) * 16 / 9
+        sx, sy = float(ORIGIN[0] + x + shift), float(ORIGIN[1] + y)
+        cam = self.client.camera
+        cam.fov = FOV
+        cam.up_direction = (0.0, 1.0, 0.0)
+        cam.far = 10 * h
+        cam.position = (sx, sy, h)
+        cam.look_at = (sx, sy, 0.0)
+
+    def notify(self, title: str, body: str, color: str = "blue") -> None:
+        self.client.add_notification(
+            title, body, color=color, auto_close_seconds=6.0, with_close_button=True
+        )

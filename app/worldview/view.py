@@ -1,0 +1,258 @@
+"""What the world canvas shows, computed without viser: images, instance arrays, hit-testing.
+
+The world is drawn top-down in the app's shared scene, shifted by ``ORIGIN`` so it never
+overlaps the node-net editor's canvas (the editor draws nets around the scene origin).
+Scene x = ORIGIN[0] + world x, scene y = ORIGIN[1] + world y; z is up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.world import World
+
+ORIGIN = np.array([-1000.0, 0.0])
+# Object shapes by Gestalt (first seen, first served): corners and rotation of a flat polygon.
+GESTALT_SHAPES: tuple[tuple[int, float], ...] = (
+    (24, 0.0),  # disc
+    (3, np.pi / 2),  # triangle
+    (4, np.pi / 4),  # square
+    (4, 0.0),  # diamond
+    (5, np.pi / 2),  # pentagon
+    (6, 0.0),  # hexagon
+    (8, np.pi / 8),  # octagon
+)
+BAR_NAMES = ("food", "water", "integrity")
+BAR_COLOURS = np.array([[235, 150, 40], [60, 140, 235], [70, 200, 90]], np.uint8)
+BAR_W, BAR_H, BAR_GAP = 1.0, 0.11, 0.14
+AGENT_COLOURS = {
+    "grid": (250, 250, 250),
+    "wheels": (250, 220, 120),
+    "dead": (90, 90, 90),
+}
+Z_TERRAIN, Z_OBJECT, Z_AGENT, Z_BAR = 0.0, 0.02, 0.08, 0.1
+
+
+def polygon(corners: int, rot: float) -> tuple[np.ndarray, np.ndarray]:
+    """A flat unit-radius polygon (a fan around the centre) as vertices and faces."""
+    ang = rot + np.linspace(0, 2 * np.pi, corners, endpoint=False)
+    v = np.r_[[[0.0, 0.0, 0.0]], np.c_[np.cos(ang), np.sin(ang), np.zeros(corners)]]
+    f = np.array([[0, 1 + i, 1 + (i + 1) % corners] for i in range(corners)], np.uint32)
+    return v.astype(np.float32), f
+
+
+def agent_mesh() -> tuple[np.ndarray, np.ndarray]:
+    """A unit disc with a pointed nose along +x (heading 0 = east)."""
+    v, f = polygon(20, 0.0)
+    nose = np.array([[1.7, 0.0, 0.001], [0.5, 0.6, 0.001], [0.5, -0.6, 0.001]], np.float32)
+    n = len(v)
+    return np.r_[v, nose], np.r_[f, [[n, n + 1, n + 2]]].astype(np.uint32)
+
+
+def ring_mesh(inner: float = 0.8, corners: int = 32) -> tuple[np.ndarray, np.ndarray]:
+    """A unit ring (selection halo)."""
+    a = np.linspace(0, 2 * np.pi, corners, endpoint=False)
+    outer = np.c_[np.cos(a), np.sin(a), np.zeros(corners)]
+    v = np.r_[outer, inner * outer].astype(np.float32)
+    f = []
+    for i in range(corners):
+        j = (i + 1) % corners
+        f += [[i, j, corners + i], [j, corners + j, corners + i]]
+    return v, np.array(f, np.uint32)
+
+
+def bar_mesh() -> tuple[np.ndarray, np.ndarray]:
+    """A unit rectangle from x = 0 to 1, y = −½ to ½: scaled in x it grows to the right."""
+    v = np.array([[0, -0.5, 0], [1, -0.5, 0], [1, 0.5, 0], [0, 0.5, 0]], np.float32)
+    return v, np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+
+
+def z_rotation(angles: np.ndarray) -> np.ndarray:
+    """wxyz quaternions for rotations about +z."""
+    h = np.asarray(angles, float) / 2
+    z = np.zeros_like(h)
+    return np.c_[np.cos(h), z, z, np.sin(h)]
+
+
+def to_scene(xy: np.ndarray, z: float) -> np.ndarray:
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    return np.c_[xy + ORIGIN, np.full(len(xy), z)].astype(np.float32)
+
+
+def from_scene(x: float, y: float) -> tuple[float, float]:
+    return float(x - ORIGIN[0]), float(y - ORIGIN[1])
+
+
+def ground_point(
+    origin: tuple[float, ...], direction: tuple[float, ...]
+) -> tuple[float, float] | None:
+    """Where a camera ray meets the z = 0 plane, in world coordinates."""
+    o, d = np.asarray(origin, float), np.asarray(direction, float)
+    if abs(d[2]) < 1e-12:
+        return None
+    t = -o[2] / d[2]
+    if t < 0:
+        return None
+    p = o + t * d
+    return from_scene(p[0], p[1])
+
+
+# ---------------------------------------------------------------------------- terrain
+def upscale_factor(rows: int, cols: int, target: int = 1024, limit: int = 16) -> int:
+    """Pixels per cell: textures are filtered linearly, so small maps are upscaled to stay
+    crisp (about ``target`` pixels on the long side)."""
+    return int(max(1, min(limit, target // max(rows, cols, 1))))
+
+
+def terrain_image(world: World) -> tuple[np.ndarray, float, float]:
+    """The terrain as an RGB image, north up, upscaled with np.repeat; and its size in units."""
+    t = world.terrain
+    palette = np.round(np.array([ty.colour for ty in t.types]) * 255).astype(np.uint8)
+    img = palette[np.flipud(t.codes)]  # row 0 of the map is the south edge
+    k = upscale_factor(t.rows, t.cols)
+    img = np.repeat(np.repeat(img, k, axis=0), k, axis=1)
+    return np.ascontiguousarray(img), float(t.width), float(t.height)
+
+
+# ---------------------------------------------------------------------------- objects
+@dataclass
+class ObjectGroup:
+    """The objects of one Gestalt: one batched mesh."""
+
+    gestalt: str
+    shape: tuple[int, float]
+    ids: np.ndarray
+    positions: np.ndarray  # (N, 3) scene
+    scales: np.ndarray  # (N,)
+    colours: np.ndarray  # (N, 3) uint8
+    opacities: np.ndarray  # (N,)
+
+
+def object_groups(world: World) -> list[ObjectGroup]:
+    """One group per Gestalt (including empty ones, so handles stay stable)."""
+    v = world.objects_view()
+    n = len(v["id"])
+    depth = np.zeros(n, int)
+    for i, p in enumerate(v["parent"]):
+        if p >= 0:
+            depth[i] = depth[p] + 1
+    col = np.clip(np.round(np.asarray(v["colour"]).reshape(n, 3) * 255), 0, 255).astype(np.uint8)
+    # Used-up resources (an eaten nut) are not perceivable: drawn faint, not hidden.
+    opac = np.where(v["perceivable"], 1.0, 0.25).astype(np.float32)
+    out = []
+    for g, name in enumerate(world.gestalts):
+        m = np.flatnonzero(v["gestalt"] == g + 1)
+        pos = to_scene(v["pos"][m], Z_OBJECT)
+        pos[:, 2] += 0.01 * depth[m]  # parts above their parents
+        out.append(
+            ObjectGroup(
+                name,
+                GESTALT_SHAPES[g % len(GESTALT_SHAPES)],
+                v["id"][m].copy(),
+                pos,
+                np.asarray(v["radius"])[m].astype(np.float32),
+                col[m],
+                opac[m],
+            )
+        )
+    return out
+
+
+# ---------------------------------------------------------------------------- agents
+@dataclass
+class AgentFrame:
+    """Everything drawn for the agents at one tick."""
+
+    tick: int
+    ids: np.ndarray
+    positions: np.ndarray  # (N, 3) scene
+    wxyzs: np.ndarray  # (N, 4)
+    colours: np.ndarray  # (N, 3) uint8
+    bar_positions: np.ndarray  # (N*B, 3) left ends of the bars
+    bar_scales: np.ndarray  # (N*B, 3)
+    bar_colours: np.ndarray  # (N*B, 3)
+    back_positions: np.ndarray  # (N*B, 3) the full-length backgrounds
+    world_pos: np.ndarray  # (N, 2) world coordinates
+    levels: np.ndarray  # (N, 3)
+
+
+def agent_frame(world: World, extra_bars: np.ndarray | None = None) -> AgentFrame:
+    """Agents with heading, and bars above each: the demands (1 − level: food, water,
+    integrity, the urges of a body) and then any ``extra_bars`` (N, k) values in [0, 1]."""
+    v = world.agents_view()
+    n = len(v["id"])
+    r = world.config.agent_radius
+    pos = to_scene(v["pos"], Z_AGENT)
+    col = np.array(
+        [
+            AGENT_COLOURS["dead" if not a else ("wheels" if m else "grid")]
+            for a, m in zip(v["alive"], v["locomotion"], strict=True)
+        ],
+        np.uint8,
+    ).reshape(n, 3)
+    demands = np.clip(1.0 - v["levels"], 0.0, 1.0).reshape(n, 3)
+    vals = demands if extra_bars is None or n == 0 else np.c_[demands, extra_bars]
+    b = vals.shape[1]
+    k = np.tile(np.arange(b), n)
+    base = (
+        np.repeat(v["pos"], b, axis=0)
+        + np.c_[np.full(n * b, -BAR_W / 2), r + 0.2 + BAR_GAP * (b - 1 - k)]
+    )
+    bar_pos = to_scene(base, Z_BAR + 0.005)
+    back = to_scene(base, Z_BAR)
+    lens = np.maximum(vals.reshape(-1), 0.0) * BAR_W
+    scales = np.c_[np.maximum(lens, 1e-3), np.full(n * b, BAR_H), np.ones(n * b)].astype(np.float32)
+    extra_col = np.array([[200, 110, 220], [230, 220, 80], [90, 220, 220], [240, 120, 120]])
+    palette = np.r_[BAR_COLOURS, extra_col[: max(0, b - 3)]].astype(np.uint8)
+    return AgentFrame(
+        tick=int(world.tick),
+        ids=v["id"].copy(),
+        positions=pos,
+        wxyzs=z_rotation(v["heading"]).astype(np.float32),
+        colours=col,
+        bar_positions=bar_pos,
+        bar_scales=scales,
+        bar_colours=palette[k] if n else np.zeros((0, 3), np.uint8),
+        back_positions=back,
+        world_pos=v["pos"].copy(),
+        levels=v["levels"].copy(),
+    )
+
+
+# ---------------------------------------------------------------------------- hits
+@dataclass(frozen=True)
+class Hit:
+    kind: str  # "agent" | "object" | "ground" | "outside"
+    id: int | None = None
+
+
+def hit_test(world: World, x: float, y: float, slack: float = 0.15) -> Hit:
+    """What is under world point (x, y): an agent first, then the smallest object."""
+    t = world.terrain
+    if not (0 <= x <= t.width and 0 <= y <= t.height):
+        return Hit("outside")
+    p = np.array([x, y])
+    a = world.agents_view()
+    if len(a["id"]):
+        d = np.hypot(*(a["pos"] - p).T)
+        i = int(np.argmin(d))
+        if d[i] <= world.config.agent_radius + slack:
+            return Hit("agent", int(a["id"][i]))
+    o = world.objects_view()
+    if len(o["id"]):
+        d = np.hypot(*(o["pos"] - p).T)
+        inside = np.flatnonzero(d <= o["radius"] + slack)
+        if len(inside):
+            best = inside[np.argmin(o["radius"][inside] + 1e-3 * d[inside])]
+            return Hit("object", int(o["id"][best]))
+    return Hit("ground")
+
+
+def fit_view(width: float, height: float, fov: float, aspect: float = 1.2) -> tuple[float, float]:
+    """Camera height (top-down) to show a width × height area, and a shift of the look-at
+    point so the area sits left of the control panel (as the editor does)."""
+    ext_y = max(height, width / aspect) * 1.1
+    h = 0.5 * ext_y / np.tan(fov / 2)
+    return float(h), float(0.16 * ext_y * 16 / 9)
