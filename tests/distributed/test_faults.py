@@ -1,0 +1,69 @@
+"""A dead agent actor does not stop the world; it is reported and restarts from a snapshot."""
+
+from __future__ import annotations
+
+import time
+
+from core.distributed.demo import demo_world, seeker_net
+from core.distributed.sim import AgentSpec, AsyncSimulation, DistributedLockstep, world_text
+
+
+def two_seekers(seed: int = 0) -> tuple[str, list[AgentSpec]]:
+    world, ids = demo_world(seed, wheeled=2, grid=0)
+    return world_text(world), [AgentSpec.from_net(a, seeker_net("mushroom", seed)) for a in ids]
+
+
+def test_lockstep_world_goes_on_without_a_killed_agent_and_it_restarts(ray_session) -> None:
+    text, specs = two_seekers()
+    victim, other = specs[0].agent_id, specs[1].agent_id
+    with DistributedLockstep(text, specs, snapshot_every=5) as sim:
+        sim.tick(12)
+        sim.kill_agent(victim)
+        reports = sim.tick(6)
+        assert [r["tick"] for r in reports] == list(range(13, 19))  # the world kept ticking
+        assert sim.down() == [victim]
+        [failure] = sim.failures
+        assert failure.agent_id == victim and failure.tick == 12
+        assert "Actor" in failure.error  # RayActorError: the actor died
+        # The other agent went on thinking; the orphaned body idles (wheels stopped).
+        assert sim.net_snapshot(other)["step"] == 18
+        x, y = reports[-1]["bodies"][victim][:2]
+        assert reports[-2]["bodies"][victim][:2] == (x, y)
+        # Restart from the last snapshot (taken after the net's 10th step).
+        assert sim.restart_agent(victim) == 10
+        assert failure.restarted_at == 18
+        sim.tick(3)
+        assert sim.down() == []
+        assert sim.net_snapshot(victim)["step"] == 13
+        assert sim.net_snapshot(other)["step"] == 21
+
+
+def test_async_world_clock_survives_a_killed_agent(ray_session) -> None:
+    text, specs = two_seekers(seed=1)
+    victim = specs[0].agent_id
+    with AsyncSimulation(text, specs, rate=100.0, agent_rate=None, snapshot_every=5) as sim:
+        sim.start(ticks=100_000)  # stopped below
+        deadline = time.monotonic() + 30
+        while sim.world_tick() < 20 and time.monotonic() < deadline:
+            sim.poll()
+            time.sleep(0.05)
+        sim.poll()  # takes a snapshot
+        sim.kill_agent(victim)
+        found = []
+        while not found and time.monotonic() < deadline:
+            found = sim.poll()
+            time.sleep(0.05)
+        assert [f.agent_id for f in found] == [victim]
+        tick_at_failure = sim.world_tick()
+        while sim.world_tick() < tick_at_failure + 10 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert sim.world_tick() >= tick_at_failure + 10  # the world's clock kept going
+        snapshot = sim._agents[victim].snapshot
+        assert snapshot is not None and snapshot["step"] > 0
+        assert sim.restart_agent(victim) == snapshot["step"]
+        before = sim.world_tick()
+        while sim.world_tick() < before + 10 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert sim.ray.get(sim.agent_actor(victim).step_count.remote()) > 0
+        assert sim.down() == []
+        assert sim.stop() > before
