@@ -67,6 +67,13 @@ class _Structure:
     cin_gate: np.ndarray
     cin_w: np.ndarray
     n_cond: np.ndarray
+    pin_own: np.ndarray  # the owner (successor / pred / parent / target) of each sorted edge
+    pout_own: np.ndarray
+    sin_own: np.ndarray
+    cin_own: np.ndarray
+    i_stride: slice | None  # the node indices as a slice, if contiguous
+    s_stride: slice | None  # slots/gates of the nodes as strided slices, if evenly spaced
+    g_stride: slice | None
     comp: np.ndarray  # por-connected component ("unit") of each node
     n_comp: int
     has_children: np.ndarray
@@ -80,7 +87,31 @@ def _csr(owner: np.ndarray, n: int, *cols: np.ndarray) -> tuple[np.ndarray, ...]
     order = np.argsort(owner, kind="stable")
     ptr = np.zeros(n + 1, np.int64)
     np.cumsum(np.bincount(owner, minlength=n), out=ptr[1:])
-    return (ptr, *(c[order] for c in cols))
+    return (ptr, owner[order], *(c[order] for c in cols))
+
+
+def _stride(first: np.ndarray, width: int) -> slice | None:
+    """``first`` (one index per node) as a slice if the nodes are evenly packed."""
+    n = first.size
+    if n and np.array_equal(first, first[0] + width * np.arange(n)):
+        return slice(int(first[0]), int(first[0]) + width * n, width)
+    return None
+
+
+def _edges(
+    ptr: np.ndarray, own_all: np.ndarray, rows: np.ndarray, n: int
+) -> tuple[np.ndarray | slice, np.ndarray, int, np.ndarray | None]:
+    """The edges of ``rows`` as (edge selector, bin of each edge, number of bins, rows to take
+    from the bins). With many rows, summing over all edges beats gathering theirs."""
+    if rows.size * 4 > n:
+        return slice(None), own_all, n, rows
+    own, e = _gather(ptr, rows)
+    return e, own, rows.size, None
+
+
+def _rowsum(own: np.ndarray, w: np.ndarray, nb: int, take: np.ndarray | None) -> np.ndarray:
+    out = np.bincount(own, weights=w, minlength=nb)
+    return out if take is None else out[take]
 
 
 def _gather(ptr: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -103,6 +134,7 @@ class ReconKernel:
         self.timer = np.zeros(0, np.int32)
         self.ac = np.zeros(0)
         self._version = -1
+        self._idx: np.ndarray | None = None
         self._s: _Structure | None = None
 
     # ------------------------------------------------------------ per-node state arrays
@@ -143,6 +175,9 @@ class ReconKernel:
         s0 = net._n_s0[idx].astype(np.int64)
         g0 = s.g0 = net._n_g0[idx].astype(np.int64)
         s.sub_slot, s.gen_slot, s.ret_slot = s0 + _SUB, s0 + _GEN, s0 + _RET
+        s.i_stride = _stride(idx.astype(np.int64), 1)
+        s.s_stride = _stride(s0, len(SLOTS))
+        s.g_stride = _stride(g0, len(GATES))
         local = np.full(net._n_counter, -1, np.int64)
         local[idx] = np.arange(n)
         live = np.nonzero(net._l_alive[: net._nl])[0]
@@ -158,8 +193,8 @@ class ReconKernel:
         pred, succ = src[m], dst[m]
         partner = np.isin(succ * n + pred, pred * n + succ)
         p1, s1 = pred[~partner], succ[~partner]
-        s.pin_ptr, s.pin_pred = _csr(s1, n, idx[p1])
-        s.pout_ptr, s.pout_ret = _csr(p1, n, g0[s1] + _RET)
+        s.pin_ptr, s.pin_own, s.pin_pred = _csr(s1, n, idx[p1])
+        s.pout_ptr, s.pout_own, s.pout_ret = _csr(p1, n, g0[s1] + _RET)
         if pred.size:
             g = coo_matrix((np.ones(pred.size), (pred, succ)), shape=(n, n))
             s.n_comp, s.comp = connected_components(g, directed=True, connection="weak")
@@ -168,14 +203,14 @@ class ReconKernel:
         # sur edges child.sur -> parent.sur, carrying the weight ω of fig. 7a
         m = both & (gt == code["sur"]) & (st == code["sur"])
         child, parent, sw = src[m], dst[m], w[m]
-        s.sin_ptr, s.sin_child, s.sin_gate, s.sin_w, s.sin_comp = _csr(
+        s.sin_ptr, s.sin_own, s.sin_child, s.sin_gate, s.sin_w, s.sin_comp = _csr(
             parent, n, idx[child], g0[child] + _SUR, sw, s.comp[child]
         )
         s.sin_pw = np.maximum(s.sin_w, 0.0)
         s.has_children = np.diff(s.sin_ptr) > 0
         # conditions and actions: links into the gen slot from nodes of other types
         m = (dst >= 0) & (src < 0) & (st == code["gen"])
-        s.cin_ptr, s.cin_gate, s.cin_w = _csr(dst[m], n, src_g[m], w[m])
+        s.cin_ptr, s.cin_own, s.cin_gate, s.cin_w = _csr(dst[m], n, src_g[m], w[m])
         s.n_cond = np.diff(s.cin_ptr)
         s.has_cond = s.n_cond > 0
         params = net._n_params
@@ -186,18 +221,23 @@ class ReconKernel:
     # ------------------------------------------------------------ the step
     def compute(self, net: Any, idx: np.ndarray, s_in: np.ndarray, g_in: np.ndarray) -> None:
         s = self._s
-        if s is None or net.version != self._version or not np.array_equal(s.idx, idx):
-            s = self._s = self._rebuild(net, idx)
+        # the engine passes the same idx array until it rebuilds its plan
+        if s is None or net.version != self._version or idx is not self._idx:
+            if s is None or net.version != self._version or not np.array_equal(s.idx, idx):
+                s = self._s = self._rebuild(net, idx)
             self._version = net.version
+            self._idx = idx
         self._ensure(net._n_counter)
         state = self.state
-        r_all = s_in[s.sub_slot]
-        prev_all = state[idx]
+        ss = s.s_stride
+        r_all = s_in[ss.start + _SUB : ss.stop : ss.step] if ss else s_in[s.sub_slot]
+        prev_all = state[s.i_stride] if s.i_stride else state[idx]
         # Only requested or not-yet-reset nodes can change; the others keep zero gate inputs
         # (they were written as zeros when the node became inactive).
         A = np.flatnonzero((r_all > 0.0) | (prev_all != INACTIVE))
         if not A.size:
             return
+        full = A.size == s.n  # every node busy: strided slices instead of gathers/scatters
         gidx = idx[A]
         r, prev = r_all[A], prev_all[A]
         ar = np.minimum(np.maximum(r, 0.0), 1.0)
@@ -210,8 +250,8 @@ class ReconKernel:
         asked = on & (prev == REQUESTED)
         if asked.any():
             pos = np.flatnonzero(asked)
-            own, e = _gather(s.pin_ptr, A[pos])
-            bad = np.bincount(own, weights=state[s.pin_pred[e]] != CONFIRMED, minlength=pos.size)
+            e, own, nb, take = _edges(s.pin_ptr, s.pin_own, A[pos], s.n)
+            bad = _rowsum(own, state[s.pin_pred[e]] != CONFIRMED, nb, take)
             new[pos[bad == 0]] = REQUESTING
         started = on & (prev == REQUESTING)
         new[started] = WAITING
@@ -230,26 +270,36 @@ class ReconKernel:
         asking = (new == REQUESTING) | (new == WAITING)
         confirmed = new == CONFIRMED
         a_c = np.minimum(ac, ar)
-        g0 = s.g0[A]
+        gs = s.g_stride if full else None
+        g0 = None if gs else s.g0[A]
+
+        def put(k: int, values: np.ndarray) -> None:
+            if gs:
+                g_in[gs.start + k : gs.stop : gs.step] = values
+            else:
+                g_in[g0 + k] = values
+
         req_out = ar * asking
-        g_in[g0 + _SUB] = req_out
-        g_in[g0 + _GEN] = req_out
-        g_in[g0 + _POR] = a_c * confirmed
-        ret = s_in[s.ret_slot[A]]
+        put(_SUB, req_out)
+        put(_GEN, req_out)
+        put(_POR, a_c * confirmed)
+        if full and ss:
+            ret = s_in[ss.start + _RET : ss.stop : ss.step]
+        else:
+            ret = s_in[s.ret_slot[A]]
         sur = np.where(confirmed & (ret <= 0.0), a_c, 0.0)
         sur[new == FAILED] = -1.0
-        g_in[g0 + _SUR] = sur
+        put(_SUR, sur)
         # ret: "a successor of mine is unconfirmed". A confirmed node passes on the signal of
         # its (non-partner) successors, so a chain reports only once its last element is
         # confirmed; partners' signals are not passed on, or a clique would hold itself.
         unsettled = (new >= REQUESTED) & ~confirmed
         if confirmed.any():
             pos = np.flatnonzero(confirmed)
-            own, e = _gather(s.pout_ptr, A[pos])
-            if e.size:
-                later = np.bincount(own, weights=g_out[s.pout_ret[e]] > 0.0, minlength=pos.size)
-                unsettled[pos] |= later > 0
-        g_in[g0 + _RET] = unsettled
+            e, own, nb, take = _edges(s.pout_ptr, s.pout_own, A[pos], s.n)
+            later = _rowsum(own, g_out[s.pout_ret[e]] > 0.0, nb, take)
+            unsettled[pos] |= later > 0
+        put(_RET, unsettled)
 
     def _evaluate(
         self,
@@ -270,8 +320,8 @@ class ReconKernel:
         th = s.theta[rows]
         kids = s.has_children[rows]
         # children: weighted confirmations, and the most that could still be confirmed
-        own, e = _gather(s.sin_ptr, rows)
-        if e.size:
+        e, own, nb, take = _edges(s.sin_ptr, s.sin_own, rows, s.n)
+        if s.sin_gate.size:
             out = g_out[s.sin_gate[e]]
             child = self.state[s.sin_child[e]]
             engaged = (child != INACTIVE) & (child != FAILED)
@@ -282,18 +332,18 @@ class ReconKernel:
                 engaged &= ~dead[s.sin_comp[e]]
             reporting = out > 0.0
             got = np.where(reporting, s.sin_w[e] * out, 0.0)
-            conf = np.bincount(own, weights=got, minlength=m)
+            conf = _rowsum(own, got, nb, take)
             maybe = np.where(engaged & ~reporting, s.sin_pw[e], 0.0)
-            pot = conf + np.bincount(own, weights=maybe, minlength=m)
+            pot = conf + _rowsum(own, maybe, nb, take)
         else:
             conf = pot = np.zeros(m)
         # conditions/actions, one per link: true if it delivers > 0, failed if < 0
         n_cond = s.n_cond[rows]
-        own, e = _gather(s.cin_ptr, rows)
-        if e.size:
+        e, own, nb, take = _edges(s.cin_ptr, s.cin_own, rows, s.n)
+        if s.cin_gate.size:
             v = s.cin_w[e] * g_out[s.cin_gate[e]]
-            cond_ok = np.bincount(own, weights=v > 0.0, minlength=m) == n_cond
-            cond_bad = np.bincount(own, weights=v < 0.0, minlength=m) > 0
+            cond_ok = _rowsum(own, v > 0.0, nb, take) == n_cond
+            cond_bad = _rowsum(own, v < 0.0, nb, take) > 0
         else:
             cond_ok = np.ones(m, bool)
             cond_bad = np.zeros(m, bool)

@@ -32,18 +32,38 @@ TYPE_NAME = "script_executor"
 OPTION_STATES: tuple[str, ...] = ("inactive", "intended", "active", "accomplished", "failed")
 
 
-def _parts(net: Nodenet, o: str) -> list[tuple[str, float]]:
-    """Parts of option ``o`` with their weight ω (the part's sur link back, 1 if none)."""
+def _parts(net: Nodenet, o: str) -> tuple[list[tuple[str, float]], dict[str, str]]:
+    """Parts of option ``o`` with their weight ω (the part's sur link back, 1 if none), and
+    the chain elements that are not sub-linked themselves, each mapped to its predecessor.
+
+    Only the head of a sequence needs a sub link: the module follows its por links (the
+    paper: it can find the parent of each element by parsing back along ret to the head).
+    """
     out: list[tuple[str, float]] = []
     for li in net.outgoing_links(o):
         if li.gate not in ("sub", "exp") or li.weight <= 0.0:
             continue
         if net.node(li.target).type in ("sensor", "actuator"):
             continue
-        back = net.find_link(li.target, "sur" if li.gate == "sub" else "cat", o, "gen")
-        w = net.get_link_weights([back])[0] if back is not None else 1.0
-        out.append((li.target, float(w)))
-    return out
+        out.append((li.target, _weight_back(net, li.target, o, li.gate)))
+    chained: dict[str, str] = {}
+    known = {p for p, _ in out}
+    todo = [p for p, _ in out]
+    while todo:
+        p = todo.pop()
+        for li in net.outgoing_links(p, "por"):
+            t = li.target
+            if t not in known and net.node(t).type not in ("sensor", "actuator"):
+                known.add(t)
+                chained[t] = p
+                out.append((t, 1.0))
+                todo.append(t)
+    return out, chained
+
+
+def _weight_back(net: Nodenet, part: str, o: str, gate: str) -> float:
+    back = net.find_link(part, "sur" if gate == "sub" else "cat", o, "gen")
+    return float(net.get_link_weights([back])[0]) if back is not None else 1.0
 
 
 def _leaves(net: Nodenet, o: str) -> list[str]:
@@ -155,10 +175,13 @@ class _Run:
             f["t"] -= 1
             if f["t"] > 0:
                 return True
-            parts = _parts(net, o)
+            parts, chained = _parts(net, o)
             f["has_parts"] = bool(parts)
             f["parts"] = [p for p, _ in parts]
-            pre = {p: _preactivation(net, p) for p, _ in parts}
+            pre = {p: _preactivation(net, p) for p, _ in parts if p not in chained}
+            for p, _ in parts:  # a chain element without a sub link: its head's activation
+                if p in chained:
+                    pre[p] = pre[chained[p]]
             f["pre"] = pre
             f["w"] = {p: w for p, w in parts}
             live = [p for p, _ in parts if pre[p] > 0.0]

@@ -190,3 +190,34 @@ def test_module_needs_exactly_one_script():
     assert "exactly one top option" in net.native_errors[-1]
     with pytest.raises(NodenetError, match="wait"):
         sm.attach(net, src, src, wait=0)
+
+
+@pytest.mark.parametrize(("fc", "expect"), [(1, "C"), (-1, "F")])
+def test_sequence_with_only_its_head_sub_linked(fc, expect):
+    from core.nodenet import builders
+
+    net = Nodenet()
+    t, a, b, c = (net.create_node("concept", name=n) for n in "Tabc")
+    builders.partonomy(net, t, [a])  # only the head is part of T
+    builders.sequence(net, None, [a, b, c])
+    for node, value in ((a, 1.0), (b, 1.0), (c, float(fc))):
+        sens = net.create_node("sensor", params={"datasource": net.node(node).name})
+        net.create_link(sens, "gen", node, "gen")
+        net.set_datasources({net.node(node).name: value})
+    src = net.create_node("register")
+    net.create_link(src, "gen", src, "gen")
+    m = sm.attach(net, t, src)
+    request(net, src)
+    seen = []
+    for _ in range(40):
+        net.step()
+        st = sm.module_states(net)
+        seen += [
+            n
+            for n, u in zip("abc", (a, b, c), strict=True)
+            if st.get(u) == "active" and n not in seen
+        ]
+        if sm.result(net, m):
+            break
+    assert seen == ["a", "b", "c"]
+    assert abbreviate([sm.module_states(net)[t]]) == expect
