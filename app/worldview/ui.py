@@ -305,8 +305,8 @@ class ClientUI:
         def _(_e: Any) -> None:
             self._post("delete")
 
-        with gui.add_folder("World file", expand_by_default=False):
-            self.file = gui.add_text("Name", "world")
+        with gui.add_folder("World file", expand_by_default=True):
+            self.file = gui.add_text("World name", "world")
             self.files = gui.add_dropdown("Saved worlds", ["-"])
             save, load = gui.add_button("Save"), gui.add_button("Load")
 

@@ -107,10 +107,14 @@ def upscale_factor(rows: int, cols: int, target: int = 1024, limit: int = 16) ->
 
 
 def terrain_image(world: World) -> tuple[np.ndarray, float, float]:
-    """The terrain as an RGB image, north up, upscaled with np.repeat; and its size in units."""
+    """The terrain as an RGB image upscaled with np.repeat, and its size in world units.
+
+    Image row 0 is map row 0 (the south edge): viser's add_image puts the first image row
+    at −y of its quad, which is the bottom of the top-down view (checked in a browser).
+    """
     t = world.terrain
     palette = np.round(np.array([ty.colour for ty in t.types]) * 255).astype(np.uint8)
-    img = palette[np.flipud(t.codes)]  # row 0 of the map is the south edge
+    img = palette[t.codes]
     k = upscale_factor(t.rows, t.cols)
     img = np.repeat(np.repeat(img, k, axis=0), k, axis=1)
     return np.ascontiguousarray(img), float(t.width), float(t.height)

@@ -1,0 +1,202 @@
+"""End-to-end world-view tests in headless Chromium, in order against one app and one page:
+paint terrain, place food and an agent, refuse bad input, run and watch the agent eat,
+save and reload, open the agent's net in the editor. Screenshots go to test-artifacts/.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from core.world.png import read_png
+
+from .conftest import open_page, wait_until
+from .worldview_helpers import (
+    button,
+    choose,
+    field,
+    start_app,
+    visible,
+    wait_camera_on_world,
+    world_px,
+)
+
+pytestmark = pytest.mark.browser
+W, H = 1280, 720
+AGENT_AT, FOOD_AT = (3.5, 5.5), (9.5, 5.5)
+
+
+@pytest.fixture(scope="module")
+def dirs() -> Iterator[tuple[Path, Path]]:
+    with tempfile.TemporaryDirectory(prefix="worldview-") as d:
+        worlds, nets = Path(d) / "worlds", Path(d) / "nets"
+        nets.mkdir()
+        yield worlds, nets
+
+
+@pytest.fixture(scope="module")
+def app(dirs: tuple[Path, Path]) -> Iterator[tuple[Any, ...]]:
+    server, editor, wv = start_app(*dirs)
+    try:
+        yield server, editor, wv
+    finally:
+        server.stop()
+
+
+@pytest.fixture(scope="module")
+def page(browser: Any, app: tuple[Any, ...]) -> Iterator[Any]:
+    server, _editor, wv = app
+    pg = open_page(browser, server.url, W, H)
+    wait_until(lambda: wv.controller.clients, what="world client registered")
+    pg.get_by_role("tab", name="World").click()
+    button(pg, "Look at world").click()
+    wait_camera_on_world(wv)
+    time.sleep(1.5)  # shader compile and the terrain texture upload
+    yield pg
+    pg.context.close()
+
+
+def _world(app: tuple[Any, ...]) -> Any:
+    return app[2].controller.session.world
+
+
+def _click(page: Any, app: tuple[Any, ...], xy: tuple[float, float]) -> None:
+    page.mouse.click(*world_px(app[2], xy, W, H))
+
+
+def _shot(page: Any, artifacts: Path, name: str) -> np.ndarray:
+    path = artifacts / name
+    page.screenshot(path=str(path))
+    pixels, _ = read_png(path)
+    return pixels[..., :3].astype(int)
+
+
+def _tool(page: Any, app: tuple[Any, ...], label: str, tool: str, **choices: str) -> None:
+    """Pick a tool and palette entries, then wait until the controller has them."""
+    for lab, opt in choices.items():
+        choose(page, lab.replace("_", " "), opt)
+    choose(page, "Tool", label)
+    cs = lambda: next(iter(app[2].controller.clients.values()))  # noqa: E731
+    wait_until(lambda: cs().tool == tool, what=f"tool {tool}")
+
+
+def _refused(page: Any, text: str) -> None:
+    note = page.locator(".mantine-Notification-root", has_text=text)
+    note.first.wait_for(timeout=10000)
+
+
+def test_paint_terrain_with_click_and_stroke(page: Any, app: Any, artifacts: Path) -> None:
+    w = _world(app)
+    sand = w.terrain.code_of("sand")
+    _tool(page, app, "Paint terrain", "paint", Terrain="sand")
+    _click(page, app, (5.5, 8.5))
+    wait_until(lambda: w.terrain.codes[8, 5] == sand, what="cell (8, 5) painted")
+    a, b = world_px(app[2], (2.5, 2.5), W, H), world_px(app[2], (9.5, 2.5), W, H)
+    page.mouse.move(*a)
+    page.mouse.down()
+    page.mouse.move(*b, steps=30)
+    page.mouse.up()
+    wait_until(lambda: (w.terrain.codes[2, 2:10] == sand).sum() >= 5, what="stroke painted")
+    time.sleep(0.5)
+    img = _shot(page, artifacts, "worldview_1_painted.png")
+    # The painted cell shows the sand colour, crisply (terrain is an unlit image).
+    want = np.round(np.array(w.terrain.types[sand].colour) * 255)
+    px = world_px(app[2], (5.5, 8.5), W, H)
+    got = img[int(px[1]) - 3 : int(px[1]) + 4, int(px[0]) - 3 : int(px[0]) + 4].reshape(-1, 3)
+    assert np.abs(got.mean(axis=0) - want).max() < 12
+
+
+def test_place_food_and_agent_refusing_bad_input(page: Any, app: Any, artifacts: Path) -> None:
+    w = _world(app)
+    _tool(page, app, "Place object", "object", Object="champignon")
+    _click(page, app, FOOD_AT)
+    wait_until(lambda: len(w.objects.ids) == 1, what="mushroom placed")
+    assert w.objects.kinds[int(w.objects.kind[0])].name == "champignon"
+    _tool(page, app, "Place agent", "agent", Agent_net="forager:mushroom")
+    _click(page, app, (6.5, 11.5))  # the deep-water strip: refused
+    _refused(page, "Refused")
+    assert len(w.agents.ids) == 0
+    _click(page, app, AGENT_AT)
+    wait_until(lambda: len(w.agents.ids) == 1, what="agent placed")
+    aid = int(w.agents.ids[0])
+    assert app[2].controller.session.nets[aid].name == "forager:mushroom"
+    # The new agent is selected: make it hungry through the inspector; "abc" is refused.
+    visible(page, page.get_by_text("Agent 1 · agent1")).wait_for()
+    field(page, "food").fill("abc")
+    button(page, "Apply").click()
+    _refused(page, "food")
+    assert w.body(aid).food == 1.0
+    field(page, "food").fill("0.5")
+    field(page, "food").press("Tab")
+    time.sleep(0.3)  # the text value reaches the server asynchronously
+    button(page, "Apply").click()
+    wait_until(lambda: w.body(aid).food == 0.5, what="food set to 0.5")
+    _shot(page, artifacts, "worldview_2_placed.png")
+
+
+def test_run_agent_walks_to_food_and_eats(page: Any, app: Any, artifacts: Path) -> None:
+    w, ctl = _world(app), app[2].controller
+    aid = int(w.agents.ids[0])
+    start_x = w.body(aid).x
+    button(page, "Run").click()
+    wait_until(lambda: w.body(aid).x > start_x + 2, what="agent walking east")
+    moving = _shot(page, artifacts, "worldview_3_running.png")
+    wait_until(lambda: w.body(aid).food > 0.7, timeout=30, what="agent ate the mushroom")
+    button(page, "Pause").click()
+    wait_until(lambda: not ctl.running, what="paused")
+    b = w.body(aid)
+    assert b.x == pytest.approx(FOOD_AT[0]) and 1 - b.food < 0.5  # its food demand fell
+    assert app[2].controller.session.net_steps(aid) >= w.tick - 1
+    # The browser shows the world clock and the agent where the world has it.
+    visible(page, page.get_by_text(f"World clock: tick {w.tick}")).wait_for()
+    time.sleep(0.5)
+    img = _shot(page, artifacts, "worldview_4_ate.png")
+    px = world_px(app[2], (b.x, b.y), W, H)
+    centre = img[int(px[1]) - 2 : int(px[1]) + 3, int(px[0]) - 2 : int(px[0]) + 3]
+    assert centre.reshape(-1, 3).mean(axis=0).min() > 200  # the white agent body
+    assert moving.shape == img.shape
+
+
+def test_save_delete_and_reload_world(page: Any, app: Any, artifacts: Path, dirs: Any) -> None:
+    w, ctl = _world(app), app[2].controller
+    tick, food = w.tick, w.body(int(w.agents.ids[0])).food
+    field(page, "World name").fill("e2e world")
+    field(page, "World name").press("Tab")
+    time.sleep(0.3)
+    button(page, "Save").click()
+    wait_until(lambda: (dirs[0] / "e2e world.json").is_file(), what="world saved")
+    button(page, "Delete").click()  # the agent is still selected
+    wait_until(lambda: len(w.agents.ids) == 0, what="agent deleted")
+    button(page, "Load").click()
+    wait_until(lambda: ctl.session.world is not w, what="world reloaded")
+    w2 = ctl.session.world
+    aid = int(w2.agents.ids[0])
+    assert w2.tick == tick and w2.body(aid).food == food
+    assert ctl.session.nets[aid].name == "forager:mushroom"
+    assert (w2.terrain.codes == w.terrain.codes).all()
+    time.sleep(0.8)
+    _shot(page, artifacts, "worldview_5_reloaded.png")
+
+
+def test_click_agent_opens_its_net_in_the_editor(page: Any, app: Any, artifacts: Path) -> None:
+    _server, editor, wv = app
+    w = _world(app)
+    aid = int(w.agents.ids[0])
+    _tool(page, app, "Select / move", "select")
+    b = w.body(aid)
+    _click(page, app, (b.x, b.y))
+    visible(page, page.get_by_text(f"Agent {aid} · agent{aid}")).wait_for()
+    button(page, "Open net in editor").click()
+    net = wv.controller.session.nets[aid].net
+    wait_until(lambda: editor.controller.session.net is net, what="net shown in the editor")
+    button(page, "Step").click()  # the world steps the net the editor shows
+    wait_until(lambda: editor.controller.published_step == net.step_count, what="editor redrew")
+    page.get_by_role("tab", name="Node net").click()
+    time.sleep(1.0)
+    _shot(page, artifacts, "worldview_6_agent_net_in_editor.png")
