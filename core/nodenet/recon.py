@@ -215,7 +215,8 @@ class ReconKernel:
         s.has_cond = s.n_cond > 0
         params = net._n_params
         s.theta = np.array([float(params[i].get("threshold", 0.0)) for i in idx.tolist()])
-        s.wait = np.array([int(params[i].get("wait", DEFAULT_WAIT)) for i in idx.tolist()])
+        # wait < 1 would fail at once; treat it as 1 (the builders reject it up front)
+        s.wait = np.array([max(1, int(params[i].get("wait", DEFAULT_WAIT))) for i in idx.tolist()])
         return s
 
     # ------------------------------------------------------------ the step
@@ -412,19 +413,15 @@ def recon_state(net: Any, uid: str) -> str:
 def recon_states(net: Any) -> dict[str, str]:
     """The states of all recon nodes, computed in one vectorised read."""
     with net.lock:
-        alive = np.nonzero(net._n_alive[: net._n_counter])[0]
-        types = net._n_type
-        idx = np.array([i for i in alive.tolist() if types[i] == TYPE_NAME], np.int64)
+        k = kernel_of(net)
+        if k._s is not None and k._version == net.version:
+            idx = k._s.idx  # the recon nodes of the current structure
+        else:
+            alive = np.nonzero(net._n_alive[: net._n_counter])[0]
+            types = net._n_type
+            idx = np.array([i for i in alive.tolist() if types[i] == TYPE_NAME], np.int64)
         if not idx.size:
             return {}
-        codes = kernel_of(net).states_of(idx)
+        codes = k.states_of(idx)
         uids = net._n_uid
         return {uids[i]: STATES[c] for i, c in zip(idx.tolist(), codes.tolist(), strict=True)}
-
-
-def check_params(threshold: float, wait: int) -> None:
-    """Raise unless the parameters are usable (wait counts steps, at least one)."""
-    if not np.isfinite(threshold):
-        raise NodenetError(f"threshold must be finite, got {threshold!r}")
-    if isinstance(wait, bool) or not isinstance(wait, int) or wait < 1:
-        raise NodenetError(f"wait must be a whole number of steps >= 1, got {wait!r}")

@@ -369,6 +369,8 @@ def build_net(
     ``inhibitor`` register.
     """
     script.validate()
+    if isinstance(wait, bool) or not isinstance(wait, int) or wait < 1:
+        raise NodenetError(f"wait must be a whole number of steps >= 1, got {wait!r}")
     if kind not in ("recon", "concept"):
         raise NodenetError(f"kind must be 'recon' or 'concept', not {kind!r}")
     if conjunction not in ("clique", "weights"):

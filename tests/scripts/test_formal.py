@@ -180,3 +180,21 @@ def test_blocked_conjunction_member_is_removed(fx, expect):
     sm.attach(net, sn.uid("T"), sn.source)
     request(net, sn.source)
     assert outcome(run_until_done(net, sn.uid("T"))[0]) == expect
+
+
+def test_build_net_rejects_bad_arguments():
+    from core.nodenet import Nodenet
+    from core.nodenet.scripts import build_net
+
+    with pytest.raises(NodenetError, match="kind"):
+        build_net(CHAIN, Nodenet(), kind="pipe")
+    with pytest.raises(NodenetError, match="conjunction must be"):
+        build_net(CHAIN, Nodenet(), conjunction="and")
+    with pytest.raises(NodenetError, match="wait"):
+        build_net(CHAIN, Nodenet(), wait=0)
+    mixed = Script(top="T", contains={"T": ["x", "y", "z"]}, conj=[("x", "y")])
+    with pytest.raises(NodenetError, match="weights encoding"):
+        build_net(mixed, Nodenet(), conjunction="weights")
+    bad = Script(top="T", contains={"T": ["a"], "U": ["b"]}, succ=[("a", "b")])
+    with pytest.raises(NodenetError, match="common option"):
+        build_net(bad, Nodenet())

@@ -57,3 +57,36 @@ def test_unknown_state_rejected():
         stop_when(sn.uid("T"), "Confirmed")
     with pytest.raises(NodenetError, match="unknown node"):
         script_state(net, "nope")
+
+
+def test_runner_stops_when_node_enters_state_and_steps_back():
+    from core.nodenet.runtime import NodeInState, Predicate, Runner
+
+    net, sn = make(CHAIN, {"fa": 1, "fb": 1})
+    request(net, sn.source)
+    runner = Runner(net, history=20)
+    runner.add_condition(NodeInState(sn.uid("b"), "requesting", script_state))
+    assert runner.step(100) == 7
+    assert "requesting" in runner.stop_reason
+    at7 = script_states(net)
+    runner.clear_conditions()
+    runner.add_condition(Predicate(stop_when(sn.uid("T"), "confirmed")))
+    assert runner.step(100) == 3  # T confirms at step 10
+    runner.step_back(3)
+    assert script_states(net) == at7  # the request/confirm states are part of snapshots
+
+
+def test_runner_step_back_with_the_module():
+    from core.nodenet.runtime import Runner
+
+    net, sn = make(CHAIN, {"fa": 1, "fb": 1}, kind="concept")
+    m = sm.attach(net, sn.uid("T"), sn.source)
+    request(net, sn.source)
+    runner = Runner(net, history=20)
+    runner.step(6)
+    at6 = script_states(net)
+    runner.step(3)
+    runner.step_back(3)
+    assert script_states(net) == at6
+    runner.step(20)
+    assert sm.result(net, m) == 1.0
