@@ -1,0 +1,29 @@
+"""Motivated agents (paper §2, §4.3): urges, modulators, protocol memory, planning."""
+
+from .agent import Agent, AgentAdapter, RandomAgent, island, place_agent, run_agent
+from .build import DEFAULT_NET, build_agent_net
+from .memory import ProtocolMemory, Situation, perceive
+from .motivation import MODULATORS, URGES, Motivation
+from .planner import Plan, Step, automatism, make_plan, search
+
+__all__ = [
+    "DEFAULT_NET",
+    "MODULATORS",
+    "URGES",
+    "Agent",
+    "AgentAdapter",
+    "Motivation",
+    "Plan",
+    "ProtocolMemory",
+    "RandomAgent",
+    "Situation",
+    "Step",
+    "automatism",
+    "build_agent_net",
+    "island",
+    "make_plan",
+    "perceive",
+    "place_agent",
+    "run_agent",
+    "search",
+]

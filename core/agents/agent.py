@@ -1,0 +1,548 @@
+"""Agents: one node net coupled to one body in core.world, stepped in lock-step (paper §2, §4.3).
+
+Per tick: the adapter senses (world DataSources plus the motivational DataSources), the
+motivational system updates, finished actions are learned from, an idle agent decides (plan,
+trial or exploration), the net steps (through core.nodenet.runtime.Runner; plans run in it as
+request/confirm scripts), the adapter acts and the world steps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from core.nodenet import Nodenet
+from core.nodenet.persist import load_net, save_net
+from core.nodenet.runtime import Runner
+from core.nodenet.scripts import Script, build_net, request, script_state
+from core.world import ACTIONS as WORLD_ACTIONS
+from core.world import World, WorldAdapter, default_world
+
+from .memory import ACTIONS, MOVES, REVERSE, ProtocolMemory, Situation, perceive
+from .motivation import E_MIN, MODULATORS, PHYSICAL, URGES, Motivation
+from .planner import Plan, make_plan
+
+CONSUME = {"food": "eat", "water": "drink", "integrity": "eat"}
+EVENT = 0.005  # a level change (corrected for the body's own decay) that counts as an effect
+DECAY_EVERY = 20
+PLAN_WAIT = 60
+GOAL_PAUSE = 300  # ticks a goal that just failed (used up) is left alone  # request/confirm wait per plan step, in net steps (a move takes up to 14)
+
+
+class AgentAdapter(WorldAdapter):
+    """A WorldAdapter that adds the motivational DataSources and requests an action only on
+    the rising edge of its DataTarget, so a plan step still requesting while its confirmation
+    travels through the net does not start the action twice."""
+
+    def __init__(self, world: World, agent_id: int, net: Nodenet, extra: dict[str, float]) -> None:
+        super().__init__(world, agent_id, net)
+        self.extra = extra
+        self._prev: dict[str, float] = {}
+        self.started: str | None = None  # action requested by the last act()
+
+    def datasource_names(self) -> list[str]:
+        return [*super().datasource_names(), *self.extra]
+
+    def sense(self) -> dict[str, float]:
+        values = self.world.sense(self.agent_id, self.near_slots)
+        for name in WORLD_ACTIONS:
+            values[name] = 0.0
+        for name, res in self.world.results(self.agent_id).items():
+            if res.seq > self._seen.get(name, 0):
+                self._seen[name] = res.seq
+                values[name] = float(res.outcome)
+        values.update(self.extra)
+        self.net.set_datasources(values)
+        return values
+
+    def act(self) -> None:
+        targets = self.net.datatargets()
+        self.started = None
+        order = {a: i for i, a in enumerate(WORLD_ACTIONS)}
+        rising = []
+        for name in WORLD_ACTIONS:
+            v = targets.get(name, 0.0)
+            v = v if math.isfinite(v) else 0.0
+            if v >= self.threshold and self._prev.get(name, 0.0) < self.threshold:
+                rising.append((-v, order[name], name))
+            self._prev[name] = v
+        if rising:
+            name = min(rising)[2]  # one discrete action at a time
+            self.world.request(self.agent_id, name)
+            self.started = name
+
+
+@dataclass
+class Pending:
+    action: str
+    sit: str
+    levels: tuple[float, float, float]
+    ticks: int = 0
+    moved: float = 0.0
+
+
+@dataclass
+class RunningPlan:
+    plan: Plan
+    nodespace: str
+    top: str
+    source: str
+    index: int = 0
+    goal: str | None = None  # the urge it serves
+
+
+@dataclass
+class LifeLog:
+    ticks: int = 0
+    plans: int = 0
+    plans_done: int = 0
+    plans_aborted: int = 0
+    automatisms: int = 0
+    trials: int = 0
+    explorations: int = 0
+    consumed: dict[str, int] = field(default_factory=dict)
+
+
+def place_agent(world: World, seed: int) -> int:
+    """Add an agent at a random free cell drawn from a generator seeded with ``seed``."""
+    world.rng = np.random.default_rng(seed)
+    return world.add_agent()
+
+
+class Agent:
+    """A motivated agent: ``net`` (its memory and control structure) and a body in ``world``.
+
+    ``tick()`` advances one world tick in lock-step; ``run(n)`` until death or n ticks;
+    ``second_life(world)`` gives the same net a new body.
+    """
+
+    def __init__(self, net: Nodenet, world: World, agent_id: int | None = None, seed: int = 0):
+        if not isinstance(net, Nodenet):
+            raise TypeError(f"net must be a Nodenet, got {type(net).__name__}")
+        self.net = net
+        self.runner = Runner(net, history=0)
+        self.memory = ProtocolMemory(net)
+        self.motivation = Motivation()
+        self.rng = np.random.default_rng(seed)
+        self._ensure_motor()
+        self._attach(world, agent_id)
+
+    # ---------------------------------------------------------------- setup
+    def _ensure_motor(self) -> None:
+        """Command registers -> actuators for single actions, and the modulator actuators."""
+        net, ns = self.net, self.memory.ids["actions"]
+        self.cmd: dict[str, str] = {}
+        for k, a in enumerate((*ACTIONS, "focus", "probe")):
+            found = net.find_nodes(f"cmd.{a}", ns)
+            if not found:
+                r = net.create_node("register", ns, name=f"cmd.{a}", position=(100.0 * k, 150.0))
+                m = net.create_node(
+                    "actuator",
+                    ns,
+                    name=f"out.{a}",
+                    position=(100.0 * k, 250.0),
+                    params={"datatarget": a},
+                )
+                net.create_link(r, "gen", m, "gen")
+                found = [r]
+            self.cmd[a] = found[0]
+        mot = self.memory.ids["motivation"]
+        for k, m in enumerate(MODULATORS):
+            if not net.find_nodes(f"sense.mod.{m}", mot):
+                net.create_node(
+                    "sensor",
+                    mot,
+                    name=f"sense.mod.{m}",
+                    position=(400.0, 80.0 * k),
+                    params={"datasource": f"mod.{m}"},
+                )
+                net.create_node(
+                    "actuator",
+                    mot,
+                    name=f"set.mod.{m}",
+                    position=(600.0, 80.0 * k),
+                    params={"datatarget": f"mod.{m}", "datasource": f"mod.{m}"},
+                )
+
+    def _attach(self, world: World, agent_id: int | None) -> None:
+        self.world = world
+        self.agent_id = world.add_agent() if agent_id is None else agent_id
+        self.extra: dict[str, float] = dict(self.motivation.datasources())
+        self.adapter = AgentAdapter(world, self.agent_id, self.net, self.extra)
+        self.pending: Pending | None = None
+        self.plan: RunningPlan | None = None
+        self.sit: str | None = None
+        self.alive = True
+        self.log = LifeLog()
+        self.failed_goals: dict[str, int] = {}
+        self.harmed_by: str | None = None
+        self._reversed = False
+        self._heading: str | None = None
+
+    def second_life(self, world: World | None = None, seed: int | None = None) -> None:
+        """Respawn: a new body (in ``world``, or at a random free cell of the current world)
+        driven by the same net, which keeps all its memory. Motivation starts afresh."""
+        self._end_plan(success=None)
+        if world is None:
+            world = self.world
+            world.remove_agent(self.agent_id)
+            aid = world.add_agent()
+        else:
+            aid = place_agent(world, seed) if seed is not None else world.add_agent()
+        self.motivation = Motivation(
+            levels={**Motivation().levels, "competence": self.motivation.levels["competence"]}
+        )
+        self.memory.trace.clear()
+        self._attach(world, aid)
+
+    # ---------------------------------------------------------------- stepping
+    def run(self, ticks: int) -> int:
+        """Tick until the body dies or ``ticks`` have passed; returns ticks survived."""
+        if ticks < 0:
+            raise ValueError("ticks must be >= 0")
+        for _ in range(ticks):
+            if not self.tick():
+                break
+        return self.log.ticks
+
+    def tick(self) -> bool:
+        """One world tick; False once the body is dead."""
+        if not self.alive:
+            return False
+        values = self.adapter.sense()
+        if values["body.alive"] < 0.5:
+            self.alive = False
+            self._end_plan(success=None)
+            return False
+        body = {n: values[f"body.{n}"] for n in PHYSICAL}
+        mot = self.motivation
+        mot.update(body, self._neighbours())
+        self.extra.update(mot.datasources())
+        self.net.set_datasources(dict(self.extra))
+        if self.pending is not None:
+            self.pending.ticks += 1
+            self.pending.moved += values["body.speed"]
+            a = self.pending.action
+            if values.get(a, 0.0) != 0.0:
+                self._on_result(a, values[a] > 0, values)
+        if self.sit is None:
+            self.sit = self._recognise(values)
+        if self.plan is not None:
+            st = script_state(self.net, self.plan.top)
+            if st == "failed" and self.pending is None:
+                self._end_plan(success=False)
+        if self.pending is None and self.plan is None:
+            self._decide(values)
+        self.runner.step()
+        mot.set_overrides(self._mod_targets())
+        self.adapter.act()
+        if self.adapter.started is not None and self.pending is None:
+            lv = (body["food"], body["water"], body["integrity"])
+            self.pending = Pending(self.adapter.started, self.sit, lv)
+        self.world.step()
+        self.log.ticks += 1
+        if self.log.ticks % DECAY_EVERY == 0:
+            self.memory.decay(DECAY_EVERY)
+        return True
+
+    def _mod_targets(self) -> dict[str, float]:
+        t = self.net.datatargets()
+        return {m: t.get(f"mod.{m}", 0.0) for m in MODULATORS}
+
+    def _neighbours(self) -> int:
+        v = self.world.agents_view()
+        if len(v["id"]) < 2:
+            return 0
+        me = int(np.flatnonzero(v["id"] == self.agent_id)[0])
+        d = np.hypot(*(v["pos"] - v["pos"][me]).T)
+        near = (d <= self.world.config.sensing_range) & v["alive"].astype(bool)
+        return int(near.sum()) - 1
+
+    def _tested(self) -> int:
+        """How many object features recognition tests: 1 to 3, rising with resolution."""
+        return 1 + int(round(2 * self.motivation.modulators["resolution"]))
+
+    def _recognise(self, values: dict[str, float]) -> str:
+        s = perceive(values, self.world.gestalts, self.adapter.near_slots)
+        uid, known = self.memory.recognise(s, self._tested())
+        return uid
+
+    # ---------------------------------------------------------------- learning
+    def _on_result(self, action: str, ok: bool, values: dict[str, float]) -> None:
+        p = self.pending
+        assert p is not None
+        self.pending = None
+        mem, mot = self.memory, self.motivation
+        new = self._recognise(values)
+        if action not in ACTIONS:  # orientation (focus, probe): no protocol entry
+            mot.note_expectation(ok)
+            self.sit = new
+            return
+        do = mem.schema(p.sit, action)
+        mot.note_expectation(new in mem.succ[do])
+        mem.record(p.sit, action, new)
+        cfg = self.world.config
+        now = (values["body.food"], values["body.water"], values["body.integrity"])
+        drift = (
+            cfg.food_decay * p.ticks + cfg.move_food_cost * p.moved,
+            cfg.water_decay * p.ticks + cfg.move_water_cost * p.moved,
+            cfg.integrity_decay * p.ticks,
+        )
+        effect = False
+        self.harmed_by = None
+        for k, u in enumerate(PHYSICAL):
+            change = now[k] - p.levels[k] + drift[k]
+            if now[k] >= 1.0 and change > 0:
+                change = max(change, EVENT * 2)  # capped at full: still a satisfaction
+            if abs(change) > EVENT:
+                mem.learn_effect(do, u, change)
+                mem.reinforce(EFFECT_SCALE * change)
+                effect = effect or change > 0
+                if change < 0:
+                    self.harmed_by = action
+        if action in CONSUME.values():
+            served = [u for u in PHYSICAL if CONSUME[u] == action and mem.effect(do, u) > 0]
+            if effect:
+                self.log.consumed[action] = self.log.consumed.get(action, 0) + 1
+            elif served:
+                for u in served:  # expected but did not come: extinction
+                    mem.learn_effect(do, u, 0.0)
+                self.failed_goals[do] = self.log.ticks
+        if action in MOVES and (not ok or self.harmed_by):
+            self._heading = None
+        self.sit = new
+        rp = self.plan
+        if rp is not None:
+            step = rp.plan.steps[rp.index]
+            if step.expect is None:
+                mot.note_outcome(effect)
+                self._end_plan(success=effect)
+            elif not ok or self.memory.situation[step.expect].place != mem.situation[new].place:
+                # the place decides: objects may have changed (a nut eaten) since
+                mot.note_outcome(False)
+                self._end_plan(success=False)
+            else:
+                rp.index += 1
+        elif action in CONSUME.values():
+            mot.note_outcome(effect)
+
+    # ---------------------------------------------------------------- deciding
+    def _expectancies(self) -> dict[str, float]:
+        out = {}
+        for u in PHYSICAL:
+            g = sum(w for _, w in self.memory.goals(u))
+            out[u] = E_MIN + (1 - E_MIN) * (1 - math.exp(-g))
+        out["competence"] = self.motivation.levels["competence"]
+        out["certainty"] = 0.5
+        out["affiliation"] = E_MIN
+        return out
+
+    def _avoid(self, do: str) -> bool:
+        return self.memory.harm(do) < -0.05
+
+    def _decide(self, values: dict[str, float]) -> None:
+        mot, mem = self.motivation, self.memory
+        motive = mot.select(self._expectancies(), self.rng)
+        R = mot.modulators["resolution"]
+        depth = int(20 + 60 * R)
+        if self.rng.random() < 0.1 * mot.modulators["securing"]:
+            self._pulse("focus")  # orientation behaviour
+            return
+        if motive in PHYSICAL:
+            targets = {}
+            for do, _w in mem.goals(motive):
+                if self._recently_failed(do):
+                    continue  # it just failed (used up); another goal first
+                targets.setdefault(mem.sit_of_do[do], mem.action_of[do])
+            if self.sit in targets:
+                self._pulse(targets[self.sit])
+                return
+            plan = make_plan(mem, self.sit, targets, depth, avoid=self._avoid) if targets else None
+            if plan is not None:
+                self._start_plan(plan, motive)
+                return
+            if self._trial(motive):
+                return
+        elif motive is None and self.rng.random() > 0.3 + mot.modulators["activation"]:
+            return  # little action readiness: rest this tick
+        self._explore(depth)
+
+    def _recently_failed(self, do: str) -> bool:
+        return self.log.ticks - self.failed_goals.get(do, -(10**9)) < GOAL_PAUSE
+
+    def _trial(self, motive: str) -> bool:
+        """Trial and error: try the consuming action unless it was tried in this situation."""
+        a = CONSUME[motive]
+        do = self.memory.do_of.get((self.sit, a))
+        if do is not None and self.memory.succ[do] and self.memory.effect(do, motive) <= 0:
+            return False
+        if do is not None and (self._avoid(do) or self._recently_failed(do)):
+            return False
+        self.log.trials += 1
+        self._pulse(a)
+        return True
+
+    def _explore(self, depth: int) -> None:
+        mem = self.memory
+        self.log.explorations += 1
+        harmed, self.harmed_by = self.harmed_by, None
+        if harmed in REVERSE and not self._reversed:
+            back = REVERSE[harmed]
+            do = mem.do_of.get((self.sit, back))
+            if do is None or not self._avoid(do):
+                self._reversed = True  # undo what hurt, but never undo an undo
+                self._pulse(back)
+                return
+        self._reversed = False
+        # Ballistic exploration: keep a direction until it fails or hurts (covers ground in
+        # a straight line, unlike a random walk); a new direction prefers untried moves.
+        d = self._heading
+        if d is not None:
+            do = mem.do_of.get((self.sit, d))
+            if (do is not None and self._avoid(do)) or self.rng.random() < 0.05:
+                d = None
+        if d is None:
+            untried = [a for a in MOVES if not mem.succ.get(mem.do_of.get((self.sit, a)), {})]
+            harm = [
+                mem.harm(mem.do_of[(self.sit, a)]) if (self.sit, a) in mem.do_of else 0.0
+                for a in MOVES
+            ]
+            safe = [a for a, h in zip(MOVES, harm, strict=True) if h >= -0.05 and a in untried]
+            safe = safe or [a for a, h in zip(MOVES, harm, strict=True) if h >= -0.05]
+            safe = safe or [MOVES[int(np.argmax(harm))]]  # every way hurts: the least harmful
+            d = safe[int(self.rng.integers(len(safe)))]
+        self._heading = d
+        self._pulse(d)
+
+    def _pulse(self, action: str) -> None:
+        """One action through the net: its command register drives its actuator for a step."""
+        self.net.set_gate_output(self.cmd[action], "gen", 1.0)
+
+    # ---------------------------------------------------------------- plans as scripts
+    def _start_plan(self, plan: Plan, goal: str | None) -> None:
+        """Map the plan onto request/confirm nodes (core.nodenet.scripts) and request it."""
+        names = [f"s{i}" for i in range(len(plan.steps))]
+        script = Script(
+            top="plan",
+            contains={"plan": names},
+            succ=list(zip(names, names[1:], strict=False)),
+            actions={n: [st.action] for n, st in zip(names, plan.steps, strict=True)},
+        )
+        ns = self.net.create_nodespace(self.net.root, "plan")
+        sn = build_net(script, self.net, kind="recon", nodespace=ns, wait=PLAN_WAIT, prefix="plan.")
+        request(self.net, sn.source)
+        self.plan = RunningPlan(plan, ns, sn.uid("plan"), sn.source, goal=goal)
+        self.log.plans += 1
+        if plan.kind == "automatism":
+            self.log.automatisms += 1
+
+    def _end_plan(self, success: bool | None) -> None:
+        rp = self.plan
+        if rp is None:
+            return
+        self.plan = None
+        if success:
+            self.log.plans_done += 1
+        elif success is False:
+            self.log.plans_aborted += 1
+        self.net.delete_nodespace(rp.nodespace)
+
+    # ---------------------------------------------------------------- state
+    def emotional_configuration(self) -> dict[str, float]:
+        return self.motivation.emotional_configuration()
+
+    def state(self) -> dict[str, Any]:
+        """Serialisable state besides the net (save that with persist.save_net)."""
+        b = self.world.body(self.agent_id)
+        return {
+            "agent_id": self.agent_id,
+            "alive": self.alive,
+            "ticks": self.log.ticks,
+            "body": {
+                "x": b.x,
+                "y": b.y,
+                "food": b.food,
+                "water": b.water,
+                "integrity": b.integrity,
+            },
+            "motivation": self.motivation.to_dict(),
+            "memory": self.memory.stats(),
+            "rng": self.rng.bit_generator.state,
+        }
+
+    def save(self, path: str | Path) -> None:
+        save_net(self.net, path)
+
+    def result(self) -> dict[str, Any]:
+        lg = self.log
+        return {
+            "steps": lg.ticks,
+            "alive": self.alive,
+            "plans": lg.plans,
+            "plans_done": lg.plans_done,
+            "plans_aborted": lg.plans_aborted,
+            "automatisms": lg.automatisms,
+            "trials": lg.trials,
+            "explorations": lg.explorations,
+            "consumed": dict(lg.consumed),
+            "memory": self.memory.stats(),
+            "levels": {u: self.motivation.levels[u] for u in URGES},
+        }
+
+
+EFFECT_SCALE = 4.0  # reinforcement per unit of level change (0.2 water -> 0.8)
+
+
+class RandomAgent:
+    """The baseline: the same body, a uniformly random discrete action whenever idle."""
+
+    def __init__(self, world: World, agent_id: int | None = None, seed: int = 0) -> None:
+        self.world = world
+        self.agent_id = world.add_agent() if agent_id is None else agent_id
+        self.rng = np.random.default_rng(seed)
+        self.ticks = 0
+        self.alive = True
+
+    def tick(self) -> bool:
+        if not self.alive:
+            return False
+        b = self.world.body(self.agent_id)
+        if not b.alive:
+            self.alive = False
+            return False
+        if b.pending is None:
+            self.world.request(
+                self.agent_id, WORLD_ACTIONS[int(self.rng.integers(len(WORLD_ACTIONS)))]
+            )
+        self.world.step()
+        self.ticks += 1
+        return True
+
+    def run(self, ticks: int) -> int:
+        for _ in range(ticks):
+            if not self.tick():
+                break
+        return self.ticks
+
+
+def island(world_seed: int) -> tuple[World, int]:
+    """The default island with an agent placed by ``world_seed``."""
+    w = default_world()
+    return w, place_agent(w, world_seed)
+
+
+def run_agent(net_path_or_net: str | Path | Nodenet, world_seed: int, steps: int) -> dict[str, Any]:
+    """Load (or take) a net, put it in the default island under ``world_seed`` and run it for
+    up to ``steps`` ticks; returns a plain dict (steps survived, alive, counts, memory)."""
+    net = net_path_or_net if isinstance(net_path_or_net, Nodenet) else load_net(net_path_or_net)
+    world, aid = island(world_seed)
+    agent = Agent(net, world, aid, seed=world_seed)
+    agent.run(steps)
+    return {"world_seed": world_seed, **agent.result()}
+
+
+__all__ = ["Agent", "AgentAdapter", "RandomAgent", "Situation", "island", "run_agent"]

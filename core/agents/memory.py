@@ -1,0 +1,389 @@
+"""Protocol memory as node structure (paper §4.3) and learned situation/action/demand links (§2).
+
+Node spaces of the agent net (created by :func:`ensure_layout`):
+
+* ``motivation``: a sensor per urge (DataSource ``urge.<u>``) feeding a concept ``need.<u>``;
+* ``actions``: a concept ``act.<a>`` per action;
+* ``features``: a concept per perceived feature (``feat.<gestalt>@<where>``, ``feat.ground.<n>``);
+* ``protocol``: situation concepts ``sit|<place>|<ground>|<features>`` and schema concepts
+  ``do|<situation uid>|<action>`` (a situation with the action performed in it).
+
+Links: ``sit --por--> do --por--> sit'`` (with ret reciprocals) is one experienced step;
+``do --sub--> act.<a>``; ``sit --sub--> feat``; ``need.<u> --gen--> do`` is a learned effect
+(weight > 0 satisfied the need, < 0 harmed it). The Python index here is a cache rebuilt from
+node names and links, so a saved and reloaded net has the same memory.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+from core.nodenet import Nodenet
+
+from .motivation import URGES
+
+ACTIONS: tuple[str, ...] = ("move_north", "move_east", "move_south", "move_west", "eat", "drink")
+MOVES: tuple[str, ...] = ACTIONS[:4]
+REVERSE = {
+    "move_north": "move_south",
+    "move_south": "move_north",
+    "move_east": "move_west",
+    "move_west": "move_east",
+}
+SPACES = ("motivation", "actions", "features", "protocol")
+
+W_NEW = 0.2  # strength of a freshly experienced step
+W_REPEAT = 0.05  # added when a step is experienced again
+W_MAX = 0.95  # below 1 so that activation spreading around a loop dies out
+KEEP = 0.5  # links at or above this strength do not decay (paper §4.3)
+DECAY = 1e-4  # per tick, linear (MicroPsi 1's SLOW decay), for links below KEEP
+TRACE = 30  # how many preceding steps an urge change reinforces
+TRACE_DISCOUNT = 0.9  # reinforcement shrinks by this factor per step back
+EFFECT_GAIN = 4.0  # an urge change of 0.25 gives a need link of 1
+EFFECT_RATE = 0.5  # need links move this far towards the observed effect
+
+
+@dataclass(frozen=True)
+class Situation:
+    """A perceived situation: place cell, ground code and object features nearest first."""
+
+    place: tuple[int, int]
+    ground: int
+    features: tuple[str, ...]
+
+    def name(self) -> str:
+        return f"sit|{self.place[0]},{self.place[1]}|{self.ground}|{','.join(self.features)}"
+
+    @staticmethod
+    def parse(name: str) -> Situation:
+        _, place, ground, feats = name.split("|")
+        x, y = place.split(",")
+        return Situation((int(x), int(y)), int(ground), tuple(f for f in feats.split(",") if f))
+
+
+def _where(dx: float, dy: float, dist: float) -> str:
+    if dist < 1.6:
+        return "here"  # within reach of eat/drink from a neighbouring cell
+    sector = ("E", "NE", "N", "NW", "W", "SW", "S", "SE")[
+        round(math.atan2(dy, dx) / (math.pi / 4)) % 8
+    ]
+    return sector if dist <= 4.0 else sector + "far"
+
+
+def perceive(values: dict[str, float], gestalts: Sequence[str], near_slots: int = 3) -> Situation:
+    """The full-resolution situation from the world's DataSources (see docs/world.md)."""
+    feats: list[tuple[float, str]] = []
+    for i in range(near_slots):
+        if values.get(f"near.{i}.present", 0.0) > 0.5:
+            gid = int(round(values[f"near.{i}.gestalt"]))
+            g = gestalts[gid - 1] if 0 < gid <= len(gestalts) else "thing"
+            red = values[f"near.{i}.red"] > 0.6 and values[f"near.{i}.green"] < 0.3
+            d = values[f"near.{i}.dist"]
+            where = _where(values[f"near.{i}.dx"], values[f"near.{i}.dy"], d)
+            feats.append((d, f"{'red_' if red else ''}{g}@{where}"))
+    if values.get("seen.nut.present", 0.0) > 0.5:
+        d = values["seen.nut.dist"]
+        feats.append((d, f"nut@{_where(values['seen.nut.dx'], values['seen.nut.dy'], d)}"))
+    feats.sort()
+    place = (int(math.floor(values["body.x"])), int(math.floor(values["body.y"])))
+    return Situation(place, int(round(values["body.terrain"])), tuple(f for _, f in feats))
+
+
+def ensure_layout(net: Nodenet) -> dict[str, str]:
+    """Create (or find) the agent's node spaces and fixed nodes; returns name -> uid."""
+    out: dict[str, str] = {}
+    by_name = {net.nodespace(s).name: s for s in net.nodespaces(net.root)}
+    for k, name in enumerate(SPACES):
+        out[name] = by_name.get(name) or net.create_nodespace(
+            net.root, name, position=(0.0, 300.0 * k)
+        )
+    mot = out["motivation"]
+    for k, u in enumerate(URGES):
+        if not net.find_nodes(f"need.{u}", mot):
+            s = net.create_node(
+                "sensor",
+                mot,
+                name=f"urge.{u}",
+                position=(0.0, 80.0 * k),
+                params={"datasource": f"urge.{u}"},
+            )
+            n = net.create_node("concept", mot, name=f"need.{u}", position=(200.0, 80.0 * k))
+            net.create_link(s, "gen", n, "gen")
+        out[f"need.{u}"] = net.find_nodes(f"need.{u}", mot)[0]
+    for k, a in enumerate(ACTIONS):
+        if not net.find_nodes(f"act.{a}", out["actions"]):
+            net.create_node("concept", out["actions"], name=f"act.{a}", position=(100.0 * k, 0.0))
+        out[f"act.{a}"] = net.find_nodes(f"act.{a}", out["actions"])[0]
+    # Spreading runs backwards only (ret): an urge pre-activates its goal schemas and, along
+    # ret links, the situations and steps that led there; forward (por) spreading would flood
+    # the whole protocol.
+    net.set_activator(out["protocol"], "por", 0.0)
+    return out
+
+
+class ProtocolMemory:
+    """Situations, experienced steps and learned effects stored in ``net``."""
+
+    def __init__(self, net: Nodenet) -> None:
+        self.net = net
+        self.ids = ensure_layout(net)
+        self.proto = self.ids["protocol"]
+        self.sit_of: dict[Situation, str] = {}
+        self.by_place: dict[tuple[tuple[int, int], int], list[Situation]] = {}
+        self.situation: dict[str, Situation] = {}
+        self.do_of: dict[tuple[str, str], str] = {}  # (sit uid, action) -> do uid
+        self.action_of: dict[str, str] = {}  # do uid -> action
+        self.sit_of_do: dict[str, str] = {}
+        self.succ: dict[str, dict[str, int]] = {}  # do uid -> {next sit uid: por link id}
+        self.ret_of: dict[int, int] = {}  # por link id -> its ret reciprocal
+        self.effects: dict[str, dict[str, int]] = {}  # do uid -> {urge: need link id}
+        self.feature_uid: dict[str, str] = {}
+        self.trace: list[int] = []  # por link ids of the recent steps, newest last
+        self._rebuild()
+
+    # ------------------------------------------------------------- the cache
+    def _rebuild(self) -> None:
+        net = self.net
+        for uid in net.nodes(self.ids["features"]):
+            self.feature_uid[net.node(uid).name] = uid
+        for uid in net.nodes(self.proto):
+            name = net.node(uid).name
+            if name.startswith("sit|"):
+                self._index_sit(Situation.parse(name), uid)
+        for uid in net.nodes(self.proto):
+            name = net.node(uid).name
+            if name.startswith("do|"):
+                _, s, a = name.split("|")
+                self.do_of[(s, a)] = uid
+                self.action_of[uid] = a
+                self.sit_of_do[uid] = s
+                self.succ[uid] = {}
+        for uid, _a in list(self.action_of.items()):
+            for li in net.outgoing_links(uid, "por"):
+                back = net.find_link(li.target, "ret", uid, "gen")
+                self.succ[uid][li.target] = li.id
+                if back is not None:
+                    self.ret_of[li.id] = back
+        for u in URGES:
+            for li in net.outgoing_links(self.ids[f"need.{u}"], "gen"):
+                if li.target in self.action_of:
+                    self.effects.setdefault(li.target, {})[u] = li.id
+
+    def _index_sit(self, s: Situation, uid: str) -> None:
+        self.sit_of[s] = uid
+        self.situation[uid] = s
+        self.by_place.setdefault((s.place, s.ground), []).append(s)
+
+    # ----------------------------------------------------------- recognition
+    def recognise(self, s: Situation, tested: int) -> tuple[str, bool]:
+        """The situation node matching ``s`` on place, ground and its first ``tested``
+        features (the resolution level sets how many); a new node if none. Returns (uid, known)."""
+        if tested < 0:
+            raise ValueError(f"the number of tested features must be >= 0, got {tested}")
+        if s in self.sit_of:
+            return self.sit_of[s], True
+        key = s.features[:tested]
+        best, score = None, -1
+        for cand in self.by_place.get((s.place, s.ground), []):
+            if cand.features[:tested] == key:
+                sc = len(set(cand.features) & set(s.features))
+                if sc > score:
+                    best, score = cand, sc
+        if best is not None:
+            return self.sit_of[best], True
+        return self._new_situation(s), False
+
+    def _new_situation(self, s: Situation) -> str:
+        net = self.net
+        uid = net.create_node(
+            "concept", self.proto, name=s.name(), position=(20.0 * s.place[0], 20.0 * s.place[1])
+        )
+        self._index_sit(s, uid)
+        feats = list(dict.fromkeys([f"feat.ground.{s.ground}", *(f"feat.{f}" for f in s.features)]))
+        for f in feats:
+            if f not in self.feature_uid:
+                k = len(self.feature_uid)
+                self.feature_uid[f] = net.create_node(
+                    "concept",
+                    self.ids["features"],
+                    name=f,
+                    position=(60.0 * (k % 20), 60.0 * (k // 20)),
+                )
+        net.create_links(
+            [uid] * len(feats),
+            ["sub"] * len(feats),
+            [self.feature_uid[f] for f in feats],
+            ["gen"] * len(feats),
+            [1.0] * len(feats),
+            [(0.0, 0.0, 0.0, 0.0)] * len(feats),
+        )
+        return uid
+
+    def schema(self, sit: str, action: str) -> str:
+        """The ``do`` node of performing ``action`` in situation ``sit`` (created on demand)."""
+        if action not in ACTIONS:
+            raise ValueError(f"unknown action {action!r}; known: {', '.join(ACTIONS)}")
+        if sit not in self.situation:
+            raise ValueError(f"{sit!r} is not a situation node")
+        key = (sit, action)
+        if key not in self.do_of:
+            net = self.net
+            x, y = net.node(sit).position
+            uid = net.create_node(
+                "concept", self.proto, name=f"do|{sit}|{action}", position=(x + 5, y + 5)
+            )
+            self._pair(sit, uid)  # structural: part of the schema, never decays
+            net.create_link(uid, "sub", self.ids[f"act.{action}"], "gen")
+            self.do_of[key] = uid
+            self.action_of[uid] = action
+            self.sit_of_do[uid] = sit
+            self.succ[uid] = {}
+        return self.do_of[key]
+
+    def _pair(self, a: str, b: str, weight: float = W_MAX) -> tuple[int, int]:
+        ids = self.net.create_links(
+            [a, b],
+            ["por", "ret"],
+            [b, a],
+            ["gen", "gen"],
+            [weight, weight],
+            [(0.0, 0.0, 0.0, 0.0)] * 2,
+        )
+        return ids[0], ids[1]
+
+    # ------------------------------------------------------------- experience
+    def record(self, sit: str, action: str, result: str) -> str:
+        """One experienced step: ``action`` in ``sit`` led to ``result``. Strengthens (or
+        creates) the por link do -> result and appends it to the trace. Returns the do uid."""
+        do = self.schema(sit, action)
+        if result not in self.situation:
+            raise ValueError(f"{result!r} is not a situation node")
+        links = self.succ[do]
+        if result in links:
+            lid = links[result]
+            w = min(W_MAX, max(W_NEW, float(self.net.get_link_weights([lid])[0])) + W_REPEAT)
+            self._set(lid, w)
+        else:
+            lid, back = self._pair(do, result, W_NEW)
+            links[result] = lid
+            self.ret_of[lid] = back
+        self.trace.append(lid)
+        del self.trace[:-TRACE]
+        return do
+
+    def _set(self, lid: int, w: float) -> None:
+        self.net.set_link_weights([lid, self.ret_of[lid]], [w, w])
+
+    def reinforce(self, amount: float) -> None:
+        """An urge changed by ``amount`` (its size counts, paper §4.3): strengthen the links
+        of the preceding steps, the latest most."""
+        if not math.isfinite(amount):
+            raise ValueError(f"reinforcement must be finite, got {amount}")
+        live = [lid for lid in self.trace if lid in self.ret_of]
+        if not live:
+            return
+        ws = self.net.get_link_weights(live)
+        new = []
+        for k, (lid, w) in enumerate(zip(reversed(live), ws[::-1], strict=True)):
+            new.append((lid, min(W_MAX, float(w) + abs(amount) * TRACE_DISCOUNT**k)))
+        ids = [lid for lid, _ in new] + [self.ret_of[lid] for lid, _ in new]
+        self.net.set_link_weights(ids, [w for _, w in new] * 2)
+
+    def learn_effect(self, do: str, urge: str, change: float) -> None:
+        """Link the need to the schema: the action in that situation changed the urge level by
+        ``change`` (> 0 satisfied it). Repeated experience averages (EMA)."""
+        if urge not in URGES:
+            raise ValueError(f"unknown urge {urge!r}")
+        target = max(-1.0, min(1.0, EFFECT_GAIN * change))
+        eff = self.effects.setdefault(do, {})
+        if urge in eff:
+            lid = eff[urge]
+            w = float(self.net.get_link_weights([lid])[0])
+            self.net.set_link_weight(lid, w + EFFECT_RATE * (target - w))
+        else:
+            eff[urge] = self.net.create_link(
+                self.ids[f"need.{urge}"], "gen", do, "gen", weight=target
+            )
+
+    def effect(self, do: str, urge: str) -> float:
+        lid = self.effects.get(do, {}).get(urge)
+        return 0.0 if lid is None else float(self.net.get_link_weights([lid])[0])
+
+    def harm(self, do: str) -> float:
+        """The most negative learned effect of a schema (0 if none)."""
+        eff = self.effects.get(do)
+        if not eff:
+            return 0.0
+        return min(0.0, float(self.net.get_link_weights(list(eff.values())).min()))
+
+    def goals(self, urge: str) -> list[tuple[str, float]]:
+        """Schemas that satisfied ``urge``, strongest first."""
+        out = [
+            (do, float(self.net.get_link_weights([eff[urge]])[0]))
+            for do, eff in self.effects.items()
+            if urge in eff
+        ]
+        return sorted((g for g in out if g[1] > 0.05), key=lambda g: (-g[1], g[0]))
+
+    def decay(self, ticks: int) -> int:
+        """Weaken steps below KEEP by DECAY per tick; delete those that reach 0. Returns the
+        number of steps forgotten."""
+        if ticks < 0:
+            raise ValueError("ticks must be >= 0")
+        lids = list(self.ret_of)
+        if not lids or ticks == 0:
+            return 0
+        ws = self.net.get_link_weights(lids)
+        weak = ws < KEEP
+        if not weak.any():
+            return 0
+        new = ws[weak] - DECAY * ticks
+        ids = [lid for lid, w in zip(lids, weak, strict=True) if w]
+        gone = [lid for lid, w in zip(ids, new, strict=True) if w <= 0.0]
+        keep = [(lid, w) for lid, w in zip(ids, new, strict=True) if w > 0.0]
+        if keep:
+            ks = [lid for lid, _ in keep]
+            self.net.set_link_weights(ks + [self.ret_of[k] for k in ks], [w for _, w in keep] * 2)
+        if gone:
+            self.forget(gone)
+        return len(gone)
+
+    def forget(self, lids: Iterable[int]) -> None:
+        """Delete por links (and their ret reciprocals) from the protocol."""
+        lids = [lid for lid in lids if lid in self.ret_of]
+        dels = set(lids)
+        for links in self.succ.values():
+            for s, lid in list(links.items()):
+                if lid in dels:
+                    del links[s]
+        for lid in lids:
+            self.net.delete_links([lid, self.ret_of.pop(lid)])
+        self.trace = [t for t in self.trace if t not in dels]
+
+    def strength(self, lid: int) -> float:
+        return float(self.net.get_link_weights([lid])[0])
+
+    def successors(self, sit: str) -> list[tuple[str, str, str, float]]:
+        """(action, do uid, next situation uid, strength) for every remembered step from sit."""
+        out = []
+        for a in ACTIONS:
+            do = self.do_of.get((sit, a))
+            if do is None:
+                continue
+            links = self.succ[do]
+            if not links:
+                continue
+            ws = self.net.get_link_weights(list(links.values()))
+            for (nxt, _), w in zip(links.items(), ws, strict=True):
+                out.append((a, do, nxt, float(w)))
+        return out
+
+    def stats(self) -> dict[str, int]:
+        return {
+            "situations": len(self.situation),
+            "schemas": len(self.action_of),
+            "steps": len(self.ret_of),
+            "effects": sum(len(e) for e in self.effects.values()),
+        }

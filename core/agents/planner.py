@@ -1,0 +1,122 @@
+"""Planning on protocol memory (paper §4.3): first an automatism (a chain of strong links from
+the current situation to a goal), then a limited breadth-first search that combines pieces of
+earlier experience. The plan is a list of steps; core.agents.agent runs it as a script."""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+from .memory import KEEP, ProtocolMemory
+
+
+@dataclass(frozen=True)
+class Step:
+    """Do ``action`` in situation ``sit``; ``expect`` is the situation it should lead to
+    (None for the final, goal action)."""
+
+    sit: str
+    action: str
+    expect: str | None
+
+
+@dataclass(frozen=True)
+class Plan:
+    steps: tuple[Step, ...]
+    kind: str  # "automatism" or "search"
+    expanded: int = 0  # situations the search looked at
+
+    @property
+    def actions(self) -> list[str]:
+        return [s.action for s in self.steps]
+
+
+Avoid = Callable[[str], bool]
+
+
+def _edges(
+    mem: ProtocolMemory, sit: str, avoid: Avoid, min_strength: float
+) -> list[tuple[str, str, str, float]]:
+    """Remembered steps out of sit (strongest outcome per action), self-loops left out."""
+    best: dict[str, tuple[str, str, str, float]] = {}
+    for a, do, nxt, w in mem.successors(sit):
+        if nxt == sit or w < min_strength or avoid(do):
+            continue
+        if a not in best or w > best[a][3] or (w == best[a][3] and nxt < best[a][2]):
+            best[a] = (a, do, nxt, w)
+    return sorted(best.values(), key=lambda e: (-e[3], e[0]))
+
+
+def automatism(
+    mem: ProtocolMemory,
+    start: str,
+    targets: Mapping[str, str],
+    max_depth: int,
+    avoid: Avoid = lambda do: False,
+) -> Plan | None:
+    """Follow the strongest link (>= KEEP) from ``start`` until a target situation; targets
+    maps situation uid -> the final action to perform there."""
+    sit, seen, steps = start, {start}, []
+    for _ in range(max_depth + 1):
+        if sit in targets:
+            return Plan((*steps, Step(sit, targets[sit], None)), "automatism")
+        edges = [e for e in _edges(mem, sit, avoid, KEEP) if e[2] not in seen]
+        if not edges:
+            return None
+        a, _do, nxt, _w = edges[0]
+        steps.append(Step(sit, a, nxt))
+        seen.add(nxt)
+        sit = nxt
+    return None
+
+
+def search(
+    mem: ProtocolMemory,
+    start: str,
+    targets: Mapping[str, str],
+    max_depth: int,
+    budget: int = 5000,
+    avoid: Avoid = lambda do: False,
+) -> Plan | None:
+    """Breadth-first search over remembered steps of any strength, at most ``max_depth`` steps
+    long and ``budget`` situations expanded: the shortest chain to a target, or None."""
+    if max_depth < 0 or budget < 1:
+        raise ValueError("max_depth must be >= 0 and budget >= 1")
+    parent: dict[str, tuple[str, str] | None] = {start: None}
+    depth = {start: 0}
+    queue = deque([start])
+    expanded = 0
+    while queue and expanded < budget:
+        sit = queue.popleft()
+        expanded += 1
+        if sit in targets:
+            steps = [Step(sit, targets[sit], None)]
+            cur = sit
+            while parent[cur] is not None:
+                prev, a = parent[cur]  # type: ignore[misc]
+                steps.append(Step(prev, a, cur))
+                cur = prev
+            return Plan(tuple(reversed(steps)), "search", expanded)
+        if depth[sit] >= max_depth:
+            continue
+        for a, _do, nxt, _w in _edges(mem, sit, avoid, 0.0):
+            if nxt not in parent:
+                parent[nxt] = (sit, a)
+                depth[nxt] = depth[sit] + 1
+                queue.append(nxt)
+    return None
+
+
+def make_plan(
+    mem: ProtocolMemory,
+    start: str,
+    targets: Mapping[str, str],
+    max_depth: int,
+    budget: int = 5000,
+    avoid: Avoid = lambda do: False,
+) -> Plan | None:
+    """An automatism if there is one, else a searched plan, else None."""
+    return automatism(mem, start, targets, max_depth, avoid) or search(
+        mem, start, targets, max_depth, budget, avoid
+    )
