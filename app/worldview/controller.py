@@ -32,6 +32,7 @@ from .view import (
     ObjectGroup,
     agent_frame,
     hit_test,
+    minimap_image,
     object_groups,
     terrain_image,
     to_scene,
@@ -95,6 +96,7 @@ class ClientPort(Protocol):
     def show_selection(self, pos: np.ndarray | None, radius: float) -> None: ...
     def show_choices(self, worlds: list[str], nets: list[str], kinds: list[str]) -> None: ...
     def look_at(self, x: float, y: float, height: float | None) -> None: ...
+    def show_minimap(self, image: np.ndarray | None) -> None: ...
     def notify(self, title: str, body: str, color: str = "blue") -> None: ...
 
 
@@ -111,6 +113,9 @@ class ClientState:
     selection: tuple[str, int] | None = None
     follow: bool = False
     drag: int | None = None  # object id being dragged
+    minimap: bool = False
+    shown_minimap: tuple[int, int] | None = None  # (tick, objects version) last drawn
+    minimap_at: float = 0.0
     shown_insp: Inspector | None = None
     shown_table: str = ""
     shown_sel: Any = None
@@ -129,6 +134,7 @@ class WorldController:
         self.rate = 20.0
         self.max_fps = 20.0  # frames go out at most this often while running
         self.panel_interval = 0.25  # inspector and agent table refresh while running
+        self.minimap_interval = 0.3  # the mini-map is a re-encoded PNG: a few per second
         self.tick_hooks: list[Callable[[int], None]] = []  # called after each tick
         self.frame_log: deque[tuple[int, float]] = deque(maxlen=20000)  # (tick, time.time())
         self.late_ticks = 0  # ticks that started more than one period after they were due
@@ -302,6 +308,12 @@ class WorldController:
                 raise FormError(f"unknown net {f.net!r}")
             cs.net, cs.locomotion = f.net, f.locomotion
         cs.tool = tool
+
+    def do_set_minimap(self, cs: ClientState, on: bool) -> None:
+        cs.minimap = bool(on)
+        cs.shown_minimap = None
+        if not on:
+            cs.port.show_minimap(None)
 
     def do_set_follow(self, cs: ClientState, on: bool) -> None:
         if on and (cs.selection is None or cs.selection[0] != "agent"):
@@ -588,6 +600,13 @@ class WorldController:
             if table != cs.shown_table:
                 cs.shown_table = table
                 cs.port.show_agents_table(table)
+        if cs.minimap:
+            now = time.monotonic()
+            key = (w.tick, self.session.objects_version + self.session.terrain_version)
+            if key != cs.shown_minimap and now - cs.minimap_at >= self.minimap_interval:
+                cs.shown_minimap, cs.minimap_at = key, now
+                sel_agent = cs.selection[1] if cs.selection and cs.selection[0] == "agent" else None
+                cs.port.show_minimap(minimap_image(w, sel_agent))
         sel: Any = None
         radius = 0.0
         if cs.selection is not None:

@@ -25,17 +25,25 @@ class EditorLink:
         self.shown: Nodenet | None = None
         self._last = 0.0
 
-    def open(self, net: Nodenet, path: Any = None) -> Future[Any]:
-        """Show ``net`` in the editor (replacing its current net); the world keeps stepping it."""
+    def open(self, net: Nodenet, client_id: int | None = None) -> Future[Any]:
+        """Show ``net`` in the editor (replacing its current net); the world keeps stepping it.
+
+        The editor frames a node space only the first time a browser shows it, so the asking
+        browser's editor UI is told to frame again (its ``_fitted_ns``): its camera moves
+        to the net.
+        """
         from app.editor.session import Session
 
         ctl = self.editor.controller
 
         def swap(_cs: Any) -> None:
-            ctl._replace_session(Session(net, path))
+            ctl._replace_session(Session(net))
             # The world feeds this net's DataSources; an editor-side driver must not.
             ctl.session.before_step = None
             self.shown = net
+            ui = getattr(self.editor, "uis", {}).get(client_id)
+            if ui is not None and hasattr(ui, "_fitted_ns"):
+                ui._fitted_ns = None
 
         return ctl.post(None, "call_kw", swap)
 

@@ -76,9 +76,11 @@ class WorldViewPanel:
             a = ctl.session.nets.get(int(aid or 0))
             if a is None or a.net is None:
                 raise ValueError(f"agent {aid} has no net to open")
-            self.link.open(a.net)
+            self.link.open(a.net, client_id)
             cs = ctl.clients.get(client_id)
             if cs is not None:
+                # Watch both at once: the world stays in view as a floating mini-map.
+                cs.minimap, cs.shown_minimap = True, None
                 cs.port.notify(
                     "Net opened", f"agent {aid}'s net ({a.name}) is in the Node net tab", "green"
                 )

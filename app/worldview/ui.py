@@ -197,6 +197,8 @@ class ClientUI:
         self.cid = client.client_id
         self._open_net = open_net
         self._halo: Any = None
+        self._mini_panel: Any = None
+        self._mini: Any = None
         self._insp = Inspector("none")
         self._build_gui(container)
         self._bind_scene()
@@ -277,6 +279,7 @@ class ClientUI:
             self.set_net = gui.add_button("Give this net", visible=False)
             self.follow = gui.add_checkbox("Follow with camera", False, visible=False)
             self.open = gui.add_button("Open net in editor", visible=False, icon=viser.Icon.GRAPH)
+            self.minimap = gui.add_checkbox("World mini-map window", False)
             self.delete = gui.add_button("Delete", color="red", visible=False)
 
         @self.apply.on_click
@@ -295,6 +298,11 @@ class ClientUI:
         def _(e: Any) -> None:
             if e.client is not None:
                 self._post("set_follow", self.follow.value)
+
+        @self.minimap.on_update
+        def _(e: Any) -> None:
+            if e.client is not None:
+                self._post("set_minimap", self.minimap.value)
 
         @self.open.on_click
         def _(_e: Any) -> None:
@@ -416,6 +424,25 @@ class ClientUI:
         cam.far = 10 * h
         cam.position = (sx, sy, h)
         cam.look_at = (sx, sy, 0.0)
+
+    def show_minimap(self, image: np.ndarray | None) -> None:
+        if image is None:
+            if self._mini_panel is not None:
+                self._mini_panel.remove()
+                self._mini_panel = self._mini = None
+            if self.minimap.value:
+                self.minimap.value = False
+            return
+        if self._mini_panel is None:
+            gui = self.client.gui
+            self._mini_panel = gui.add_panel()
+            with self._mini_panel.add_tab("World map", viser.Icon.MAP):
+                self._mini = gui.add_image(image, format="png")
+            self._mini_panel.float(x=15, y=-15, width=300, height=300)
+            if not self.minimap.value:
+                self.minimap.value = True
+        else:
+            self._mini.image = image
 
     def notify(self, title: str, body: str, color: str = "blue") -> None:
         self.client.add_notification(

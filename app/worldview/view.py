@@ -260,3 +260,26 @@ def fit_view(width: float, height: float, fov: float, aspect: float = 1.2) -> tu
     ext_y = max(height, width / aspect) * 1.1
     h = 0.5 * ext_y / np.tan(fov / 2)
     return float(h), float(0.16 * ext_y * 16 / 9)
+
+
+def minimap_image(world: World, selected: int | None = None, size: int = 240) -> np.ndarray:
+    """A small north-up picture of the world: terrain, objects as dots, agents as squares
+    (the selected one magenta) — for the floating mini-map shown beside the editor."""
+    t = world.terrain
+    k = max(1, size // max(t.rows, t.cols))
+    palette = np.round(np.array([ty.colour for ty in t.types]) * 255).astype(np.uint8)
+    img = np.repeat(np.repeat(palette[t.codes], k, axis=0), k, axis=1)
+    ppu = k / t.cell_size
+    o = world.objects_view()
+    if len(o["id"]):
+        col = np.clip(np.round(np.asarray(o["colour"]) * 255), 0, 255).astype(np.uint8)
+        px = np.clip((o["pos"] * ppu).astype(int), 0, [img.shape[1] - 1, img.shape[0] - 1])
+        img[px[:, 1], px[:, 0]] = col
+    a = world.agents_view()
+    h, w = img.shape[:2]
+    for aid, p, alive in zip(a["id"], a["pos"], a["alive"], strict=True):
+        c = (255, 60, 200) if aid == selected else ((255, 255, 255) if alive else (90, 90, 90))
+        x, y = int(p[0] * ppu), int(p[1] * ppu)
+        r = max(1, k // 2)
+        img[max(0, y - r) : min(h, y + r + 1), max(0, x - r) : min(w, x + r + 1)] = c
+    return np.ascontiguousarray(np.flipud(img))  # GUI images are drawn top row first

@@ -1,0 +1,159 @@
+"""World-view benchmark: 100 agents with nets among 1,000 objects, shown in a real browser.
+
+Run with `python -m bench.worldview_bench`. Starts the app's server with the world tab on a
+free loopback port, opens headless Chromium on it, runs the world at 20 ticks per second
+(every agent senses, steps its net and acts each tick) with frames going out at up to
+20 per second, and records in the page when each frame (the world clock label) arrives.
+Reports the achieved tick and frame rates, the frame delay (server send to browser
+receipt, same machine clock) and whether the simulation or the view fell behind. Writes
+bench/results/worldview.json; main() returns the same dict. Skips (returns a note) when
+/usr/bin/chromium is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+RESULTS = Path(__file__).parent / "results" / "worldview.json"
+CHROMIUM = "/usr/bin/chromium"
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+AGENTS, OBJECTS, RATE, SECONDS = 100, 1000, 20.0, 12.0
+
+# Polls the scene tree every animation frame and records (tick, Date.now()) for each new
+# world-clock text: the moment the browser has that frame's state.
+RECORDER = """() => {
+  window.__frames = []; window.__raf = 0; let last = null;
+  const loop = () => {
+    window.__raf++;
+    const n = window.__viserSceneTree?.getState()['/world/clock'];
+    const t = n?.props?.text ?? n?.message?.props?.text;
+    if (t && t !== last) { last = t; window.__frames.push([parseInt(t.slice(5)), Date.now()]); }
+    requestAnimationFrame(loop);
+  };
+  requestAnimationFrame(loop);
+}"""
+
+
+def build_session() -> Any:
+    from app.worldview.model import WorldSession
+    from app.worldview.nets import NetCatalogue
+    from bench.world_bench import build
+
+    world = build(0, OBJECTS, seed=3)
+    session = WorldSession(world, NetCatalogue(None))
+    for i in range(AGENTS):
+        x, y = world.random_free_position()
+        session.add_agent(x, y, "forager:mushroom" if i % 2 == 0 else "forager:nut")
+    return session
+
+
+def _stats(values: list[float]) -> dict[str, float]:
+    if not values:
+        return {"median": float("nan"), "p95": float("nan"), "max": float("nan")}
+    a = np.asarray(values)
+    return {
+        "median": round(float(np.median(a)), 1),
+        "p95": round(float(np.percentile(a, 95)), 1),
+        "max": round(float(a.max()), 1),
+    }
+
+
+def main() -> dict[str, Any]:
+    if not os.path.exists(CHROMIUM):
+        result: dict[str, Any] = {"skipped": f"{CHROMIUM} not installed"}
+        print(result)
+        return result
+    from playwright.sync_api import sync_playwright
+
+    from app.server import AppServer
+    from app.worldview import WorldViewPanel
+
+    session = build_session()
+    panel = WorldViewPanel(session, Path("/tmp/worldview-bench-worlds"))
+    server = AppServer([panel], host="127.0.0.1", port=0)
+    ctl = panel.controller
+    ctl.rate, ctl.max_fps = RATE, RATE
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+            page = browser.new_page(viewport={"width": 1280, "height": 720})
+            page.goto(server.url + "?fixedDpr=1&hideViserLogo")
+            page.wait_for_function(
+                "() => !!window.__viserSceneTree?.getState()['/world/agents']", timeout=60000
+            )
+            time.sleep(2.0)  # shader compile, first frames
+            page.evaluate(RECORDER)
+            ctl.frame_log.clear()
+            ctl.late_ticks = 0
+            tick0, t0, cpu0 = session.world.tick, time.perf_counter(), time.process_time()
+            ctl.call(None, "run")
+            time.sleep(SECONDS)
+            ctl.call(None, "pause")
+            wall = time.perf_counter() - t0
+            cpu = time.process_time() - cpu0
+            ticks = session.world.tick - tick0
+            time.sleep(0.5)  # let the last frames arrive
+            frames = page.evaluate("window.__frames")
+            raf = page.evaluate("window.__raf")
+            browser.close()
+    finally:
+        server.stop()
+    sent = {tick: ts for tick, ts in ctl.frame_log}
+    got = [(tk, ms / 1000.0) for tk, ms in frames if tk in sent and tk > tick0]
+    delays = [(ts - sent[tk]) * 1000 for tk, ts in got]
+    span = got[-1][1] - got[0][1] if len(got) > 1 else float("nan")
+    fps = (len(got) - 1) / span if len(got) > 1 else 0.0
+    third = max(1, len(delays) // 3)
+    early, late = _stats(delays[:third]), _stats(delays[-third:])
+    tick_rate = ticks / wall
+    sim_behind = tick_rate < 0.95 * RATE
+    view_behind = late["median"] > early["median"] + 50 or fps < 0.9 * min(RATE, tick_rate)
+    result = {
+        "benchmark": "world view in headless Chromium",
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "load_average": list(os.getloadavg()),
+        "agents": AGENTS,
+        "objects": len(session.world.objects.ids),
+        "target_ticks_per_s": RATE,
+        "target_frames_per_s": RATE,
+        "seconds": round(wall, 2),
+        "ticks": ticks,
+        "achieved_ticks_per_s": round(tick_rate, 2),
+        "late_ticks": ctl.late_ticks,
+        "server_cpu_share": round(cpu / wall, 2),
+        "frames_sent": len(sent),
+        "frames_seen_in_browser": len(got),
+        "browser_frame_updates_per_s": round(fps, 2),
+        "browser_animation_frames_per_s": round(raf / (wall + 0.5), 1),
+        "frame_delay_ms": _stats(delays),
+        "frame_delay_ms_first_third": early,
+        "frame_delay_ms_last_third": late,
+        "simulation_fell_behind": bool(sim_behind),
+        "view_fell_behind_simulation": bool(view_behind),
+    }
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps(result, indent=1) + "\n")
+    for k, v in result.items():
+        print(f"{k:32} {v}")
+    return result
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,215 @@
+"""World view without a browser: the session's edits, the controller with fake ports, views."""
+
+from __future__ import annotations
+
+from concurrent.futures import Future
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from app.worldview.controller import WorldController
+from app.worldview.forms import FormError
+from app.worldview.model import WorldSession, sidecar
+from app.worldview.nets import NetCatalogue
+from app.worldview.view import (
+    ORIGIN,
+    agent_frame,
+    ground_point,
+    hit_test,
+    minimap_image,
+    object_groups,
+    terrain_image,
+    upscale_factor,
+)
+from core.world import WorldError
+
+from .worldview_helpers import small_world
+
+
+class FakePort:
+    def __init__(self) -> None:
+        self.notes: list[tuple[str, str, str]] = []
+        self.inspector: Any = None
+        self.camera: Any = None
+        self.minimap: Any = None
+
+    def show_status(self, status: Any) -> None:
+        self.status = status
+
+    def show_inspector(self, insp: Any) -> None:
+        self.inspector = insp
+
+    def show_agents_table(self, text: str) -> None:
+        self.table = text
+
+    def show_selection(self, pos: Any, radius: float) -> None:
+        self.selection = pos
+
+    def show_choices(self, worlds: list[str], nets: list[str], kinds: list[str]) -> None:
+        self.choices = (worlds, nets, kinds)
+
+    def look_at(self, x: float, y: float, height: float | None) -> None:
+        self.camera = (x, y, height)
+
+    def show_minimap(self, image: Any) -> None:
+        self.minimap = image
+
+    def notify(self, title: str, body: str, color: str = "blue") -> None:
+        self.notes.append((title, body, color))
+
+
+class FakeScene:
+    def __init__(self) -> None:
+        self.terrain = self.objects = self.agents = None
+
+    def show_terrain(self, image: np.ndarray, width: float, height: float) -> None:
+        self.terrain = image
+
+    def show_objects(self, groups: Any) -> None:
+        self.objects = groups
+
+    def show_agents(self, frame: Any) -> None:
+        self.agents = frame
+
+
+@pytest.fixture
+def ctl(tmp_path: Path) -> Any:
+    c = WorldController(WorldSession(small_world(), NetCatalogue(None)), tmp_path)
+    c.scene = FakeScene()
+    port = FakePort()
+    c.handle(None, "connect", (7, port), None)
+    yield c, c.clients[7], port
+
+
+def do(c: WorldController, action: str, *args: Any) -> Any:
+    """Apply one request as the controller thread would; return its result or raise."""
+    fut: Future[Any] = Future()
+    c.handle(7, action, args, fut)
+    c.publish(force=True)
+    return fut.result(timeout=0)
+
+
+def test_paint_brush_and_refusals(ctl: Any) -> None:
+    c, _cs, port = ctl
+    w = c.session.world
+    do(c, "set_tool", "paint", {"terrain": "swamp", "brush": 2})
+    do(c, "click", 5.5, 5.5)
+    assert (w.terrain.codes[4:7, 4:7] == w.terrain.code_of("swamp")).all()
+    with pytest.raises(WorldError):
+        do(c, "set_tool", "paint", {"terrain": "lava"})
+    assert port.notes[-1][0] == "Refused"
+    aid = c.session.add_agent(2.5, 2.5)
+    do(c, "set_tool", "paint", {"terrain": "cliff", "brush": 1})
+    with pytest.raises(WorldError, match="trap"):
+        do(c, "click", 2.5, 2.5)
+    assert w.body(aid).alive and w.terrain.codes[2, 2] == 0
+
+
+def test_place_move_edit_delete_objects(ctl: Any) -> None:
+    c, cs, port = ctl
+    w = c.session.world
+    do(c, "set_tool", "object", {"kind": "hazel_bush"})
+    do(c, "click", 5.5, 5.5)
+    oid = cs.selection[1]
+    parts = [int(i) for i in w.objects.ids if i != oid]
+    assert len(parts) == 3
+    w.objects.amount[w.objects.row_of[parts[0]]] = 0.0  # one nut eaten
+    do(c, "set_tool", "select", {})
+    do(c, "drag", "start", oid, 8.0, 6.0)
+    do(c, "drag", "end", oid, 9.0, 7.0)
+    assert tuple(w.objects.pos[w.objects.row_of[oid]]) == (9.0, 7.0)
+    assert sorted(int(i) for i in w.objects.ids) == sorted([oid, *parts])  # same ids
+    assert w.objects.amount[w.objects.row_of[parts[0]]] == 0.0  # amounts kept
+    with pytest.raises(WorldError):  # a part would leave the map: nothing moves
+        c.session.move_object(oid, 15.9, 7.0)
+    assert tuple(w.objects.pos[w.objects.row_of[oid]]) == (9.0, 7.0)
+    nut = parts[1]
+    do(c, "select", "object", nut)
+    assert port.inspector.kind == "object"
+    for bad in (("x", "nan", "1"), ("1", "1", "-1"), ("1", "1", "5")):
+        with pytest.raises((FormError, WorldError)):
+            do(c, "set_object", *bad)
+    do(c, "set_object", "9.5", "7.0", "0.5")
+    assert w.objects.amount[w.objects.row_of[nut]] == 0.5
+    do(c, "select", "object", oid)
+    assert do(c, "delete") == f"object {oid}"
+    assert len(w.objects.ids) == 0 and cs.selection is None
+
+
+def test_agent_with_forager_walks_eats_and_shows_steps(ctl: Any) -> None:
+    c, cs, port = ctl
+    w = c.session.world
+    w.add_object("champignon", 8.5, 3.5)
+    do(c, "set_tool", "agent", {"net": "forager:mushroom", "locomotion": "grid"})
+    do(c, "click", 3.5, 3.5)
+    aid = cs.selection[1]
+    with pytest.raises(FormError):
+        do(c, "set_levels", "2", "1", "1")
+    do(c, "set_levels", "0.5", "1", "1")
+    do(c, "step", 40)
+    b = w.body(aid)
+    assert b.x == 8.5 and b.food > 0.7
+    assert c.session.net_steps(aid) == 40 and w.tick == 40
+    assert port.inspector.bars["food demand"] == pytest.approx(1 - b.food)
+    assert "40 net steps" in port.inspector.text
+    assert port.status.tick == 40
+    assert "forager:mushroom" in port.table
+    do(c, "set_follow", True)
+    assert port.camera[:2] == (8.5, 3.5)
+    with pytest.raises(FormError):
+        do(c, "set_tool", "agent", {"net": "nonsense"})
+
+
+def test_save_and_load_keeps_world_and_nets(ctl: Any, tmp_path: Path) -> None:
+    c, cs, port = ctl
+    w = c.session.world
+    c.session.add_agent(2.5, 2.5, "forager:nut")
+    c.session.paint(6.5, 6.5, "sand")
+    do(c, "step", 5)
+    path = Path(do(c, "save", "my world"))
+    assert path.is_file() and sidecar(path).is_file()
+    assert "my world" in port.choices[0]
+    for bad in ("../x", "", "a/b"):
+        with pytest.raises(FormError):
+            do(c, "save", bad)
+    with pytest.raises(FormError):
+        do(c, "load", "missing")
+    (tmp_path / "broken.json").write_text("{not json")
+    with pytest.raises(Exception, match="broken"):
+        do(c, "load", "broken")
+    assert c.session.world is w  # a refused load changes nothing
+    do(c, "load", "my world")
+    w2 = c.session.world
+    assert w2 is not w and w2.tick == 5
+    assert (w2.terrain.codes == w.terrain.codes).all()
+    assert c.session.nets[int(w2.agents.ids[0])].name == "forager:nut"
+
+
+def test_views_terrain_objects_agents_hits() -> None:
+    w = small_world()
+    s = WorldSession(w)
+    img, width, height = terrain_image(w)
+    k = upscale_factor(12, 16)
+    assert img.shape == (12 * k, 16 * k, 3) and (width, height) == (16, 12)
+    water = np.round(np.array(w.terrain.types[4].colour) * 255)
+    assert (img[-1, 0] == water).all()  # the north row is the last image row
+    s.add_object("hazel_bush", 5.0, 5.0)
+    s.add_object("champignon", 10.0, 5.0)
+    aid = s.add_agent(2.5, 2.5)
+    groups = object_groups(w)
+    assert [g.gestalt for g in groups] == list(w.gestalts)
+    assert sum(len(g.ids) for g in groups) == 5
+    fr = agent_frame(w)
+    assert fr.positions[0, 0] == pytest.approx(ORIGIN[0] + 2.5)
+    assert fr.bar_scales.shape == (3, 3) and fr.bar_scales[0, 0] == pytest.approx(1e-3)
+    assert hit_test(w, 2.6, 2.5).kind == "agent"
+    nut = hit_test(w, 5.35, 5.2)
+    assert nut.kind == "object" and nut.id != 1  # the nut, not the bush around it
+    assert hit_test(w, 5.0, 5.0).id == 1
+    assert hit_test(w, 14.0, 9.0).kind == "ground" and hit_test(w, -3, 0).kind == "outside"
+    gp = ground_point((ORIGIN[0] + 3.0, 4.0, 20.0), (0.0, 0.0, -1.0))
+    assert gp == pytest.approx((3.0, 4.0))
+    mini = minimap_image(w, aid)
+    assert mini.ndim == 3 and (mini == (255, 60, 200)).all(axis=2).any()
