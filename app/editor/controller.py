@@ -1,13 +1,18 @@
-"""The single controller: one thread applies every edit and every step, in order.
+"""The single controller: one thread applies every edit, in order, and publishes what changed.
 
 viser runs callbacks concurrently in a thread pool, so UI callbacks only ``post`` requests
-here. The controller owns the Session, keeps per-client view state (node space, selection,
-pending link) and pushes what changed to each client's ``ClientPort``. It does not import
-viser, so tests can drive it with a fake port.
+here. The net itself belongs to core: a ``core.nodenet.runtime.Runner`` steps it (``run``
+steps in the runner's own thread, so stepping speed does not depend on drawing), records
+its monitors, keeps step-back snapshots and stop conditions, and applies every edit as a
+``core.nodenet.commands`` command (undo/redo is core's model-level history). The
+controller keeps per-client view state (node space, selection, pending link) and pushes
+changes to each client's ``ClientPort``. It does not import viser, so tests drive it with
+a fake port.
 """
 
 from __future__ import annotations
 
+import json
 import queue
 import threading
 import time
@@ -21,10 +26,13 @@ from typing import Any, Protocol
 import numpy as np
 
 from core.nodenet import RECIPROCAL, ROOT, Nodenet, NodenetError
+from core.nodenet import commands as cmd
+from core.nodenet.persist import MonitorModel, save_net
+from core.nodenet.runtime import AtStep, MonitorCrosses, NodeInState, Runner
 
-from . import edits
 from .forms import (
     ConditionForm,
+    ExpressionForm,
     FileNameForm,
     FormError,
     GateParamsForm,
@@ -35,7 +43,7 @@ from .forms import (
     parse_params,
     validate,
 )
-from .session import Session, activations, load_net
+from .session import Session, activations, open_session, script_state_of, script_states
 from .view import (
     SCRIPT_STATE_COLORS,
     Layout,
@@ -48,6 +56,9 @@ from .view import (
 
 NODESPACE_TYPE = "node space"
 REFUSED = (FormError, NodenetError)
+# Step N runs in the runner's thread beyond this many steps, so the editor stays responsive.
+SYNC_STEPS = 500
+STEP_BACK_HISTORY = 200
 
 
 @dataclass
@@ -81,6 +92,7 @@ class Status:
     monitors: list[tuple[int, str]]
     activators: dict[str, float]
     link_source: str
+    python_monitors: bool
 
 
 @dataclass
@@ -144,7 +156,7 @@ class ClientState:
 
 
 class Controller:
-    """Applies requests from all clients one at a time, and runs the net."""
+    """Applies requests from all clients one at a time; the runner steps the net."""
 
     def __init__(
         self,
@@ -153,19 +165,15 @@ class Controller:
         make_net: Callable[[], Nodenet] | None = None,
         setup_net: Callable[[Nodenet], None] | None = None,
         session_hook: Callable[[Session], None] | None = None,
+        allow_python: bool = False,
     ) -> None:
         self._session_hook = session_hook
-        if session_hook is not None:
-            session_hook(session)
-        self.session = session
         self.nets_dir = Path(nets_dir)
         self._make_net = make_net or Nodenet
         self._setup_net = setup_net
         self.clients: dict[int, ClientState] = {}
-        self.running = False
         self.rate = 20.0
         self.condition: ConditionForm = ConditionForm(kind="none")
-        self.steps_per_publish = 1
         self._q: queue.Queue[tuple[int | None, str, tuple[Any, ...], Future[Any] | None]] = (
             queue.Queue()
         )
@@ -173,11 +181,50 @@ class Controller:
         self._stop = threading.Event()
         self._layouts: dict[str, Layout] = {}
         self._activity: dict[str, Activity] = {}
-        self._next_step_at = 0.0
         self._last_activity = 0.0
         self.publish_interval = 1 / 30  # while running, colours go out at most this often
+        # Called with the step number after every step, in the runner's thread (benchmark).
         self.step_hooks: list[Callable[[int], None]] = []
         self.published_step = -1  # step of the colours last handed to the ports
+        self._stepped = threading.Event()  # steps happened that are not published yet
+        self._watching_run = False  # a run is going on whose end must be reported
+        self._kept_monitors: list[MonitorModel] = []  # from the file, not evaluated here
+        self._saved_rev = 0
+        if session_hook is not None:
+            session_hook(session)  # environment driver and native types, before installing
+        self.runner = Runner(session.net, history=STEP_BACK_HISTORY, allow_python=allow_python)
+        self.runner.add_step_hook(self._after_step)
+        self.session = session
+        self._install(session)
+
+    @property
+    def net(self) -> Nodenet:
+        return self.runner.net
+
+    @property
+    def allow_python(self) -> bool:
+        return self.runner.monitors.allow_python
+
+    @property
+    def running(self) -> bool:
+        return self.runner.running
+
+    @property
+    def dirty(self) -> bool:
+        return self.runner.history.revision != self._saved_rev
+
+    def set_allow_python(self, allow: bool) -> None:
+        """Enable custom (Python) monitors or not; call before the controller starts.
+
+        The runner is rebuilt with the flag (core fixes it at construction) and the file's
+        monitors are installed again, so custom monitors refused before now load.
+        """
+        if allow == self.allow_python:
+            return
+        self.runner.pause()
+        self.runner = Runner(self.net, history=STEP_BACK_HISTORY, allow_python=allow)
+        self.runner.add_step_hook(self._after_step)
+        self._install(self.session)
 
     # ------------------------------------------------------------------ threading
     def start(self) -> None:
@@ -185,6 +232,7 @@ class Controller:
         self._thread.start()
 
     def stop(self) -> None:
+        self.runner.pause()
         self._stop.set()
         self._q.put((None, "noop", (), None))
         if self._thread is not None:
@@ -200,12 +248,23 @@ class Controller:
         """Post and wait for the result (used by tests and the benchmark)."""
         return self.post(client_id, action, *args).result(timeout=timeout)
 
+    def _after_step(self, net: Nodenet) -> None:
+        """Runner step hook (runner thread, net lock held): environment, then wake publishing."""
+        drive = self.session.before_step
+        if drive is not None:
+            drive(net)  # writes the DataSources the next step reads
+        for hook in self.step_hooks:
+            hook(net.step_count)
+        if not self._stepped.is_set():
+            self._stepped.set()
+            self._q.put((None, "noop", (), None))
+
     def _loop(self) -> None:
         while not self._stop.is_set():
-            if self.running:
-                timeout = max(0.0, self._next_step_at - time.monotonic())
-            else:
-                timeout = 0.5
+            timeout = 0.5
+            if self._stepped.is_set():  # colours are waiting: come back when they are due
+                due = self._last_activity + self.publish_interval
+                timeout = max(0.0, due - time.monotonic())
             try:
                 item = self._q.get(timeout=timeout)
                 self.handle(*item)
@@ -216,8 +275,7 @@ class Controller:
                         break
             except queue.Empty:
                 pass
-            if self.running and time.monotonic() >= self._next_step_at:
-                self._run_tick()
+            self._check_run_end()
             self.publish()
 
     def handle(
@@ -247,9 +305,28 @@ class Controller:
         if fut is not None:
             fut.set_result(result)
 
+    def _check_run_end(self) -> None:
+        """Tell everyone why a background run ended by itself (condition met, error)."""
+        if not self._watching_run or self.runner.running:
+            return
+        self._watching_run = False
+        self._report_stop()
+
+    def _report_stop(self) -> None:
+        reason = self.runner.stop_reason
+        if not reason or reason.startswith("ran "):
+            return
+        err = reason.startswith("error")
+        for cs in self.clients.values():
+            cs.port.notify(
+                "Run stopped" if err else "Condition met",
+                f"{reason} (step {self.net.step_count})",
+                "red" if err else "green",
+            )
+
     # ------------------------------------------------------------------ publishing
     def _layout(self, ns: str) -> Layout:
-        net = self.session.net
+        net = self.net
         lay = self._layouts.get(ns)
         if lay is None or lay.version != net.version:
             r = lay.r if lay is not None and lay.uids else None  # keep node size while editing
@@ -259,12 +336,14 @@ class Controller:
         return lay
 
     def _colours(self, lay: Layout) -> Activity:
-        net = self.session.net
+        net = self.net
         act = self._activity.get(lay.nodespace)
         if act is not None and act.step == net.step_count:
             return act
-        a, g, s = activations(net, lay.uids)
-        states = self.session.script_states()
+        with net.lock:  # one consistent step: the runner steps under this lock
+            step = net.step_count
+            a, g, s = activations(net, lay.uids)
+            states = script_states(net)
         script: dict[int, tuple[int, int, int]] = {}
         names: dict[int, str] = {}
         if states:
@@ -275,26 +354,26 @@ class Controller:
                     script[k] = SCRIPT_STATE_COLORS.get(st, (200, 200, 200))
                     names[k] = st
         act = Activity(
-            net.step_count,
-            activation_colors(a),
-            activation_colors(g),
-            activation_colors(s),
-            script,
-            names,
+            step, activation_colors(a), activation_colors(g), activation_colors(s), script, names
         )
         self._activity[lay.nodespace] = act
         return act
 
     def publish(self, force_activity: bool = False) -> None:
         """Send each client what changed since it was last updated."""
-        net = self.session.net
+        net = self.net
         now = time.monotonic()
+        running = self.runner.running
         activity_due = (
-            force_activity or not self.running or now - self._last_activity >= self.publish_interval
+            force_activity or not running or now - self._last_activity >= self.publish_interval
         )
+        if activity_due:
+            self._stepped.clear()  # before reading: a step after this wakes the loop again
+        step = net.step_count
         status_base = self._status_base()
+        monitor_series: list[tuple[str, list[int], list[float]]] | None = None
         for cs in list(self.clients.values()):
-            if cs.nodespace not in net.nodespaces():
+            if not net.has_nodespace(cs.nodespace):
                 cs.nodespace = ROOT
             lay = self._layout(cs.nodespace)
             fresh = cs.layout is not lay
@@ -310,11 +389,12 @@ class Controller:
                 cs.shown_sel = None
                 if cs.drag is not None and "pos" in cs.drag:
                     cs.port.show_positions(lay, cs.drag["pos"])
-            if cs.shown_step != net.step_count and (activity_due or fresh):
-                cs.port.show_activity(lay, self._colours(lay))
-                cs.shown_step = net.step_count
+            if cs.shown_step != step and (activity_due or fresh):
+                act = self._colours(lay)
+                cs.port.show_activity(lay, act)
+                cs.shown_step = act.step
                 self._last_activity = now
-                self.published_step = net.step_count
+                self.published_step = act.step
             sel = (tuple(cs.selection), tuple(cs.ns_selection), cs.link, cs.link_source)
             if sel != cs.shown_sel:
                 ix = lay.index
@@ -331,45 +411,48 @@ class Controller:
             if status != cs.shown_status:
                 cs.port.show_status(status)
                 cs.shown_status = status
-            if cs.shown_insp is None or fresh or not self.running:
+            if cs.shown_insp is None or fresh or not running:
                 insp = self._inspector(cs)
                 if insp != cs.shown_insp:
                     cs.port.show_inspector(insp)
                     cs.shown_insp = insp
-            mon_key = (net.step_count, tuple(self.session.monitors))
+            mon_key = (step, tuple(m.id for m in self.runner.monitors))
             if mon_key != cs.shown_monitors and (activity_due or fresh):
-                cs.port.show_monitors(
-                    [
-                        (m.label, m.steps[-500:], m.values[-500:])
-                        for m in self.session.monitors.values()
-                    ]
-                )
+                if monitor_series is None:
+                    monitor_series = self._monitor_series()
+                cs.port.show_monitors(monitor_series)
                 cs.shown_monitors = mon_key
 
+    def _monitor_series(self) -> list[tuple[str, list[int], list[float]]]:
+        with self.runner.lock:  # the runner appends to the series under this lock
+            return [(m.name, m.steps[-500:], m.values[-500:]) for m in self.runner.monitors]
+
     def _status_base(self) -> dict[str, Any]:
-        s, net = self.session, self.session.net
+        net, h = self.net, self.runner.history
+        s = self.session
         nets = (
             sorted(p.name for p in self.nets_dir.glob("*.json")) if self.nets_dir.is_dir() else []
         )
         return dict(
             step=net.step_count,
-            running=self.running,
+            running=self.runner.running,
             rate=self.rate,
-            dirty=s.dirty,
+            dirty=self.dirty,
             file=str(s.path.name) if s.path else "(unsaved)",
             net_name=net.name,
-            can_undo=s.history.can_undo,
-            can_redo=s.history.can_redo,
-            can_step_back=s.can_step_back,
+            can_undo=h.can_undo,
+            can_redo=h.can_redo,
+            can_step_back=self.runner.can_step_back > 0,
             nets=nets,
             types=sorted(net.types),
             gate_types=list(net.gate_types),
             condition=self._condition_text(),
-            monitors=[(m.id, m.label) for m in s.monitors.values()],
+            monitors=[(m.id, m.name) for m in self.runner.monitors],
+            python_monitors=self.allow_python,
         )
 
     def _status(self, cs: ClientState, base: dict[str, Any]) -> Status:
-        net = self.session.net
+        net = self.net
         crumbs = [(u, net.nodespace(u).name) for u in net.nodespace_path(cs.nodespace)]
         src = f"{cs.link_source[0]}.{cs.link_source[1]}" if cs.link_source else ""
         return Status(
@@ -384,12 +467,17 @@ class Controller:
         if c.kind == "none":
             return "none"
         if c.kind.startswith("monitor"):
-            m = self.session.monitors.get(c.monitor or -1)
-            return f"{m.label if m else c.monitor} {c.kind.split()[1]} {c.value}"
+            try:
+                name = self.runner.monitors.get(c.monitor or -1).name
+            except NodenetError:
+                name = str(c.monitor)
+            return f"{name} {c.kind.removeprefix('monitor ')} {c.value:g}"
+        if c.kind == "at step":
+            return f"at step {c.step}"
         return f"{c.node} is {c.state}"
 
     def _inspector(self, cs: ClientState) -> Inspector:
-        net = self.session.net
+        net = self.net
         if cs.link is not None and not cs.selection:
             li = net.link_info(cs.link)
             return Inspector(
@@ -403,9 +491,7 @@ class Controller:
             u = cs.selection[0]
             info = net.node(u)
             t = net.types[info.type]
-            import json
-
-            state = self.session.script_states().get(u)
+            state = script_states(net).get(u)
             details = f"uid `{u}` · type `{info.type}`"
             if state:
                 details += f" · script state **{state}**"
@@ -442,98 +528,93 @@ class Controller:
         if cs is not None:
             self.clients.pop(cs.id, None)
 
-    # ------------------------------------------------------------------ stepping
-    def _tick_condition(self) -> Callable[[Nodenet], bool] | None:
-        c = self.condition
-        if c.kind == "none":
-            return None
-        if c.kind.startswith("monitor"):
-            mid, v = c.monitor, c.value
-            ge = c.kind == "monitor >="
-            assert mid is not None and v is not None
-
-            def cond(_net: Nodenet) -> bool:
-                if mid not in self.session.monitors:
-                    return False
-                x = self.session.monitor_value(mid)
-                return x >= v if ge else x <= v
-
-            return cond
-        node, state = c.node, c.state
-        return lambda _net: self.session.script_states().get(node or "") == state
-
-    def _after_steps(self, cond_hit: bool) -> None:
-        for hook in self.step_hooks:
-            hook(self.session.net.step_count)
-        if cond_hit:
-            self.running = False
-            for cs in self.clients.values():
-                cs.port.notify(
-                    "Condition met",
-                    f"{self._condition_text()} at step {self.session.net.step_count}",
-                    "green",
-                )
-
-    def _step(self, n: int) -> int:
-        cond = self._tick_condition()
-        done = self.session.step(n, until=cond)
-        self._after_steps(cond is not None and cond(self.session.net))
-        return done
-
-    def _run_tick(self) -> None:
-        self._step(1)
-        now = time.monotonic()
-        self._next_step_at += 1.0 / self.rate
-        if self._next_step_at < now - 0.25:  # fell behind (e.g. a long edit): do not burst
-            self._next_step_at = now
+    # ------------------------------------------------------------------ stepping (core Runner)
+    def _prime(self) -> None:
+        """Let the environment write the DataSources the next step reads."""
+        drive = self.session.before_step
+        if drive is not None:
+            with self.runner.lock:
+                drive(self.net)
 
     def do_step(self, cs: ClientState | None, n: Any = 1) -> int:
         steps = validate(StepsForm, n=n).n
-        self.running = False
-        return self._step(steps)
+        self.runner.pause()
+        self._watching_run = False
+        if steps > SYNC_STEPS:  # long: let the runner do it in its thread, as fast as it can
+            self.runner.run(None, max_steps=steps)
+            self._watching_run = True
+            return 0
+        done = self.runner.step(steps)
+        self._report_stop()
+        return done
 
     def do_run(self, cs: ClientState | None, rate: Any = None) -> None:
         if rate is not None:
             self.rate = validate(RateForm, rate=rate).rate
-        if not self.running:
-            self.running = True
-            self._next_step_at = time.monotonic()
+        self.runner.run(self.rate)
+        self._watching_run = True
 
     def do_pause(self, cs: ClientState | None) -> None:
-        self.running = False
+        self._watching_run = False
+        self.runner.pause()
 
     def do_set_rate(self, cs: ClientState | None, rate: Any) -> None:
         self.rate = validate(RateForm, rate=rate).rate
+        if self.runner.running and self.runner.rate is not None:
+            self.runner.run(self.rate)  # a running runner only takes the new rate
 
     def do_step_back(self, cs: ClientState | None, n: Any = 1) -> int:
         steps = validate(StepsForm, n=n).n
-        self.running = False
-        done = self.session.step_back(steps)
+        self.do_pause(cs)
+        done = self.runner.step_back(steps)
         if not done:
-            raise NodenetError("no earlier step is stored")
+            raise FormError("no earlier step is stored")
+        self._prime()
         return done
 
     def do_reset(self, cs: ClientState | None) -> None:
-        self.running = False
-        self.session.reset()
+        self.do_pause(cs)
+        with self.runner.lock:
+            self.net.reset()
+            self.runner.monitors.clear_values()
+        self._prime()
 
     def do_set_condition(self, cs: ClientState | None, **kw: Any) -> None:
         cond = validate(ConditionForm, **kw)
-        if cond.kind.startswith("monitor") and cond.monitor not in self.session.monitors:
-            raise FormError(f"unknown monitor {cond.monitor}")
-        if cond.kind == "script state" and not self.session.net.has_node(cond.node or ""):
+        r = self.runner
+        if cond.kind.startswith("monitor"):
+            try:
+                r.monitors.get(cond.monitor or -1)
+            except NodenetError:
+                raise FormError(f"unknown monitor {cond.monitor}") from None
+        if cond.kind == "node in state" and not self.net.has_node(cond.node or ""):
             raise FormError(f"unknown node {cond.node!r}")
+        new: Any = None
+        if cond.kind.startswith("monitor"):
+            assert cond.monitor is not None and cond.value is not None
+            new = MonitorCrosses(cond.monitor, cond.value, cond.direction)
+        elif cond.kind == "node in state":
+            assert cond.node is not None and cond.state is not None
+            new = NodeInState(cond.node, cond.state, script_state_of)
+        elif cond.kind == "at step":
+            assert cond.step is not None
+            new = AtStep(cond.step)
+        with r.lock:  # the runner checks conditions under this lock
+            r.clear_conditions()
+            if new is not None:
+                r.add_condition(new)
         self.condition = cond
 
-    # ------------------------------------------------------------------ editing
-    def _edit(self, cmd: edits.Command) -> Any:
-        return self.session.edit(cmd)
+    # ------------------------------------------------------------------ editing (core commands)
+    def _edit(self, command: cmd.Command) -> Any:
+        """Apply one core command through the runner: one undo step, shared by every client."""
+        return self.runner.edit(command)
 
     def do_set_place(self, cs: ClientState, type_name: str | None) -> None:
         if type_name in (None, "", "(select)"):
             cs.place_type = None
             return
-        if type_name != NODESPACE_TYPE and type_name not in self.session.net.types:
+        if type_name != NODESPACE_TYPE and type_name not in self.net.types:
             raise FormError(f"unknown node type {type_name!r}")
         cs.place_type = type_name
         cs.link_source = None
@@ -544,11 +625,12 @@ class Controller:
     def do_create(
         self, cs: ClientState, type_name: str, x: float, y: float, name: str | None = None
     ) -> str:
+        pos = (float(x), float(y))
         if type_name == NODESPACE_TYPE:
-            uid = self._edit(edits.CreateNodespace(cs.nodespace, (x, y), name))
+            uid = self._edit(cmd.CreateNodespace(cs.nodespace, name, pos))
             cs.selection, cs.ns_selection = [], [uid]
         else:
-            uid = self._edit(edits.CreateNode(type_name, cs.nodespace, (x, y), name))
+            uid = self._edit(cmd.CreateNode(type_name, cs.nodespace, name, pos))
             cs.selection, cs.ns_selection = [uid], []
         cs.link = None
         return uid
@@ -597,7 +679,7 @@ class Controller:
         cs.link = None
 
     def _link_to(self, cs: ClientState, target: str, slot: str | None) -> None:
-        net = self.session.net
+        net = self.net
         assert cs.link_source is not None
         src, gate = cs.link_source
         t = net.node_type(target)
@@ -605,15 +687,13 @@ class Controller:
             if not t.slots:
                 raise FormError(f"{target} ({t.name}) has no slots to link to")
             slot = "gen" if "gen" in t.slots else t.slots[0]
-        keys = [(src, gate, target, slot)]
         back = RECIPROCAL.get(gate)
-        if cs.reciprocal and back is not None:
-            if back not in t.gates or "gen" not in net.node_type(src).slots:
-                raise FormError(
-                    f"cannot create the reciprocal {back} link: {target} has no {back} gate"
-                )
-            keys.append((target, back, src, "gen"))
-        self._edit(edits.CreateLinks(keys, [1.0] * len(keys)))
+        pair = cs.reciprocal and back is not None
+        if pair and (back not in t.gates or "gen" not in net.node_type(src).slots):
+            raise FormError(
+                f"cannot create the reciprocal {back} link: {target} has no {back} gate"
+            )
+        self._edit(cmd.create_link(src, gate, target, slot, 1.0, reciprocal=pair))
         cs.link_source = None
 
     def do_link(
@@ -627,10 +707,8 @@ class Controller:
         reciprocal: bool = False,
     ) -> None:
         w = validate(LinkForm, weight=weight, st=(0, 0, 0, 0)).weight
-        keys = [(src, gate, dst, slot)]
-        if reciprocal and gate in RECIPROCAL:
-            keys.append((dst, RECIPROCAL[gate], src, "gen"))
-        self._edit(edits.CreateLinks(keys, [w] * len(keys)))
+        pair = bool(reciprocal) and gate in RECIPROCAL
+        self._edit(cmd.create_link(src, gate, dst, slot, w, reciprocal=pair))
 
     def do_cancel(self, cs: ClientState) -> None:
         cs.link_source = None
@@ -659,14 +737,14 @@ class Controller:
         return len(nodes) + len(spaces)
 
     def do_select(self, cs: ClientState, uids: list[str], spaces: list[str] | None = None) -> None:
-        net = self.session.net
+        net = self.net
         for u in uids:
             if not net.has_node(u):
                 raise FormError(f"unknown node {u!r}")
         cs.selection, cs.ns_selection, cs.link = list(uids), list(spaces or []), None
 
     def do_select_link(self, cs: ClientState, lid: int) -> None:
-        self.session.net.link_info(lid)
+        self.net.link_info(lid)
         cs.selection, cs.ns_selection, cs.link = [], [], lid
 
     def do_drag(self, cs: ClientState, phase: str, uid: str | None, x: float, y: float) -> None:
@@ -696,31 +774,32 @@ class Controller:
         if not moved or np.allclose(pos[d["idx"]], lay.pos[d["idx"]]):
             cs.port.show_positions(lay, lay.pos)
             return
-        old = [tuple(lay.pos[i]) for i in d["idx"]]
-        new = [tuple(pos[i]) for i in d["idx"]]
-        self._edit(edits.MoveNodes(moved, old, new))
+        new = [(float(pos[i, 0]), float(pos[i, 1])) for i in d["idx"]]
+        self._edit(cmd.MoveNodes(moved, new))
 
     def do_move(
         self, cs: ClientState | None, uids: list[str], positions: list[tuple[float, float]]
     ) -> None:
-        net = self.session.net
-        old = [net.node(u).position for u in uids]
-        self._edit(edits.MoveNodes(list(uids), old, [tuple(p) for p in positions]))
+        new = [(float(p[0]), float(p[1])) for p in positions]
+        self._edit(cmd.MoveNodes(list(uids), new))
 
     def do_delete(self, cs: ClientState) -> int:
-        net = self.session.net
-        keys: list[edits.LinkKey] = []
+        parts: list[cmd.Command] = []
         if cs.link is not None and not cs.selection and not cs.ns_selection:
-            keys = [edits.link_key(net, cs.link)]
-        if not (cs.selection or cs.ns_selection or keys):
+            parts.append(cmd.DeleteLinks([cs.link]))
+        if cs.selection:
+            parts.append(cmd.DeleteNodes(list(cs.selection)))
+        # selected spaces are children of the client's space, so they never hold selected nodes
+        parts.extend(cmd.DeleteNodespace(u) for u in cs.ns_selection)
+        if not parts:
             raise FormError("nothing selected to delete")
-        n = len(cs.selection) + len(cs.ns_selection) + len(keys)
-        self._edit(edits.Delete(list(cs.selection), list(cs.ns_selection), keys))
+        n = len(cs.selection) + len(cs.ns_selection) + (1 if cs.link is not None else 0)
+        self._edit(parts[0] if len(parts) == 1 else cmd.Batch(parts, label="delete"))
         cs.selection, cs.ns_selection, cs.link = [], [], None
         return n
 
     def do_undo(self, cs: ClientState | None) -> str:
-        label = self.session.undo()
+        label = self.runner.undo()
         if label is None:
             raise FormError("nothing to undo")
         if cs is not None:
@@ -728,7 +807,7 @@ class Controller:
         return label
 
     def do_redo(self, cs: ClientState | None) -> str:
-        label = self.session.redo()
+        label = self.runner.redo()
         if label is None:
             raise FormError("nothing to redo")
         if cs is not None:
@@ -743,37 +822,42 @@ class Controller:
     def do_rename(self, cs: ClientState, name: Any) -> None:
         checked = validate(NameForm, name=name).name
         if len(cs.ns_selection) == 1 and not cs.selection:
-            self._edit(edits.Rename(cs.ns_selection[0], checked, is_nodespace=True))
+            self._edit(cmd.RenameNodespace(cs.ns_selection[0], checked))
         else:
-            self._edit(edits.Rename(self._one_node(cs), checked))
+            self._edit(cmd.RenameNode(self._one_node(cs), checked))
 
     def do_set_params(self, cs: ClientState, text: str) -> None:
         uid = self._one_node(cs)
-        t = self.session.net.node_type(uid)
+        t = self.net.node_type(uid)
         params = parse_params(text, dict(t.parameters))
         if params:
-            self._edit(edits.SetParams(uid, params))
+            self._edit(cmd.SetParams(uid, params))
 
     def do_set_gate(self, cs: ClientState, gate: str, **values: Any) -> None:
         uid = self._one_node(cs)
-        if gate not in self.session.net.node_type(uid).gates:
+        if gate not in self.net.node_type(uid).gates:
             raise FormError(f"{uid} has no gate {gate!r}")
         form = validate(GateParamsForm, **values)
-        self._edit(edits.SetGateParams(uid, gate, form.model_dump()))
+        self._edit(cmd.SetGateParams(uid, gate, form.model_dump()))
 
     def do_set_link(self, cs: ClientState, weight: Any, st: Any) -> None:
         if cs.link is None:
             raise FormError("select a link first")
         form = validate(LinkForm, weight=weight, st=st)
-        key = edits.link_key(self.session.net, cs.link)
-        self._edit(edits.SetLink(key, form.weight, form.st))
-        cs.link = self.session.net.find_link(*key)
+        li = self.net.link_info(cs.link)
+        self._edit(
+            cmd.Batch(
+                [cmd.SetLinkWeight(cs.link, form.weight), cmd.SetLinkSt(cs.link, form.st)],
+                label="set link",
+            )
+        )
+        cs.link = self.net.find_link(li.source, li.gate, li.target, li.slot)
 
     def do_set_activator(self, cs: ClientState, gate_type: str, value: Any) -> None:
-        if gate_type not in self.session.net.gate_types:
+        if gate_type not in self.net.gate_types:
             raise FormError(f"unknown gate type {gate_type!r}")
         v = validate(LinkForm, weight=value, st=(0, 0, 0, 0)).weight
-        self._edit(edits.SetActivator(cs.nodespace, gate_type, v))
+        self._edit(cmd.SetActivator(cs.nodespace, gate_type, v))
 
     # ------------------------------------------------------------------ node spaces
     def do_enter(self, cs: ClientState, uid: str | None = None) -> None:
@@ -781,53 +865,104 @@ class Controller:
             if len(cs.ns_selection) != 1:
                 raise FormError("select one node space to enter")
             uid = cs.ns_selection[0]
-        if not self.session.net.has_nodespace(uid):
+        if not self.net.has_nodespace(uid):
             raise FormError(f"unknown node space {uid!r}")
         cs.nodespace = uid
         cs.selection, cs.ns_selection, cs.link, cs.link_source = [], [], None, None
 
     def do_leave(self, cs: ClientState) -> None:
-        info = self.session.net.nodespace(cs.nodespace)
+        info = self.net.nodespace(cs.nodespace)
         if info.parent is None:
             raise FormError("already at the root node space")
         prev = cs.nodespace
         self.do_enter(cs, info.parent)
         cs.ns_selection = [prev]
 
-    # ------------------------------------------------------------------ monitors
+    # ------------------------------------------------------------------ monitors (core Monitors)
     def do_add_monitor(self, cs: ClientState, kind: str, port: str | None = None) -> int:
-        if kind == "link":
-            if cs.link is None:
-                raise FormError("select a link first")
-            target: tuple[Any, ...] = edits.link_key(self.session.net, cs.link)
-        else:
+        net, mons = self.net, self.runner.monitors
+        with self.runner.lock:  # the runner records monitors under this lock
+            if kind == "link":
+                if cs.link is None:
+                    raise FormError("select a link first")
+                li = net.link_info(cs.link)
+                name = f"{net.node(li.source).name}.{li.gate}->{net.node(li.target).name}.{li.slot}"
+                return mons.add_link(net, cs.link, name=name)
             uid = self._one_node(cs)
             if not port:
                 raise FormError(f"choose a {kind}")
-            target = (uid, port)
-        return self.session.add_monitor(kind, target)
+            name = f"{net.node(uid).name}.{port}"
+            if kind == "gate":
+                return mons.add_gate(net, uid, port, name=name)
+            if kind == "slot":
+                return mons.add_slot(net, uid, port, name=name)
+        raise FormError(f"unknown monitor kind {kind!r}")
+
+    def do_add_custom_monitor(self, cs: ClientState | None, expression: Any, name: Any = "") -> int:
+        """A Python expression over ``net``; core refuses it unless the server is on loopback."""
+        if not self.allow_python:
+            raise FormError(
+                "custom (Python) monitors are only available when the editor is bound to "
+                "loopback (127.0.0.1)"
+            )
+        form = validate(ExpressionForm, expression=expression, name=name)
+        with self.runner.lock:
+            return self.runner.monitors.add_custom(self.net, form.expression, form.name)
 
     def do_remove_monitor(self, cs: ClientState | None, mid: int) -> None:
-        self.session.remove_monitor(mid)
+        with self.runner.lock:
+            self.runner.monitors.remove(mid)
+            if self.condition.kind.startswith("monitor") and self.condition.monitor == mid:
+                self.runner.clear_conditions()  # a crossing of a removed monitor cannot happen
+                self.condition = ConditionForm(kind="none")
 
     def do_export_csv(self, cs: ClientState | None) -> str:
-        text = self.session.monitors_csv()
+        with self.runner.lock:
+            text = self.runner.monitors.csv_text()
         if cs is not None:
             cs.port.download("monitors.csv", text.encode())
         return text
 
     # ------------------------------------------------------------------ files
+    def _install(self, session: Session) -> None:
+        """Give the runner ``session``'s net and install the monitors from its file."""
+        r = self.runner
+        if r.net is not session.net:
+            r.replace_net(session.net)  # pauses; clears undo, step-back, monitors, conditions
+        self.condition = ConditionForm(kind="none")
+        self._kept_monitors = []
+        refused: list[str] = []
+        with r.lock:
+            for m in session.monitors:
+                try:
+                    r.monitors.add(session.net, m)
+                except NodenetError as exc:
+                    # kept as written so that saving does not drop it (e.g. a custom monitor
+                    # opened on a server that is not on loopback)
+                    self._kept_monitors.append(m)
+                    refused.append(f"{m.name or m.kind}: {exc}")
+        self._saved_rev = r.history.revision
+        self._prime()
+        for cs in self.clients.values():
+            for text in refused:
+                cs.port.notify("Monitor not loaded", text, "orange")
+
     def _replace_session(self, session: Session) -> None:
-        self.running = False
+        self._watching_run = False
         if self._session_hook is not None:
             self._session_hook(session)
         self.session = session
+        self._install(session)
         self._layouts.clear()
         self._activity.clear()
         for cs in self.clients.values():
             cs.nodespace = ROOT
             cs.selection, cs.ns_selection, cs.link, cs.link_source = [], [], None, None
             cs.layout = None
+
+    def show_net(self, net: Nodenet, path: Path | None = None) -> Future[Any]:
+        """Show ``net`` (e.g. an agent's live net) instead of the current one; thread-safe."""
+        return self.post(None, "call_kw", lambda _cs: self._replace_session(Session(net, path)))
 
     def do_new(self, cs: ClientState | None) -> None:
         net = self._make_net()
@@ -840,18 +975,25 @@ class Controller:
         path = self.nets_dir / fname
         if not path.is_file():
             raise FormError(f"no net file {fname} in {self.nets_dir}")
-        net = load_net(path, self._setup_net)
-        self._replace_session(Session(net, path))
+        self._replace_session(open_session(path, self._setup_net))
+
+    def _save(self, path: Path) -> str:
+        with self.runner.lock:  # a consistent net while it may be running
+            models = [*self.runner.monitors.models(), *self._kept_monitors]
+            save_net(self.net, path, models)
+            self._saved_rev = self.runner.history.revision
+        self.session.path = Path(path)
+        return str(path)
 
     def do_save(self, cs: ClientState | None) -> str:
         if self.session.path is None:
             raise FormError("this net has no file yet: use Save as")
-        return str(self.session.save())
+        return self._save(self.session.path)
 
     def do_save_as(self, cs: ClientState | None, name: str) -> str:
         fname = validate(FileNameForm, name=name).name + ".json"
         self.nets_dir.mkdir(parents=True, exist_ok=True)
-        return str(self.session.save(self.nets_dir / fname))
+        return self._save(self.nets_dir / fname)
 
     def do_native_reloaded(self, cs: ClientState | None, body: str, color: str) -> None:
         self._layouts.clear()  # gates/slots of a type may have changed

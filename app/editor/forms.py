@@ -107,22 +107,71 @@ class RateForm(_Form):
     _r = field_validator("rate", mode="before")(_finite)
 
 
-class ConditionForm(_Form):
-    """Run until: a monitor crosses a value, or a node enters a script state."""
+CONDITION_KINDS = (
+    "none",
+    "monitor crosses up",
+    "monitor crosses down",
+    "monitor crosses",
+    "node in state",
+    "at step",
+)
 
-    kind: Literal["none", "monitor >=", "monitor <=", "script state"]
+
+class ConditionForm(_Form):
+    """Run until: a monitor crosses a value, a node enters a script state, or a step."""
+
+    kind: Literal[CONDITION_KINDS]  # type: ignore[valid-type]
     monitor: int | None = None
     value: float | None = None
     node: str | None = None
     state: str | None = None
+    step: int | None = Field(default=None, ge=1)
+
+    @field_validator("value", mode="before")
+    @classmethod
+    def _v(cls, v: Any) -> Any:
+        return None if v is None else _finite(v)
+
+    @field_validator("step", mode="before")
+    @classmethod
+    def _s(cls, v: Any) -> Any:
+        if v is None:
+            return None
+        f = _finite(v)
+        if not f.is_integer():
+            raise ValueError("must be a whole number")
+        return int(f)
 
     @model_validator(mode="after")
     def _complete(self) -> ConditionForm:
         if self.kind.startswith("monitor") and (self.monitor is None or self.value is None):
             raise ValueError("choose a monitor and a value")
-        if self.kind == "script state" and not (self.node and self.state):
+        if self.kind == "node in state" and not (self.node and self.state):
             raise ValueError("choose a node and a script state")
+        if self.kind == "at step" and self.step is None:
+            raise ValueError("give the step to stop at")
         return self
+
+    @property
+    def direction(self) -> str:
+        """up, down or either (for monitor crossings)."""
+        return {"monitor crosses up": "up", "monitor crosses down": "down"}.get(self.kind, "either")
+
+
+class ExpressionForm(_Form):
+    """A custom monitor: one Python expression over ``net`` (loopback servers only)."""
+
+    expression: str = Field(min_length=1, max_length=500)
+    name: str = Field(default="", max_length=200)
+
+    @field_validator("expression", "name", mode="before")
+    @classmethod
+    def _line(cls, v: Any) -> Any:
+        if isinstance(v, str):
+            v = v.strip()
+            if any(ord(c) < 32 for c in v):
+                raise ValueError("one line, without control characters")
+        return v
 
 
 class FileNameForm(_Form):

@@ -11,7 +11,7 @@ import viser
 from core.nodenet import Nodenet
 
 from .controller import Controller
-from .session import Session, load_net
+from .session import Session, open_session
 
 DEFAULT_NETS_DIR = Path(__file__).resolve().parents[2] / "saved_nets"
 DEFAULT_NET_NAMES = ("braitenberg.json",)
@@ -24,19 +24,23 @@ def default_session(
     from .demo import demo_net
 
     if net_file is not None:
-        return Session(load_net(net_file, prepare), Path(net_file))
+        return open_session(Path(net_file), prepare)
     for name in DEFAULT_NET_NAMES:
         p = nets_dir / name
         if p.is_file():
             try:
-                return Session(load_net(p, prepare), p)
+                return open_session(p, prepare)
             except Exception as exc:  # noqa: BLE001 - fall back, but say why
                 print(f"could not open the default net {p}: {exc}")
     return Session(demo_net())
 
 
 class EditorPanel:
-    """Owns the controller thread and creates the editor UI for each browser."""
+    """Owns the controller thread and creates the editor UI for each browser.
+
+    ``allow_python`` (custom Python monitors) defaults to whether the app server is bound
+    to loopback; it is never enabled on a server reachable from other machines.
+    """
 
     title = "Node net"
     icon = viser.Icon.GRAPH
@@ -47,9 +51,11 @@ class EditorPanel:
         nets_dir: Path = DEFAULT_NETS_DIR,
         before_step: Callable[[Nodenet], None] | None = None,
         natives: Any = None,
+        allow_python: bool | None = None,
     ) -> None:
         self.before_step = before_step
         self.natives = natives  # core.nodenet.native.NativeModules, or None
+        self.allow_python = allow_python
         setup = natives.install if natives is not None else None
         self.controller = Controller(
             session, nets_dir, setup_net=setup, session_hook=self._hook_session
@@ -60,7 +66,8 @@ class EditorPanel:
         self.server: Any = None
 
     def _hook_session(self, session: Session) -> None:
-        session.before_step = self.before_step
+        if session.before_step is None:
+            session.before_step = self.before_step
         if self.natives is not None:
             self.natives.install(session.net)
 
@@ -77,6 +84,10 @@ class EditorPanel:
 
     def start(self, server: Any) -> None:
         self.server = server
+        loopback = bool(getattr(server, "loopback", False))
+        # an explicit True cannot override a non-loopback bind: Python would run for anyone
+        allow = loopback if self.allow_python is None else (self.allow_python and loopback)
+        self.controller.set_allow_python(allow)
         self.controller.start()
 
     def attach(self, client: viser.ClientHandle, tab: Any) -> None:

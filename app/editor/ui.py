@@ -18,6 +18,7 @@ import viser.uplot
 from core.nodenet.types import ACTIVATION_FUNCTIONS
 
 from .controller import NODESPACE_TYPE, Activity, Controller, Inspector, Status
+from .forms import CONDITION_KINDS
 from .view import (
     NODESPACE_COLOR,
     SHAPES,
@@ -33,6 +34,7 @@ from .view import (
 )
 
 ROOT_NAME = "/net"
+SCRIPT_STATES = ("confirmed", "failed", "requested", "requesting", "waiting", "inactive")
 WEIGHT_LABEL_LIMIT = 150
 # Node labels are separate scene nodes; software-GL browsers slow down with many of them.
 NODE_LABEL_LIMIT = int(
@@ -487,15 +489,12 @@ class ClientUI:
                 b = gui.add_button("Reset", icon=viser.Icon.REFRESH)
                 b.on_click(lambda _: self._post("reset"))
             with gui.add_folder("Run until", expand_by_default=False):
-                self.cond_kind = gui.add_dropdown(
-                    "Condition", ("none", "monitor >=", "monitor <=", "script state")
-                )
+                self.cond_kind = gui.add_dropdown("Condition", CONDITION_KINDS)
                 self.cond_monitor = gui.add_dropdown("Monitor", ("(none)",))
                 self.cond_value = gui.add_text("Value", "0.5")
                 self.cond_node = gui.add_text("Node uid", "")
-                self.cond_state = gui.add_dropdown(
-                    "State", ("confirmed", "failed", "requested", "waiting", "inactive")
-                )
+                self.cond_state = gui.add_dropdown("State", SCRIPT_STATES)
+                self.cond_step = gui.add_text("Stop at step", "100")
                 b = gui.add_button("Set condition")
                 b.on_click(lambda _: self._set_condition())
                 self.cond_md = gui.add_markdown("condition: none")
@@ -576,6 +575,17 @@ class ClientUI:
                     aspect=1.6,
                 )
                 self.mon_md = gui.add_markdown("no monitors")
+                # Python monitors run code on the server: offered on loopback servers only.
+                self.py_expr = gui.add_text("Python expression", "", visible=False)
+                self.py_name = gui.add_text("Monitor name", "", visible=False)
+                self.py_btn = gui.add_button(
+                    "Add Python monitor", icon=viser.Icon.CODE, visible=False
+                )
+                self.py_btn.on_click(
+                    lambda _: self._post(
+                        "add_custom_monitor", self.py_expr.value, self.py_name.value
+                    )
+                )
                 self.mon_remove = gui.add_dropdown("Monitor", ("(none)",))
                 b = gui.add_button("Remove monitor")
                 b.on_click(lambda _: self._remove_monitor())
@@ -620,9 +630,11 @@ class ClientUI:
             mon = self.cond_monitor.value
             kw["monitor"] = int(mon.split(":")[0]) if mon and mon[0].isdigit() else None
             kw["value"] = self.cond_value.value
-        elif kind == "script state":
+        elif kind == "node in state":
             kw["node"] = self.cond_node.value.strip()
             kw["state"] = self.cond_state.value
+        elif kind == "at step":
+            kw["step"] = self.cond_step.value
         self._post_kw("set_condition", kw)
 
     def _post_kw(self, action: str, kw: dict[str, Any]) -> None:
@@ -695,6 +707,9 @@ class ClientUI:
         if int(self.speed.value) != int(round(st.rate)) and 1 <= st.rate <= 100:
             self.speed.value = int(round(st.rate))
         self.cond_md.content = f"condition: {st.condition}"
+        if old is None or old.python_monitors != st.python_monitors:
+            for w in (self.py_expr, self.py_name, self.py_btn):
+                w.visible = st.python_monitors
         if st.activators:
             rows = "\n".join(f"| {g} | {v:g} |" for g, v in sorted(st.activators.items()))
             self.act_md.content = f"| gate type | activator |\n|---|---|\n{rows}"

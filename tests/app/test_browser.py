@@ -58,7 +58,7 @@ def _ctl(editor: Any) -> Any:
 
 
 def _net_of(editor: Any) -> Nodenet:
-    return _ctl(editor).session.net
+    return _ctl(editor).net
 
 
 def _px(editor: Any, xy: tuple[float, float]) -> tuple[float, float]:
@@ -217,8 +217,8 @@ def test_save_delete_undo_reopen(page: Any, editor: Any, artifacts: Path, nets_d
     wait_until(lambda: not net.has_node(r1), what="deleted again")
     _choose(page, "Net", "e2e_net")
     page.get_by_role("button", name="Open").click()
-    wait_until(lambda: _ctl(editor).session.net is not net, what="reopened")
-    reopened = _ctl(editor).session.net
+    wait_until(lambda: _ctl(editor).net is not net, what="reopened")
+    reopened = _ctl(editor).net
     assert reopened.has_node(r1) and reopened.node_count == n0
     assert reopened.gate_params(r1, "gen")["theta"] == 0.25
     page.wait_for_function(

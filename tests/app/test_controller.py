@@ -1,4 +1,8 @@
-"""The controller and view logic without a browser (a fake port stands in for viser)."""
+"""The controller and view logic without a browser (a fake port stands in for viser).
+
+The controller sits on core: edits go through ``runner.edit`` (core commands and History),
+stepping, monitors, step-back and stop conditions are the core Runner's.
+"""
 
 from __future__ import annotations
 
@@ -82,7 +86,7 @@ def do(c: Controller, cid: int | None, action: str, *args: Any, **kw: Any) -> An
 
 
 def uid(c: Controller, name: str) -> str:
-    return c.session.net.find_nodes(name)[0]
+    return c.net.find_nodes(name)[0]
 
 
 def test_create_at_point_and_select(ctl: Any) -> None:
@@ -90,9 +94,9 @@ def test_create_at_point_and_select(ctl: Any) -> None:
     do(c, 1, "set_place", "register")
     assert do(c, 1, "click", 20.0, 20.0) == "create"
     new = c.clients[1].selection[0]
-    assert c.session.net.node(new).position == (20.0, 20.0)
+    assert c.net.node(new).position == (20.0, 20.0)
     assert do(c, 1, "click", 30.0, 30.0) == "none"  # one node per choice of type
-    assert c.session.net.node_count == 4
+    assert c.net.node_count == 4
     assert port.layouts[-1].uids[-1] == new
     do(c, 1, "click", 0.0, 0.0)
     do(c, 1, "click", 10.0, 0.0, "shift")
@@ -103,7 +107,7 @@ def test_create_at_point_and_select(ctl: Any) -> None:
 
 def test_link_from_gate_creates_reciprocal_pair(ctl: Any) -> None:
     c, _ = ctl
-    net = c.session.net
+    net = c.net
     a, b, r = uid(c, "a"), uid(c, "b"), uid(c, "c")
     lay = c.clients[1].layout
     k = lay.uids.index(a)
@@ -128,7 +132,7 @@ def test_link_from_gate_creates_reciprocal_pair(ctl: Any) -> None:
 
 def test_drag_moves_selection_in_one_undo_step(ctl: Any) -> None:
     c, _ = ctl
-    net = c.session.net
+    net = c.net
     a, b = uid(c, "a"), uid(c, "b")
     do(c, 1, "select", [a, b])
     do(c, 1, "drag", "start", a, 0.0, 0.0)
@@ -144,7 +148,7 @@ def test_drag_moves_selection_in_one_undo_step(ctl: Any) -> None:
 
 def test_delete_undo_restores_links_and_gate_parameters(ctl: Any) -> None:
     c, _ = ctl
-    net = c.session.net
+    net = c.net
     a, b = uid(c, "a"), uid(c, "b")
     do(c, 1, "select", [b])
     do(c, 1, "set_gate", "gen", theta="0.3", minimum="-0.5", maximum="2", amp="1.5", fact="sigmoid")
@@ -159,7 +163,7 @@ def test_delete_undo_restores_links_and_gate_parameters(ctl: Any) -> None:
         "amp": 1.5,
         "fact": "sigmoid",
     }
-    assert c.session.dirty
+    assert c.dirty
 
 
 @pytest.mark.parametrize(
@@ -177,33 +181,33 @@ def test_delete_undo_restores_links_and_gate_parameters(ctl: Any) -> None:
 )
 def test_bad_input_is_refused_and_changes_nothing(ctl: Any, action: str, args: tuple) -> None:
     c, port = ctl
-    net = c.session.net
+    net = c.net
     do(c, 1, "select", [uid(c, "a")])
     if action == "set_link":
         c.clients[1].link = net.links()[0]
-    before = (net.version, net.step_count, c.rate, c.session.history.can_undo)
+    before = (net.version, net.step_count, c.rate, c.runner.history.can_undo)
     if action == "set_gate":
         res = do(c, 1, action, *args, theta="abc", minimum="0", maximum="1", amp="1", fact="relu")
     else:
         res = do(c, 1, action, *args)
     assert isinstance(res, Exception)
     assert port.notes[-1][0] == "Refused" and port.notes[-1][2] == "red"
-    assert (net.version, net.step_count, c.rate, c.session.history.can_undo) == before
+    assert (net.version, net.step_count, c.rate, c.runner.history.can_undo) == before
 
 
 def test_min_above_max_is_refused(ctl: Any) -> None:
     c, port = ctl
     a = uid(c, "a")
     do(c, 1, "select", [a])
-    old = c.session.net.gate_params(a, "gen")
+    old = c.net.gate_params(a, "gen")
     do(c, 1, "set_gate", "gen", theta="0", minimum="2", maximum="1", amp="1", fact="relu")
     assert "above maximum" in port.notes[-1][1]
-    assert c.session.net.gate_params(a, "gen") == old
+    assert c.net.gate_params(a, "gen") == old
 
 
 def test_step_back_monitors_and_csv(ctl: Any) -> None:
     c, port = ctl
-    net = c.session.net
+    net = c.net
     a = uid(c, "a")
     net.set_gate_output(a, "gen", 1.0)
     do(c, 1, "select", [a])
@@ -213,14 +217,15 @@ def test_step_back_monitors_and_csv(ctl: Any) -> None:
     assert port.activity[-1].step == 3
     do(c, 1, "step_back", 2)
     assert net.step_count == 1
-    assert c.session.monitors[mid].steps == [0, 1]
+    assert c.runner.monitors.get(mid).steps == [1]  # core records after each step
+    assert c.runner.can_step_back == 1
     text = do(c, 1, "export_csv")
     assert text.splitlines()[0] == "step,a.gen" and port.downloads[-1][0] == "monitors.csv"
 
 
 def test_run_until_monitor_condition_stops(ctl: Any) -> None:
     c, port = ctl
-    net = c.session.net
+    net = c.net
     b = uid(c, "b")
     do(c, 1, "select", [b])
     mid = do(c, 1, "add_monitor", "gate", "gen")
@@ -229,11 +234,13 @@ def test_run_until_monitor_condition_stops(ctl: Any) -> None:
         c,
         1,
         "call_kw",
-        lambda cs: c.do_set_condition(cs, kind="monitor >=", monitor=mid, value="0.5"),
+        lambda cs: c.do_set_condition(cs, kind="monitor crosses up", monitor=mid, value="0.5"),
     )
+    assert c.runner.conditions and c.runner.conditions[0].monitor == mid
     done = do(c, 1, "step", "50")
-    assert done == 1 and net.gate(b, "gen") == 0.5  # stopped at the first crossing, not 50
-    assert port.notes[-1][0] == "Condition met"
+    # the monitor reads 0 after step 1 and 0.5 after step 2: it crossed 0.5 upwards there
+    assert done == 2 and net.gate(b, "gen") == 0.5  # stopped at the crossing, not after 50
+    assert port.notes[-1][0] == "Condition met" and "crossed 0.5" in port.notes[-1][1]
 
 
 def test_nodespaces_enter_leave_and_breadcrumb(ctl: Any) -> None:
@@ -243,24 +250,24 @@ def test_nodespaces_enter_leave_and_breadcrumb(ctl: Any) -> None:
     do(c, 1, "enter")
     assert port.status.breadcrumb == [("root", "root"), (ns, "inner")]
     do(c, 1, "create", "register", 0.0, 0.0, "deep")
-    assert c.session.net.node(uid(c, "deep")).nodespace == ns
+    assert c.net.node(uid(c, "deep")).nodespace == ns
     do(c, 1, "leave")
     assert port.status.breadcrumb == [("root", "root")] and c.clients[1].ns_selection == [ns]
     do(c, 1, "set_activator", "por", "0.5")
-    assert c.session.net.activators("root") == {"por": 0.5}
+    assert c.net.activators("root") == {"por": 0.5}
 
 
 def test_files_save_open_new(ctl: Any, tmp_path: Path) -> None:
     c, port = ctl
     do(c, 1, "save_as", "one")
-    assert (tmp_path / "one.json").is_file() and not c.session.dirty
+    assert (tmp_path / "one.json").is_file() and not c.dirty
     do(c, 1, "create", "register", 3.0, 3.0, "extra")
-    assert c.session.dirty and port.status.dirty
+    assert c.dirty and port.status.dirty
     do(c, 1, "open", "one")
-    assert not c.session.net.find_nodes("extra") and c.session.net.node_count == 3
+    assert not c.net.find_nodes("extra") and c.net.node_count == 3
     assert port.status.nets == ["one.json"]
     do(c, 1, "new")
-    assert c.session.net.node_count == 0 and c.session.path is None
+    assert c.net.node_count == 0 and c.session.path is None
 
 
 def test_concurrent_posts_are_all_applied_in_one_thread(tmp_path: Path) -> None:
@@ -279,7 +286,7 @@ def test_concurrent_posts_are_all_applied_in_one_thread(tmp_path: Path) -> None:
         for t in threads:
             t.join()
         c.call(None, "noop")
-        net = c.session.net
+        net = c.net
         assert net.node_count == 200
         assert len({net.node(u).position for u in net.nodes()}) == 200
     finally:
@@ -325,7 +332,7 @@ def test_native_module_types_and_reload_notice(tmp_path: Path) -> None:
     port = FakePort()
     do(c, None, "connect", 1, port)
     uid_ = do(c, 1, "create", "Doubler", 1.0, 2.0)
-    assert c.session.net.node(uid_).type == "Doubler"
+    assert c.net.node(uid_).type == "Doubler"
     (folder / "doubler.py").write_text(src.replace("2 *", "3 *"))
     natives.load()  # what the watcher does on a change
     fut = c._q.get_nowait()
