@@ -12,6 +12,7 @@ MODULES = [
     "bench.world_bench",
     "bench.kbann_bench",
     "bench.editor_bench",
+    "bench.distributed_bench",
 ]
 
 

@@ -153,3 +153,15 @@ def test_failed_tasks_are_retried_and_the_table_says_so(ray_session, tmp_path: P
     assert rows[2]["retried_after"].count("this run always fails") == 2
     text = table_text(rows)
     assert "attempts,status,retried_after" in text.splitlines()[0]
+
+
+def test_the_cli_and_the_packages_import_without_ray() -> None:
+    import subprocess
+
+    code = (
+        "import sys; sys.modules['ray'] = None\n"
+        "import core.sweep, core.distributed, core.cli\n"
+        "assert 'sweep' in core.cli.build_parser().format_help()\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
