@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+from typing import Any
 
 from core.nodenet.native import NativeModules
 
@@ -23,6 +24,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--net", type=Path, default=None, help="a net file to open")
     ap.add_argument("--nets-dir", type=Path, default=DEFAULT_NETS_DIR, help="folder of saved nets")
     ap.add_argument("--no-world", action="store_true", help="do not load a world")
+    # --- world view (app/worldview) ---
+    ap.add_argument("--world", type=Path, default=None, help="a world file (default: the island)")
+    ap.add_argument("--worlds-dir", type=Path, default=None, help="folder of saved worlds")
+    # --- end world view ---
     ap.add_argument("--native-modules", type=Path, default=NATIVE_DIR, help="native-module folder")
     args = ap.parse_args(argv)
     natives = NativeModules(args.native_modules)
@@ -34,7 +39,12 @@ def main(argv: list[str] | None = None) -> None:
     # Until the world view lands, a stand-in environment feeds the demo's DataSources.
     driver = None if args.no_world else pulse_driver()
     panel = EditorPanel(session, args.nets_dir, before_step=driver, natives=natives)
-    server = AppServer([panel], host=args.host, port=args.port)
+    panels: list[Any] = [panel]
+    if not args.no_world:  # --- world view (app/worldview): its own tab ---
+        from .worldview import attach as attach_world
+
+        attach_world(panels, args.world, args.worlds_dir)
+    server = AppServer(panels, host=args.host, port=args.port)
     print(f"MicroPsi editor: {server.url}", flush=True)
     try:
         while True:
