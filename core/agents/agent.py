@@ -323,6 +323,9 @@ class Agent:
                 self._end_plan(success=effect)
             elif not ok or self.memory.situation[step.expect].place != mem.situation[new].place:
                 # the place decides: objects may have changed (a nut eaten) since
+                wrong = mem.succ[do].get(step.expect)
+                if wrong is not None and step.expect != new:
+                    mem.forget([wrong])  # experience contradicted this step: drop it
                 mot.note_outcome(False)
                 self._end_plan(success=False)
             else:
