@@ -161,8 +161,6 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
     """Run one agent in its own world and return its table row (survival figures first)."""
     import numpy as np
 
-    from core.agents import Agent, RandomAgent, place_agent
-    from core.agents.build import DEFAULT_NET
     from core.cli import parse_monitor
     from core.nodenet.monitors import Monitors
     from core.nodenet.persist import load_net
@@ -175,6 +173,10 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
         world.config = WorldConfig(**{**world.config.model_dump(), **overrides})
     kind = agent["kind"]
     net = None
+    if kind in ("random", "motivated"):
+        # Only these need core.agents; a 'net' sweep does not depend on it.
+        from core.agents import Agent, RandomAgent, place_agent
+        from core.agents.build import DEFAULT_NET
     if kind == "random":
         aid = place_agent(world, seed)
         body = RandomAgent(world, aid, seed=seed)

@@ -165,3 +165,19 @@ def test_the_cli_and_the_packages_import_without_ray() -> None:
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def test_motivated_agents_run_through_core_agents(tmp_path: Path) -> None:
+    spec = SweepSpec(
+        agents=[{"name": "m"}, {"name": "r", "kind": "random"}],
+        parameters={"world.water_decay": [0.001]},
+        seeds=[4],
+        steps=8,
+        monitors=["body.water"],
+    )
+    rows = run_sweep(spec, tmp_path, serial=True)
+    m, r = rows
+    assert m["kind"] == "motivated" and m["steps_survived"] == 8 and m["status"] == "ok"
+    assert {"plans", "trials", "levels.competence"} <= set(m)  # Agent.result() columns
+    assert r["steps_survived"] == 8 and "plans" not in r
+    assert m["body.water final"] == m["water"]
