@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import random
+from typing import Any
 
 from core.nodenet import Nodenet
 from core.nodenet import script_module as sm
 from core.nodenet.scripts import FormalExecutor, Script, build_net, outcome, request, run_until_done
 
 
-def random_script(rng: random.Random, max_depth: int = 3) -> tuple[Script, dict[str, float]]:
+def random_script(rng: Any, max_depth: int = 3) -> tuple[Script, dict[str, float]]:
     """Sequences, alternatives, conjunctions and leaves with conditions or actions."""
     s = Script(top="o0")
     values: dict[str, float] = {}

@@ -15,13 +15,33 @@ from core.nodenet.scripts import build_net, request
 from .gen import random_script, run_formal, run_module, run_recon
 
 
+class Drawn:
+    """The generator's random choices, drawn from hypothesis (so failures shrink)."""
+
+    def __init__(self, data: st.DataObject) -> None:
+        self.data = data
+
+    def choice(self, seq):
+        return self.data.draw(st.sampled_from(list(seq)))
+
+    def random(self) -> float:
+        return self.data.draw(st.sampled_from([0.0, 0.25, 0.5, 0.75]))
+
+    def randint(self, a: int, b: int) -> int:
+        return self.data.draw(st.integers(a, b))
+
+
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), conj=st.sampled_from(["clique", "weights"]))
-def test_module_recon_and_formal_agree(seed, conj):
-    script, values = random_script(random.Random(seed))
+@given(
+    data=st.data(),
+    conj=st.sampled_from(["clique", "weights"]),
+    seed=st.integers(0, 1000),
+)
+def test_module_recon_and_formal_agree(data, conj, seed):
+    script, values = random_script(Drawn(data))
     formal = run_formal(script, values)
     assert run_recon(script, values, conj=conj) == formal
-    assert run_module(script, values, conj=conj, seed=seed % 1000) == formal
+    assert run_module(script, values, conj=conj, seed=seed) == formal  # seed: tie-breaking
 
 
 def test_generator_covers_every_construct():
