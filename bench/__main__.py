@@ -10,8 +10,10 @@ MODULES = [
     "bench.engine_bench",
     "bench.scripts_bench",
     "bench.world_bench",
+    "bench.agents_bench",
     "bench.kbann_bench",
     "bench.editor_bench",
+    "bench.worldview_bench",
     "bench.distributed_bench",
 ]
 
