@@ -1,6 +1,8 @@
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# Ray (optional extra) must never send usage statistics out of this machine.
+export RAY_USAGE_STATS_ENABLED := 0
 
 .PHONY: run test bench lint format clean
 

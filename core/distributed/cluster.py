@@ -28,6 +28,8 @@ def import_ray() -> ModuleType:
 def ensure_ray(address: str | None = None, num_cpus: int | None = None, **kwargs: Any) -> Any:
     """Connect to Ray once per process: a new local instance on 127.0.0.1 by default (with
     ``num_cpus`` worker slots), or the cluster at ``address``. Reuses a running connection."""
+    # Ray's usage statistics are sent to an outside server by default: never from here.
+    os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
     if not address:
         # Ray on Linux maps 127.0.0.1 to the machine's outward address; this switch (read by
         # Ray and inherited by its processes) keeps a local instance on loopback.
