@@ -657,6 +657,9 @@ class Controller:
         if hit.kind in ("node", "gate", "slot"):
             assert hit.uid is not None
             self._select(cs, hit.uid, add, space=False)
+        elif hit.kind == "portal":  # a placeholder for the node space a link leads to
+            assert hit.uid is not None
+            self.do_enter(cs, hit.uid)
         elif hit.kind == "nodespace":
             assert hit.uid is not None
             self._select(cs, hit.uid, add, space=True)

@@ -9,6 +9,7 @@ look at different node spaces of the same net.
 from __future__ import annotations
 
 import os
+import time
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,8 @@ from .controller import NODESPACE_TYPE, Activity, Controller, Inspector, Status
 from .forms import CONDITION_KINDS
 from .view import (
     NODESPACE_COLOR,
+    PORTAL_COLOR,
+    PORTAL_SIZE,
     SHAPES,
     WEIGHT_BUCKETS,
     Layout,
@@ -29,17 +32,20 @@ from .view import (
     ground_point,
     link_colors,
     polygon,
+    type_colors,
     weight_bucket,
+    xheads,
     z_rotation,
 )
 
 ROOT_NAME = "/net"
 SCRIPT_STATES = ("confirmed", "failed", "requested", "requesting", "waiting", "inactive")
 WEIGHT_LABEL_LIMIT = 150
-# Node labels are separate scene nodes; software-GL browsers slow down with many of them.
-NODE_LABEL_LIMIT = int(
-    os.environ.get("EDITOR_NODE_LABEL_LIMIT", "400")
-)  # weight labels are separate scene nodes; beyond this they cost too much
+# Labels are separate scene nodes; beyond this many nodes only the selected ones are labelled.
+NODE_LABEL_LIMIT = int(os.environ.get("EDITOR_NODE_LABEL_LIMIT", "300"))
+SELECTED_LABEL_LIMIT = 50
+STEP_TEXT_HZ = 4.0
+IDLE_FILL = (55, 60, 75)
 _MESH_KW: dict[str, Any] = dict(
     lod="off", cast_shadow=False, receive_shadow=False, side="double", flat_shading=True
 )
@@ -64,8 +70,9 @@ class ClientUI:
         self._meshes["bar"] = bar_mesh()
         self._handles: dict[str, Any] = {}
         self._labels: dict[str, Any] = {}
-        self._label_text: dict[str, str] = {}
-        self._wlabels: list[Any] = []
+        self._label_state: dict[str, tuple[str, Any]] = {}
+        self._label_sel: list[int] = []
+        self._step_text_at = 0.0
         self._shape_uids: dict[str, list[str]] = {}
         self._shape_idx: dict[str, np.ndarray] = {}
         self._lay: Layout | None = None
@@ -194,123 +201,115 @@ class ClientUI:
     def show_layout(self, lay: Layout) -> None:
         with self.client.atomic():
             self._lay = lay
-            shapes = sorted(set(lay.shapes))
             self._shape_idx = {
                 s: np.array([i for i, x in enumerate(lay.shapes) if x == s], np.int64)
                 for s in SHAPES
             }
             self._shape_uids = {s: [lay.uids[i] for i in ix] for s, ix in self._shape_idx.items()}
-            del shapes
             self._draw_positions(lay, lay.pos, full=True)
-            # node labels: separate scene nodes, so only changed ones are touched
-            want = {u: n for u, n in zip(lay.uids, lay.names, strict=True)}
-            if len(want) > NODE_LABEL_LIMIT:
-                want = {}
-            for u in list(self._labels):
-                if u not in want:
-                    self._labels.pop(u).remove()
-                    self._label_text.pop(u, None)
-            for k, u in enumerate(lay.uids):
-                if u not in want:
-                    continue
-                if u not in self._labels:
-                    self._labels[u] = self.scene.add_label(
-                        f"{ROOT_NAME}/labels/{u}",
-                        want[u],
-                        position=self._label_pos(lay, lay.pos, k),
-                        font_size_mode="scene",
-                        font_scene_height=0.42 * lay.r,
-                        anchor="bottom-center",
-                    )
-                    self._label_text[u] = want[u]
-                elif self._label_text[u] != want[u]:
-                    self._labels[u].text = want[u]
-                    self._label_text[u] = want[u]
-            for k, u in enumerate(lay.ns_uids):
-                key = f"ns:{u}"
-                text = f"[{lay.ns_names[k]}]"
-                if key not in self._labels:
-                    self._labels[key] = self.scene.add_label(
-                        f"{ROOT_NAME}/labels/{key}",
-                        text,
-                        position=(0.0, 0.0, 0.0),
-                        font_size_mode="scene",
-                        font_scene_height=0.5 * lay.r,
-                        anchor="center-center",
-                    )
-                    self._label_text[key] = text
-                elif self._label_text[key] != text:
-                    self._labels[key].text = text
-                    self._label_text[key] = text
-                self._labels[key].position = (
-                    float(lay.ns_pos[k, 0]),
-                    float(lay.ns_pos[k, 1]),
-                    0.03 * lay.r,
-                )
-            for key in [
-                k for k in self._labels if k.startswith("ns:") and k[3:] not in lay.ns_uids
-            ]:
-                self._labels.pop(key).remove()
-                self._label_text.pop(key, None)
-            self._draw_weight_labels(lay, lay.pos)
+            self._sync_labels(lay, lay.pos)
         if self._fitted_ns != lay.nodespace:
             self._fitted_ns = lay.nodespace
             self._fit_camera(lay)
 
-    def _label_pos(self, lay: Layout, pos: np.ndarray, k: int) -> tuple[float, float, float]:
-        return (float(pos[k, 0]), float(pos[k, 1] + 1.38 * lay.r), 0.02 * lay.r)
+    # ------------------------------------------------------------------ labels
+    def _wanted_labels(self, lay: Layout, pos: np.ndarray) -> dict[str, tuple[str, Any, str]]:
+        """key -> (text, position, anchor) of every label to show.
 
+        Labels are one scene node each (not batched in viser 1.1.1), so large node spaces
+        label only the selected nodes; node spaces, portals and (few) weights always.
+        """
+        r = lay.r
+        want: dict[str, tuple[str, Any, str]] = {}
+        if len(lay.uids) <= NODE_LABEL_LIMIT:
+            ks: Any = range(len(lay.uids))
+        else:
+            ks = self._label_sel[:SELECTED_LABEL_LIMIT]
+        for k in ks:
+            p = (float(pos[k, 0]), float(pos[k, 1] + 1.38 * r), 0.02 * r)
+            want[f"n:{lay.uids[k]}"] = (lay.names[k], p, "bottom-center")
+        for k, u in enumerate(lay.ns_uids):
+            p = (float(lay.ns_pos[k, 0]), float(lay.ns_pos[k, 1]), 0.03 * r)
+            want[f"ns:{u}"] = (f"[{lay.ns_names[k]}]", p, "center-center")
+        for k, u in enumerate(lay.portal_uids):
+            p = (float(lay.portal_pos[k, 0]), float(lay.portal_pos[k, 1]), 0.03 * r)
+            want[f"p:{u}"] = (f"↗ {lay.portal_names[k]}", p, "center-center")
+        if len(lay.link_ids) <= WEIGHT_LABEL_LIMIT:
+            mids = lay.segments(pos).mean(axis=1) if len(lay.link_ids) else np.zeros((0, 2))
+            for k, lid in enumerate(lay.link_ids):
+                p = (float(mids[k, 0]), float(mids[k, 1]), 0.02 * r)
+                want[f"w:{lid}"] = (f"{lay.link_weight[k]:.3g}", p, "center-center")
+        return want
+
+    def _sync_labels(self, lay: Layout, pos: np.ndarray) -> None:
+        """Add, change or remove label nodes so they match; unchanged ones send nothing."""
+        want = self._wanted_labels(lay, pos)
+        for key in [k for k in self._labels if k not in want]:
+            self._labels.pop(key).remove()
+            self._label_state.pop(key, None)
+        for key, (text, p, anchor) in want.items():
+            h = self._labels.get(key)
+            if h is None:
+                self._labels[key] = self.scene.add_label(
+                    f"{ROOT_NAME}/labels/{_safe(key)}",
+                    text,
+                    position=p,
+                    font_size_mode="screen",  # cheap in software GL; readable at any zoom
+                    font_screen_scale=0.8 if key.startswith("w:") else 1.0,
+                    anchor=anchor,  # type: ignore[arg-type]
+                )
+                self._label_state[key] = (text, p)
+                continue
+            old_text, old_p = self._label_state[key]
+            if old_text != text:
+                h.text = text
+            if old_p != p:
+                h.position = p
+            self._label_state[key] = (text, p)
+
+    # ------------------------------------------------------------------ shapes
     def _draw_positions(self, lay: Layout, pos: np.ndarray, full: bool = False) -> None:
         r = lay.r
         for shape, ix in self._shape_idx.items():
             tc = lay.type_colors[ix] if len(ix) else np.zeros((0, 3), np.uint8)
             self._batch(f"body/{shape}", shape, pos[ix], r, tc, 0.0, drag=True)
-            if full:
-                fill = self._handles.get(f"fill/{shape}")
-                fc = (
-                    fill.batched_colors
-                    if fill is not None and len(fill.batched_colors) == len(ix)
-                    else (55, 60, 75)
-                )
-            else:
-                fill = self._handles.get(f"fill/{shape}")
-                fc = fill.batched_colors if fill is not None else (55, 60, 75)
-            self._batch(f"fill/{shape}", shape, pos[ix], 0.7 * r, fc, 0.004 * r, drag=True)
+            self._batch(
+                f"fill/{shape}",
+                shape,
+                pos[ix],
+                0.7 * r,
+                self._kept("fill/" + shape, len(ix)),
+                0.004 * r,
+                drag=True,
+            )
         gp, sp = lay.gate_pos(pos), lay.slot_pos(pos)
         port = lay.port
-        gc = link_colors_for_ports(lay.gate_name)
-        self._batch("gates/outer", "square", gp, port * 1.42, gc, 0.006 * r)
-        inner = self._handles.get("gates/inner")
-        ic = (
-            inner.batched_colors
-            if inner is not None and len(inner.batched_colors) == len(gp)
-            else (55, 60, 75)
+        self._batch("gates/outer", "square", gp, port * 1.42, type_colors(lay.gate_name), 0.006 * r)
+        self._batch(
+            "gates/inner", "square", gp, port * 0.95, self._kept("gates/inner", len(gp)), 0.008 * r
         )
-        self._batch("gates/inner", "square", gp, port * 0.95, ic, 0.008 * r)
         self._batch("slots/outer", "disc", sp, port * 1.0, (200, 200, 210), 0.006 * r)
-        sinner = self._handles.get("slots/inner")
-        sc = (
-            sinner.batched_colors
-            if sinner is not None and len(sinner.batched_colors) == len(sp)
-            else (55, 60, 75)
+        self._batch(
+            "slots/inner", "disc", sp, port * 0.65, self._kept("slots/inner", len(sp)), 0.008 * r
         )
-        self._batch("slots/inner", "disc", sp, port * 0.65, sc, 0.008 * r)
-        # node spaces: large squares
+        # node spaces: large squares; portals: smaller darker squares for other node spaces
         self._batch("spaces", "square", lay.ns_pos, 1.35 * r, NODESPACE_COLOR, 0.0)
-        # links by weight bucket (thickness shows |weight|), arrowheads show direction and sign
-        seg = lay.segments(pos)
-        cols = link_colors(lay)
-        bucket = weight_bucket(lay.link_weight)
+        self._batch("portals", "square", lay.portal_pos, PORTAL_SIZE * r, PORTAL_COLOR, 0.0)
+        # links (inside and border-crossing) in one line node per weight bucket: thickness
+        # shows |weight|; arrowheads (two batches for all links) show direction and sign
+        seg = np.r_[lay.segments(pos), lay.xsegments(pos)]
+        cols = np.r_[link_colors(lay), type_colors(lay.x_type)]
+        weight = np.r_[lay.link_weight, lay.x_weight]
+        bucket = weight_bucket(weight)
         for b, (_, px) in enumerate(WEIGHT_BUCKETS):
             m = bucket == b
-            pts = np.concatenate([seg[m], np.zeros((int(m.sum()), 2, 1))], axis=2).astype(
-                np.float32
-            )
+            n = int(m.sum())
+            pts = np.zeros((n, 2, 3), np.float32)
+            pts[:, :, :2] = seg[m]
             pts[:, :, 2] = -0.01 * r
             c = np.repeat(cols[m][:, None, :], 2, axis=1)
             key = f"links/{b}"
             h = self._handles.get(key)
-            n = int(m.sum())
             if n == 0:
                 if h is not None:
                     h.remove()
@@ -320,69 +319,34 @@ class ClientUI:
                     f"{ROOT_NAME}/{key}", pts, c, thickness=px, thickness_units="screen"
                 )
             else:
-                with self.client.atomic():
-                    h.points, h.colors = pts, c
-        tip, ang = arrowheads(lay, pos)
-        pos_w = lay.link_weight >= 0
-        self._batch(
-            "arrows/pos",
-            "triangle_right",
-            tip[pos_w],
-            1.6 * port,
-            cols[pos_w],
-            0.003 * r,
-            wxyz=z_rotation(ang[pos_w]),
-        )
-        self._batch(
-            "arrows/neg",
-            "bar",
-            tip[~pos_w],
-            1.6 * port,
-            cols[~pos_w],
-            0.003 * r,
-            wxyz=z_rotation(ang[~pos_w]),
-        )
+                h.points, h.colors = pts, c
+        t1, a1 = arrowheads(lay, pos)
+        t2, a2 = xheads(lay, pos)
+        tip, ang = np.r_[t1, t2], np.r_[a1, a2]
+        pos_w = weight >= 0
+        for key, shape, m in (
+            ("arrows/pos", "triangle_right", pos_w),
+            ("arrows/neg", "bar", ~pos_w),
+        ):
+            self._batch(key, shape, tip[m], 1.6 * port, cols[m], 0.003 * r, wxyz=z_rotation(ang[m]))
 
-    def _draw_weight_labels(self, lay: Layout, pos: np.ndarray) -> None:
-        n = len(lay.link_ids) if len(lay.link_ids) <= WEIGHT_LABEL_LIMIT else 0
-        seg = lay.segments(pos)
-        while len(self._wlabels) > n:
-            self._wlabels.pop().remove()
-        for k in range(n):
-            mid = seg[k].mean(axis=0)
-            text = f"{lay.link_weight[k]:.3g}"
-            p = (float(mid[0]), float(mid[1]), 0.02 * lay.r)
-            if k < len(self._wlabels):
-                h = self._wlabels[k]
-                h.text, h.position = text, p
-            else:
-                self._wlabels.append(
-                    self.scene.add_label(
-                        f"{ROOT_NAME}/wlabels/{k}",
-                        text,
-                        position=p,
-                        font_size_mode="scene",
-                        font_scene_height=0.3 * lay.r,
-                        anchor="center-center",
-                    )
-                )
+    def _kept(self, key: str, n: int) -> Any:
+        """The colours a batch shows now if it keeps its size (activity survives a redraw)."""
+        h = self._handles.get(key)
+        if h is not None and len(h.batched_colors) == n:
+            return h.batched_colors
+        return IDLE_FILL
 
     def show_positions(self, lay: Layout, pos: np.ndarray) -> None:
         with self.client.atomic():
             self._draw_positions(lay, pos)
-            for k, u in enumerate(lay.uids):
-                if not np.array_equal(pos[k], lay.pos[k]) or True:
-                    h = self._labels.get(u)
-                    if h is not None:
-                        p = self._label_pos(lay, pos, k)
-                        if tuple(h.position) != p:
-                            h.position = p
-            self._draw_weight_labels(lay, pos)
+            self._sync_labels(lay, pos)
             self._sel_pos = pos
             if self._last_sel is not None:
                 self._draw_selection(lay, pos, *self._last_sel)
 
     def show_activity(self, lay: Layout, act: Activity) -> None:
+        """Colours only: positions, shapes and labels are not resent on a step."""
         with self.client.atomic():
             for shape, ix in self._shape_idx.items():
                 h = self._handles.get(f"fill/{shape}")
@@ -394,12 +358,22 @@ class ClientUI:
             h = self._handles.get("slots/inner")
             if h is not None and len(act.slot) == len(h.batched_colors):
                 h.batched_colors = act.slot
-            ks = sorted(act.script)
-            p = lay.pos[ks] + np.array([-0.95 * lay.r, 0.95 * lay.r]) if ks else np.zeros((0, 2))
-            cols = np.array([act.script[k] for k in ks], np.uint8).reshape(-1, 3)
-            self._batch("script", "disc", p, 0.3 * lay.r, cols, 0.01 * lay.r)
-        if self._status is not None:
-            self.step_md.content = self._step_text(self._status, act.step)
+            if act.script or "script" in self._handles:
+                ks = sorted(act.script)
+                p = (
+                    lay.pos[ks] + np.array([-0.95 * lay.r, 0.95 * lay.r])
+                    if ks
+                    else np.zeros((0, 2))
+                )
+                cols = np.array([act.script[k] for k in ks], np.uint8).reshape(-1, 3)
+                self._batch("script", "disc", p, 0.3 * lay.r, cols, 0.01 * lay.r)
+        # The step counter is GUI text: re-rendering the panel costs the browser more than
+        # the colours, so while running it follows at most STEP_TEXT_HZ.
+        st = self._status
+        now = time.monotonic()
+        if st is not None and (not st.running or now - self._step_text_at >= 1 / STEP_TEXT_HZ):
+            self._step_text_at = now
+            self.step_md.content = self._step_text(st, act.step)
 
     _last_sel: tuple[list[int], list[int], int | None, tuple[str, str] | None] | None = None
 
@@ -412,7 +386,11 @@ class ClientUI:
         source: tuple[str, str] | None,
     ) -> None:
         self._last_sel = (nodes, spaces, link, source)
-        self._draw_selection(lay, lay.pos, nodes, spaces, link, source)
+        with self.client.atomic():
+            self._draw_selection(lay, lay.pos, nodes, spaces, link, source)
+            if len(lay.uids) > NODE_LABEL_LIMIT:  # only selected nodes are labelled
+                self._label_sel = list(nodes)
+                self._sync_labels(lay, lay.pos)
 
     def _draw_selection(
         self,
@@ -795,10 +773,9 @@ class ClientUI:
         self.client.send_file_download(filename, content)
 
 
-def link_colors_for_ports(names: list[str]) -> np.ndarray:
-    from .view import LINK_COLORS, OTHER_LINK
-
-    return np.array([LINK_COLORS.get(g, OTHER_LINK) for g in names], np.uint8).reshape(-1, 3)
+def _safe(key: str) -> str:
+    """A scene-node name part from a label key (no path separators)."""
+    return key.replace("/", "_").replace(":", "_")
 
 
 def _crumb_label(uid: str, name: str) -> str:

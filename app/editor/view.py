@@ -36,6 +36,8 @@ TYPE_STYLE: dict[str, tuple[str, tuple[int, int, int]]] = {
 }
 NATIVE_STYLE: tuple[str, tuple[int, int, int]] = ("octagon", (120, 200, 90))
 NODESPACE_COLOR = (110, 120, 150)
+PORTAL_COLOR = (70, 75, 95)
+PORTAL_SIZE = 0.8  # half side of a portal square, in node radii
 LINK_COLORS: dict[str, tuple[int, int, int]] = {
     "gen": (150, 150, 150),
     "por": (40, 170, 60),
@@ -132,6 +134,18 @@ class Layout:
     ns_uids: list[str] = field(default_factory=list)
     ns_names: list[str] = field(default_factory=list)
     ns_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    # portals: placeholders above the node space for other node spaces that links lead to
+    portal_uids: list[str] = field(default_factory=list)
+    portal_names: list[str] = field(default_factory=list)
+    portal_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    # links crossing the border: between a port here and a child space or a portal
+    x_ids: list[int] = field(default_factory=list)
+    x_out: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))  # source is here
+    x_port: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # gate/slot index
+    x_end: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # the far end's point
+    x_end_r: np.ndarray = field(default_factory=lambda: np.zeros(0))  # its half size
+    x_type: list[str] = field(default_factory=list)
+    x_weight: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def index(self) -> dict[str, int]:
@@ -156,8 +170,22 @@ class Layout:
         s = self.slot_pos(pos)[self.link_slot]
         return np.stack([g, s], axis=1)
 
+    def xsegments(self, pos: np.ndarray | None = None) -> np.ndarray:
+        """(X, 2, 2) segments of the border-crossing links, in link direction."""
+        if not len(self.x_ids):
+            return np.zeros((0, 2, 2))
+        o = self.x_out
+        here = np.zeros((len(o), 2))
+        if o.any():
+            here[o] = self.gate_pos(pos)[self.x_port[o]]
+        if (~o).any():
+            here[~o] = self.slot_pos(pos)[self.x_port[~o]]
+        a = np.where(self.x_out[:, None], here, self.x_end)
+        b = np.where(self.x_out[:, None], self.x_end, here)
+        return np.stack([a, b], axis=1)
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        pts = np.r_[self.pos, self.ns_pos]
+        pts = np.r_[self.pos, self.ns_pos, self.portal_pos]
         if not len(pts):
             return np.array([-5.0, -5.0]), np.array([5.0, 5.0])
         return pts.min(axis=0) - 2 * self.r, pts.max(axis=0) + 2 * self.r
@@ -243,13 +271,80 @@ def build_layout(net: Nodenet, nodespace: str, r: float | None = None) -> Layout
         lay.ns_uids = children
         lay.ns_names = [i.name for i in ns_infos]
         lay.ns_pos = ns_pos
+        _border_links(net, lay, gate_ix, slot_ix)
     return lay
 
 
+def _border_links(
+    net: Nodenet,
+    lay: Layout,
+    gate_ix: dict[tuple[str, str], int],
+    slot_ix: dict[tuple[str, str], int],
+) -> None:
+    """Links between this node space and others: to the child space holding the far end,
+    else to a portal (one per other node space) drawn in a row above the node space."""
+    inside = set(lay.uids)
+    child_ix = {c: k for k, c in enumerate(lay.ns_uids)}
+    ns_of: dict[str, str] = {}
+    portal_ix: dict[str, int] = {}
+    rows: list[tuple[int, bool, int, tuple[str, int], str, float]] = []
+
+    def far_end(uid: str) -> tuple[str, int]:
+        ns = ns_of.get(uid)
+        if ns is None:
+            ns = ns_of[uid] = net.node(uid).nodespace
+        path = net.nodespace_path(ns)
+        if lay.nodespace in path[:-1]:  # inside a child space (at any depth)
+            return "space", child_ix[path[path.index(lay.nodespace) + 1]]
+        if ns not in portal_ix:
+            portal_ix[ns] = len(portal_ix)
+        return "portal", portal_ix[ns]
+
+    for u in lay.uids:
+        for li in net.outgoing_links(u):
+            if li.target not in inside:
+                rows.append(
+                    (li.id, True, gate_ix[(u, li.gate)], far_end(li.target), li.gate, li.weight)
+                )
+        for li in net.incoming_links(u):
+            if li.source not in inside:
+                rows.append(
+                    (li.id, False, slot_ix[(u, li.slot)], far_end(li.source), li.gate, li.weight)
+                )
+    lay.portal_uids = list(portal_ix)
+    lay.portal_names = [net.nodespace(p).name for p in lay.portal_uids]
+    r = lay.r
+    if lay.portal_uids:
+        pts = np.r_[lay.pos, lay.ns_pos]
+        lo, hi = (pts.min(axis=0), pts.max(axis=0)) if len(pts) else (np.zeros(2), np.zeros(2))
+        n = len(lay.portal_uids)
+        xs = np.linspace(lo[0], hi[0], n + 2)[1:-1] if n > 1 or hi[0] > lo[0] else np.full(n, lo[0])
+        lay.portal_pos = np.c_[xs, np.full(n, hi[1] + 5.0 * r)]
+    lay.x_ids = [row[0] for row in rows]
+    lay.x_out = np.array([row[1] for row in rows], bool)
+    lay.x_port = np.array([row[2] for row in rows], np.int64)
+    ends, sizes = [], []
+    for row in rows:
+        kind, k = row[3]
+        if kind == "space":
+            ends.append(lay.ns_pos[k])
+            sizes.append(1.35 * r)
+        else:
+            ends.append(lay.portal_pos[k])
+            sizes.append(PORTAL_SIZE * r)
+    lay.x_end = np.asarray(ends, float).reshape(-1, 2)
+    lay.x_end_r = np.asarray(sizes, float)
+    lay.x_type = [row[4] for row in rows]
+    lay.x_weight = np.array([row[5] for row in rows], float)
+
+
+def type_colors(types: list[str]) -> np.ndarray:
+    """The colour of each link (gate) type, (n, 3) uint8."""
+    return np.array([LINK_COLORS.get(t, OTHER_LINK) for t in types], np.uint8).reshape(-1, 3)
+
+
 def link_colors(lay: Layout) -> np.ndarray:
-    return np.array([LINK_COLORS.get(t, OTHER_LINK) for t in lay.link_type], np.uint8).reshape(
-        -1, 3
-    )
+    return type_colors(lay.link_type)
 
 
 def weight_bucket(w: np.ndarray) -> np.ndarray:
@@ -260,13 +355,23 @@ def weight_bucket(w: np.ndarray) -> np.ndarray:
 
 def arrowheads(lay: Layout, pos: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Arrowhead positions (E, 2) just before the slot port and their angles (E,)."""
-    seg = lay.segments(pos)
+    return heads(lay.segments(pos), np.full(len(lay.link_ids), 2.2 * lay.port))
+
+
+def heads(seg: np.ndarray, back: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Arrowheads ``back`` before each segment's end: positions (E, 2) and angles (E,)."""
     d = seg[:, 1] - seg[:, 0]
     ang = np.arctan2(d[:, 1], d[:, 0])
     length = np.maximum(np.linalg.norm(d, axis=1), 1e-9)
-    back = np.minimum(2.2 * lay.port, 0.5 * length)
-    tip = seg[:, 1] - d / length[:, None] * back[:, None]
+    b = np.minimum(back, 0.5 * length)
+    tip = seg[:, 1] - d / length[:, None] * b[:, None]
     return tip, ang
+
+
+def xheads(lay: Layout, pos: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Arrowheads of the border-crossing links: at the far end's edge or at the slot port."""
+    back = np.where(lay.x_out, lay.x_end_r + 1.2 * lay.port, 2.2 * lay.port)
+    return heads(lay.xsegments(pos), back)
 
 
 def z_rotation(angles: np.ndarray) -> np.ndarray:
@@ -278,7 +383,7 @@ def z_rotation(angles: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------- hit-testing
 @dataclass(frozen=True)
 class Hit:
-    kind: str  # "gate" | "slot" | "node" | "nodespace" | "link" | "none"
+    kind: str  # "gate" | "slot" | "node" | "nodespace" | "portal" | "link" | "none"
     uid: str | None = None
     port: str | None = None
     link: int | None = None
@@ -309,6 +414,11 @@ def hit_test(lay: Layout, p: tuple[float, float], pos: np.ndarray | None = None)
         k = int(np.argmin(d))
         if d[k] <= 1.3 * lay.r:
             return Hit("nodespace", lay.ns_uids[k])
+    if len(lay.portal_uids):
+        d = np.abs(lay.portal_pos - q).max(axis=1)
+        k = int(np.argmin(d))
+        if d[k] <= PORTAL_SIZE * lay.r:
+            return Hit("portal", lay.portal_uids[k])
     if len(lay.link_ids):
         seg = lay.segments(P)
         a, b = seg[:, 0], seg[:, 1]

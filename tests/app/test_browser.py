@@ -29,7 +29,10 @@ def _net() -> Nodenet:
     s = net.create_node("sensor", name="light", position=(0, 0), params={"datasource": "light"})
     r1 = net.create_node("register", name="r1", position=(8, 0))
     net.create_link(s, "gen", r1, "gen", 1.0)
-    net.create_node("concept", name="c1", position=(4, 6))
+    c1 = net.create_node("concept", name="c1", position=(4, 6))
+    mem = net.create_nodespace("root", "mem", (-4, -4))
+    m = net.create_node("register", mem, name="m", position=(0, 0))
+    net.create_link(c1, "gen", m, "gen", 0.8)  # crosses into the node space
     return net
 
 
@@ -133,7 +136,7 @@ def test_create_node_at_clicked_point(page: Any, editor: Any, artifacts: Path) -
     _ctl(editor).post(next(iter(_ctl(editor).clients)), "rename", "new")
     wait_until(lambda: net.node(new).name == "new", what="rename")
     page.wait_for_function(
-        "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/{new}"
+        "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/n_{new}"
     )
     _shot(page, artifacts, "editor-02-created.png")
 
@@ -222,7 +225,7 @@ def test_save_delete_undo_reopen(page: Any, editor: Any, artifacts: Path, nets_d
     assert reopened.has_node(r1) and reopened.node_count == n0
     assert reopened.gate_params(r1, "gen")["theta"] == 0.25
     page.wait_for_function(
-        "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/{r1}"
+        "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/n_{r1}"
     )
     _shot(page, artifacts, "editor-08-reopened.png")
 
@@ -237,11 +240,33 @@ def test_second_browser_sees_edits_live(
         cid2 = max(panel.controller.clients)
         uid = panel.controller.call(cid2, "create", "concept", -4.0, 6.0, "from-second")
         page.wait_for_function(
-            "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/{uid}"
+            "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/n_{uid}"
         )
         other.wait_for_function(
-            "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/{uid}"
+            "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/n_{uid}"
         )
         _shot(other, artifacts, "editor-09-second-browser.png")
     finally:
         other.context.close()
+
+
+def test_python_monitor_and_links_into_node_spaces(page: Any, editor: Any, artifacts: Path) -> None:
+    """On loopback the Python monitor is offered; a link into a node space shows from both sides."""
+    ctl = _ctl(editor)
+    cid = next(iter(ctl.clients))
+    tree = page.evaluate("() => Object.keys(window.__viserSceneTree.getState())")
+    assert any(n.startswith("/net/arrows/") for n in tree)
+    page.get_by_role("button", name="Add Python monitor").wait_for(state="visible")
+    _type(page, editor, "Python expression", "py_expr", "net.step_count / 10")
+    page.get_by_role("button", name="Add Python monitor").click()
+    wait_until(lambda: any(m.model.kind == "custom" for m in ctl.runner.monitors), what="monitor")
+    mem = _net_of(editor).find_nodes("m")[0]
+    ctl.call(cid, "enter", _net_of(editor).node(mem).nodespace)
+    page.wait_for_function(
+        "() => !!window.__viserSceneTree.getState()['/net/portals']"
+        " && !!window.__viserSceneTree.getState()['/net/labels/p_root']"
+    )
+    time.sleep(1.0)
+    _shot(page, artifacts, "editor-10-link-from-portal.png")
+    ctl.call(cid, "enter", "root")
+    page.wait_for_function("() => !window.__viserSceneTree.getState()['/net/portals']")

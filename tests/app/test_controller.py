@@ -342,3 +342,201 @@ def test_native_module_types_and_reload_notice(tmp_path: Path) -> None:
     natives.load()
     c.handle(*c._q.get_nowait())
     assert port.notes[-1][2] == "red" and "doubler.py" in port.notes[-1][1]
+
+
+# ---------------------------------------------------------------------- on core's Runner
+def test_edits_are_core_commands_in_one_shared_history(ctl: Any) -> None:
+    from core.nodenet import commands
+
+    c, _ = ctl
+    net = c.net
+    do(c, 1, "create", "register", 1.0, 1.0, "ui-made")
+    # another front end edits the same net through the same runner
+    other = c.runner.edit(commands.CreateNode("register", "root", "api-made", (2.0, 2.0)))
+    assert c.runner.history.can_undo
+    assert do(c, 1, "undo") == "create node"  # the UI undoes the API's edit first: one history
+    assert not net.has_node(other) and net.find_nodes("ui-made")
+    assert c.runner.undo() == "create node"  # and the API undoes the UI's
+    assert not net.find_nodes("ui-made")
+    do(c, 1, "redo")
+    assert net.find_nodes("ui-made")
+
+
+def test_delete_node_and_node_space_is_one_undo_step(ctl: Any) -> None:
+    c, _ = ctl
+    net = c.net
+    ns = do(c, 1, "create", "node space", 5.0, 5.0, "inner")
+    do(c, 1, "enter", ns)
+    inner = do(c, 1, "create", "register", 0.0, 0.0, "deep")
+    do(c, 1, "leave")
+    a = uid(c, "a")
+    do(c, 1, "link", a, "gen", inner, "gen", "0.7")
+    do(c, 1, "select", [a], [ns])
+    assert do(c, 1, "delete") == 2
+    assert not net.has_node(a) and not net.has_nodespace(ns) and not net.has_node(inner)
+    do(c, 1, "undo")
+    assert net.has_nodespace(ns) and net.node(inner).nodespace == ns
+    lid = net.find_link(a, "gen", inner, "gen")
+    assert lid is not None and net.link_info(lid).weight == 0.7
+
+
+def test_run_steps_in_the_runner_thread_and_stops_at_condition(tmp_path: Path) -> None:
+    c = Controller(Session(_net()), tmp_path)
+    c.start()
+    port = FakePort()
+    try:
+        c.call(None, "connect", 1, port)
+        c.call(1, "call_kw", lambda cs: c.do_set_condition(cs, kind="at step", step="5"))
+        c.call(1, "run", 200)
+        assert c.runner.wait(10)  # the runner's own thread stopped at the condition
+        assert c.net.step_count == 5 and c.runner.stop_reason == "reached step 5"
+        c.call(None, "noop")
+        _wait(lambda: any(n[0] == "Condition met" for n in port.notes))
+        _wait(lambda: c.published_step == 5)  # the controller published the last step
+        c.call(1, "call_kw", lambda cs: c.do_set_condition(cs, kind="none"))
+        c.call(1, "run", 50)
+        _wait(lambda: c.net.step_count >= 8)
+        c.call(1, "pause")
+        assert not c.runner.running
+        n = c.net.step_count
+        assert c.call(1, "step_back", 2) == 2 and c.net.step_count == n - 2
+    finally:
+        c.stop()
+
+
+def _wait(cond: Any, timeout: float = 10.0) -> None:
+    import time
+
+    end = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < end, "timed out"
+        time.sleep(0.01)
+
+
+def test_monitors_are_saved_with_the_net_and_restored_on_open(ctl: Any, tmp_path: Path) -> None:
+    from core.nodenet.persist import load_net_file
+
+    c, port = ctl
+    do(c, 1, "select", [uid(c, "b")])
+    do(c, 1, "add_monitor", "gate", "gen")
+    do(c, 1, "add_monitor", "slot", "gen")
+    do(c, 1, "save_as", "with_monitors")
+    _, models = load_net_file(tmp_path / "with_monitors.json")
+    assert [(m.kind, m.name) for m in models] == [("gate", "b.gen"), ("slot", "b.gen")]
+    do(c, 1, "new")
+    assert len(c.runner.monitors) == 0
+    do(c, 1, "open", "with_monitors")
+    assert [m.name for m in c.runner.monitors] == ["b.gen", "b.gen"]
+    assert port.status.monitors == [(m.id, m.name) for m in c.runner.monitors]
+    do(c, 1, "step", "2")
+    assert all(len(m.values) == 2 for m in c.runner.monitors)
+
+
+def test_python_monitor_on_loopback(tmp_path: Path) -> None:
+    c = Controller(Session(_net()), tmp_path, allow_python=True)
+    port = FakePort()
+    do(c, None, "connect", 1, port)
+    assert port.status.python_monitors
+    mid = do(c, 1, "add_custom_monitor", "net.step_count * 2 + net.gate(net.find_nodes('a')[0])")
+    do(c, 1, "step", "3")
+    assert c.runner.monitors.get(mid).values == [2.0, 4.0, 6.0]
+    bad = do(c, 1, "add_custom_monitor", "1 +")
+    assert isinstance(bad, Exception) and "not valid Python" in port.notes[-1][1]
+    do(c, 1, "save_as", "py")
+    c2 = Controller(Session(Nodenet()), tmp_path, allow_python=True)
+    do(c2, None, "connect", 1, FakePort())
+    do(c2, 1, "open", "py")
+    assert [m.model.kind for m in c2.runner.monitors] == ["custom"]
+
+
+def test_python_monitor_refused_when_not_on_loopback(tmp_path: Path) -> None:
+    """A server bound to another interface never evaluates Python from the UI or a file."""
+    from app.editor import EditorPanel
+    from core.nodenet.persist import MonitorModel, load_net_file, save_net
+
+    net = _net()
+    save_net(net, tmp_path / "py.json", [MonitorModel(kind="custom", expression="net.step_count")])
+    panel = EditorPanel(Session(Nodenet()), tmp_path, allow_python=True)
+
+    class NotLoopback:  # what EditorPanel.start reads from the app server
+        loopback = False
+
+    panel.start(NotLoopback())
+    c = panel.controller
+    try:
+        assert not c.allow_python and not c.runner.monitors.allow_python
+        port = FakePort()
+        c.call(None, "connect", 1, port)
+        with pytest.raises(Exception, match="loopback"):
+            c.call(1, "add_custom_monitor", "net.step_count")
+        _wait(lambda: bool(port.notes))
+        assert port.notes[-1][0] == "Refused" and len(c.runner.monitors) == 0
+        assert port.status is not None and not port.status.python_monitors
+        # core refuses it too, whatever the UI does
+        with pytest.raises(Exception, match="disabled"):
+            c.runner.monitors.add_custom(c.net, "net.step_count")
+        c.call(1, "open", "py")  # the file's custom monitor is kept, not evaluated ...
+        assert len(c.runner.monitors) == 0 and port.notes[-1][0] == "Monitor not loaded"
+        c.call(1, "save")  # ... and saving writes it back unchanged
+        assert [m.kind for m in load_net_file(tmp_path / "py.json")[1]] == ["custom"]
+    finally:
+        panel.stop()
+
+
+def test_loopback_app_server_allows_python_monitors(tmp_path: Path) -> None:
+    from app.editor import EditorPanel
+    from app.server import AppServer
+
+    panel = EditorPanel(Session(_net()), tmp_path)
+    server = AppServer([panel], host="127.0.0.1", port=0)
+    try:
+        assert server.loopback and panel.controller.allow_python
+    finally:
+        server.stop()
+
+
+def test_links_into_other_node_spaces_are_drawn_to_spaces_and_portals() -> None:
+    from app.editor.view import xheads
+
+    net = Nodenet()
+    a = net.create_node("register", name="a", position=(0, 0))
+    child = net.create_nodespace("root", "child", (10, 0))
+    deep = net.create_nodespace(child, "deep", (0, 0))
+    d = net.create_node("register", deep, name="d", position=(0, 0))
+    other = net.create_nodespace("root", "other", (0, 10))
+    o = net.create_node("register", other, name="o", position=(3, 3))
+    net.create_link(a, "gen", d, "gen", 0.5)  # into a grandchild: drawn to the child space
+    net.create_link(o, "gen", d, "gen", -0.4)  # between two other spaces: not in root's view
+    net.create_link(o, "gen", a, "gen", 0.3)  # from a child space
+    root = build_layout(net, "root")
+    assert sorted(root.x_out.tolist()) == [False, True] and root.portal_uids == []
+    k = root.x_out.tolist().index(True)
+    assert np.allclose(root.x_end[k], (10, 0))  # the child space's square
+    assert np.allclose(root.x_end[1 - k], (0, 10))
+    # "child" holds no node itself: links that only pass through it are not drawn there
+    mid = build_layout(net, child)
+    assert mid.portal_uids == [] and mid.x_ids == []
+    # seen from "other": o -> d leads to the "deep" portal, o -> a to the root portal
+    side = build_layout(net, other)
+    assert sorted(side.portal_uids) == sorted([deep, "root"]) and side.x_out.all()
+    assert sorted(side.portal_names) == ["deep", "root"]
+    seg = side.xsegments()
+    assert {tuple(p) for p in seg[:, 1]} == {tuple(p) for p in side.portal_pos}
+    tip, _ = xheads(side)
+    assert len(tip) == 2
+    assert hit_test(side, tuple(side.portal_pos[0])).kind == "portal"
+
+
+def test_click_on_portal_enters_its_node_space(tmp_path: Path) -> None:
+    net = _net()
+    other = net.create_nodespace("root", "other", (0, 20))
+    o = net.create_node("register", other, name="o", position=(0, 0))
+    net.create_link(uid_of(net, "a"), "gen", o, "gen", 1.0)
+    c = Controller(Session(net), tmp_path)
+    port = FakePort()
+    do(c, None, "connect", 1, port)
+    do(c, 1, "enter", other)
+    lay = c.clients[1].layout
+    assert lay.portal_uids == ["root"]
+    assert do(c, 1, "click", *map(float, lay.portal_pos[0])) == "portal"
+    assert c.clients[1].nodespace == "root"
