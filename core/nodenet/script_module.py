@@ -4,9 +4,9 @@ The module's ``sub`` gate is linked to the top option of a concept-node script (
 names the script). While its ``gen`` slot is triggered it runs the script depth first:
 
 * the active option is marked by the module's ``focus`` link and gets activation through it;
-  two steps later its parts show a pre-activation in their gen slots (sub link × focus), which
-  makes them *intended*; a part whose pre-activation is <= 0 (inhibited from outside) is
-  blocked and skipped;
+  two steps later its parts show a pre-activation (sub link × the option's sub gate, plus any
+  input from outside the script), which makes them *intended*; a part whose pre-activation is
+  <= 0 (inhibited from outside) is blocked and skipped;
 * conditions are the sensors gen-linked into the option; an action is an actuator the option
   gen-links to: it gets the option's activation while the option is focused, and the module
   waits ``wait`` steps for its gen gate to report success (> 0) or failure (< 0);
@@ -79,14 +79,38 @@ def _leaves(net: Nodenet, o: str) -> list[str]:
     return out
 
 
-def _preactivation(net: Nodenet, o: str) -> float:
-    """The gen-slot input of ``o`` without its conditions' and actions' reports (those are
-    evaluated on their own; in a concept node they share the single slot)."""
-    total = net.slot(o, "gen")
-    for li in net.incoming_links(o, "gen"):
-        if net.node(li.source).type in ("sensor", "actuator"):
-            total -= li.weight * net.gate(li.source, li.gate)
+def _preactivation(net: Nodenet, part: str, parent: str, script: set[str]) -> float:
+    """What ``part`` receives from its focused ``parent``'s sub (or exp) link, plus what comes
+    from outside the script (inhibition, bias).
+
+    Inputs from other script nodes are left out: concept nodes joined by reciprocal links keep
+    each other active after the focus has moved on, and that echo must neither order the parts
+    nor cancel an inhibition. The part's own sensors and actuators are evaluated on their own.
+    """
+    total = 0.0
+    for li in net.incoming_links(part, "gen"):
+        src = li.source
+        if src == parent and li.gate in ("sub", "exp"):
+            total += li.weight * net.gate(src, li.gate)
+        elif src not in script:
+            total += li.weight * net.gate(src, li.gate)
     return total
+
+
+def _script_nodes(net: Nodenet, top: str) -> list[str]:
+    """Every node of the script: options reached by sub/exp/por links, with their sensors
+    and actuators."""
+    seen, todo = {top}, [top]
+    while todo:
+        o = todo.pop()
+        for li in net.outgoing_links(o):
+            if li.gate in ("sub", "exp", "por") and li.target not in seen:
+                seen.add(li.target)
+                if net.node(li.target).type not in ("sensor", "actuator"):
+                    todo.append(li.target)
+        for x in _leaves(net, o):
+            seen.add(x)
+    return sorted(seen)
 
 
 def _por(net: Nodenet, members: set[str]) -> dict[str, list[str]]:
@@ -178,7 +202,8 @@ class _Run:
             parts, chained = _parts(net, o)
             f["has_parts"] = bool(parts)
             f["parts"] = [p for p, _ in parts]
-            pre = {p: _preactivation(net, p) for p, _ in parts if p not in chained}
+            script = set(self.st["script"])
+            pre = {p: _preactivation(net, p, o, script) for p, _ in parts if p not in chained}
             for p, _ in parts:  # a chain element without a sub link: its head's activation
                 if p in chained:
                     pre[p] = pre[chained[p]]
@@ -309,6 +334,7 @@ def script_executor(view: NodeView, net: Nodenet) -> None:
             raise NodenetError(f"script module {view.uid} must sub-link exactly one top option")
         st.clear()
         st.update({"phase": "running", "top": tops[0], "result": 0.0, "states": {}})
+        st["script"] = _script_nodes(net, tops[0])
         st["stack"] = [{"o": tops[0], "ph": "focus", "t": 0}]
         run.set(tops[0], "intended")
     if st["phase"] == "running":

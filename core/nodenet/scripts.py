@@ -219,7 +219,8 @@ class FormalExecutor:
         self._parts = {o: [p for p in s.parts(o) if p not in self.blocked] for o in opts}
         self._parents = {o: s.parents(o) for o in opts}
         self._preds = {o: s.preds(o) for o in opts}
-        self._succs = {o: s.succs(o) for o in opts}
+        # a chain ends before a blocked element (its successors can never start)
+        self._succs = {o: [x for x in s.succs(o) if x not in self.blocked] for o in opts}
         self._groups = {o: conj_groups(s, self._parts[o]) for o in opts}
         # conjunction members among the parts that are not blocked (a blocked partner is
         # removed from its conjunction, as in the net mechanisms)

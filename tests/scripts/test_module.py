@@ -221,3 +221,32 @@ def test_sequence_with_only_its_head_sub_linked(fc, expect):
             break
     assert seen == ["a", "b", "c"]
     assert abbreviate([sm.module_states(net)[t]]) == expect
+
+
+def test_blocked_middle_of_chain_stays_blocked_despite_reverberation():
+    # concept nodes with reciprocal links keep each other active after the focus moves on;
+    # only the parent's sub link and inputs from outside the script count as pre-activation
+    from core.nodenet.scripts import FormalExecutor, outcome, run_until_done
+
+    from .helpers import make
+
+    s = Script(
+        top="T",
+        contains={"T": ["a", "b", "c"]},
+        succ=[("a", "b"), ("b", "c")],
+        conditions={"a": ["f"], "b": ["f"], "c": ["f"]},
+    )
+    values = {"f": 1}
+    net, sn, m = setup(s, values, blocked=["b"])
+    seen = set()
+    for _ in range(60):
+        net.step()
+        seen |= {n for n in "abc" if script_state(net, sn.uid(n)) == "active"}
+        if sm.result(net, m):
+            break
+    assert seen == {"a"}  # b blocked, so c never becomes ready
+    assert sm.result(net, m) == 1.0  # the chain ends at the block (as in recon)
+    rnet, rsn = make(s, values, blocked=["b"])
+    request(rnet, rsn.source)
+    assert run_until_done(rnet, rsn.uid("T"))[0] == "confirmed"
+    assert outcome(FormalExecutor(s, values, blocked=["b"]).run()) == "success"
