@@ -133,6 +133,9 @@ class ReconKernel:
         self.state = np.zeros(0, np.int8)
         self.timer = np.zeros(0, np.int32)
         self.ac = np.zeros(0)
+        # requested, but a predecessor is not requested (or cut off itself): the node can never
+        # start, so its parent does not wait for it (a chain behind a blocked element)
+        self.cut = np.zeros(0, bool)
         self._version = -1
         self._idx: np.ndarray | None = None
         self._s: _Structure | None = None
@@ -142,23 +145,29 @@ class ReconKernel:
         if n <= len(self.state):
             return
         cap = max(n, 2 * len(self.state), 64)
-        for attr in ("state", "timer", "ac"):
+        for attr in ("state", "timer", "ac", "cut"):
             old = getattr(self, attr)
             new = np.zeros(cap, old.dtype)
             new[: len(old)] = old
             setattr(self, attr, new)
 
     def snapshot(self, net: Any) -> dict[str, np.ndarray]:
-        return {"state": self.state.copy(), "timer": self.timer.copy(), "ac": self.ac.copy()}
+        return {
+            "state": self.state.copy(),
+            "timer": self.timer.copy(),
+            "ac": self.ac.copy(),
+            "cut": self.cut.copy(),
+        }
 
     def restore(self, net: Any, snap: dict[str, np.ndarray]) -> None:
-        for attr in ("state", "timer", "ac"):
+        for attr in ("state", "timer", "ac", "cut"):
             setattr(self, attr, np.array(snap[attr], copy=True))
 
     def reset(self, net: Any) -> None:
         self.state[:] = INACTIVE
         self.timer[:] = 0
         self.ac[:] = 0.0
+        self.cut[:] = False
 
     def states_of(self, indices: np.ndarray) -> np.ndarray:
         """State codes of node indices (nodes never stepped are inactive)."""
@@ -252,8 +261,13 @@ class ReconKernel:
         if asked.any():
             pos = np.flatnonzero(asked)
             e, own, nb, take = _edges(s.pin_ptr, s.pin_own, A[pos], s.n)
-            bad = _rowsum(own, state[s.pin_pred[e]] != CONFIRMED, nb, take)
+            pred = s.pin_pred[e]
+            pst = state[pred]
+            bad = _rowsum(own, pst != CONFIRMED, nb, take)
             new[pos[bad == 0]] = REQUESTING
+            cut = _rowsum(own, (pst == INACTIVE) | self.cut[pred], nb, take) > 0
+        else:
+            pos, cut = None, None
         started = on & (prev == REQUESTING)
         new[started] = WAITING
         timer[started] = 0
@@ -264,6 +278,9 @@ class ReconKernel:
         timer[off] = 0
         ac[off] = 0.0
         state[gidx] = new
+        self.cut[gidx] = False
+        if pos is not None:
+            self.cut[gidx[pos]] = cut & (new[pos] == REQUESTED)
         self.timer[gidx] = timer
         self.ac[gidx] = ac
 
@@ -325,7 +342,7 @@ class ReconKernel:
         if s.sin_gate.size:
             out = g_out[s.sin_gate[e]]
             child = self.state[s.sin_child[e]]
-            engaged = (child != INACTIVE) & (child != FAILED)
+            engaged = (child != INACTIVE) & (child != FAILED) & ~self.cut[s.sin_child[e]]
             failed = A[prev == FAILED]
             if failed.size:  # a unit (chain, clique) with a failed member cannot finish
                 dead = np.zeros(s.n_comp, bool)

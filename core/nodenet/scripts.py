@@ -216,11 +216,22 @@ class FormalExecutor:
         self.step_count = 0
         self.history: list[dict[str, str]] = []
         s = script
-        self._parts = {o: [p for p in s.parts(o) if p not in self.blocked] for o in opts}
+        # options behind a blocked predecessor can never start: unavailable like blocked ones
+        cut = set(self.blocked)
+        grew = True
+        while grew:
+            grew = False
+            for a, b in s.succ:
+                if a in cut and b not in cut:
+                    cut.add(b)
+                    grew = True
+        self.unavailable = cut
+        self._had_parts = {o: bool(s.parts(o)) for o in opts}
+        self._parts = {o: [p for p in s.parts(o) if p not in cut] for o in opts}
         self._parents = {o: s.parents(o) for o in opts}
         self._preds = {o: s.preds(o) for o in opts}
         # a chain ends before a blocked element (its successors can never start)
-        self._succs = {o: [x for x in s.succs(o) if x not in self.blocked] for o in opts}
+        self._succs = {o: [x for x in s.succs(o) if x not in cut] for o in opts}
         self._groups = {o: conj_groups(s, self._parts[o]) for o in opts}
         # conjunction members among the parts that are not blocked (a blocked partner is
         # removed from its conjunction, as in the net mechanisms)
@@ -293,6 +304,8 @@ class FormalExecutor:
         # R4 (condition): a condition or action reports failure
         if any(v < 0 for v in vals):
             return "failed"
+        if self._had_parts[o] and not parts:
+            return "failed"  # gap: every part is blocked, nothing can be executed
         parts_ok = self._parts_accomplished(o, prev)
         if parts_ok and all(v > 0 for v in vals):
             return "accomplished"  # R3

@@ -45,23 +45,35 @@ def random_script(rng: Any, max_depth: int = 3) -> tuple[Script, dict[str, float
     return s, values
 
 
-def run_formal(s: Script, values: dict[str, float], wait: int = 3) -> str:
-    return outcome(FormalExecutor(s, values, wait=wait).run(max_steps=5000))
+def random_blocked(rng: Any, s: Script, p: float = 0.15) -> list[str]:
+    """Options inhibited from outside the script (never the top)."""
+    return [o for o in s.options[1:] if rng.random() < p]
 
 
-def run_recon(s: Script, values: dict[str, float], wait: int = 3, conj: str = "clique") -> str:
+def run_formal(s: Script, values: dict[str, float], wait: int = 3, blocked: Any = ()) -> str:
+    return outcome(FormalExecutor(s, values, wait=wait, blocked=blocked).run(max_steps=5000))
+
+
+def run_recon(
+    s: Script, values: dict[str, float], wait: int = 3, conj: str = "clique", blocked: Any = ()
+) -> str:
     net = Nodenet(seed=0)
-    sn = build_net(s, net, kind="recon", wait=wait, conjunction=conj)
+    sn = build_net(s, net, kind="recon", wait=wait, conjunction=conj, blocked=blocked)
     net.set_datasources(values)
     request(net, sn.source)
     return outcome(run_until_done(net, sn.uid(s.top), 5000)[0])
 
 
 def run_module(
-    s: Script, values: dict[str, float], wait: int = 3, conj: str = "clique", seed: int = 0
+    s: Script,
+    values: dict[str, float],
+    wait: int = 3,
+    conj: str = "clique",
+    seed: int = 0,
+    blocked: Any = (),
 ) -> str:
     net = Nodenet(seed=seed)
-    sn = build_net(s, net, kind="concept", wait=wait, conjunction=conj)
+    sn = build_net(s, net, kind="concept", wait=wait, conjunction=conj, blocked=blocked)
     net.set_datasources(values)
     sm.attach(net, sn.uid(s.top), sn.source, wait=wait)
     request(net, sn.source)

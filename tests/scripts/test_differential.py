@@ -12,7 +12,7 @@ from core.nodenet import Nodenet
 from core.nodenet.recon import recon_states
 from core.nodenet.scripts import build_net, request
 
-from .gen import random_script, run_formal, run_module, run_recon
+from .gen import random_blocked, random_script, run_formal, run_module, run_recon
 
 
 class Drawn:
@@ -38,10 +38,14 @@ class Drawn:
     seed=st.integers(0, 1000),
 )
 def test_module_recon_and_formal_agree(data, conj, seed):
-    script, values = random_script(Drawn(data))
-    formal = run_formal(script, values)
-    assert run_recon(script, values, conj=conj) == formal
-    assert run_module(script, values, conj=conj, seed=seed) == formal  # seed: tie-breaking
+    drawn = Drawn(data)
+    script, values = random_script(drawn)
+    # inhibited sub-plans, anywhere below the top; with the fig. 7a weights a blocked member
+    # makes θ unreachable in the nets while the formal model only knows "and", so clique only
+    blocked = random_blocked(drawn, script) if conj == "clique" else []
+    formal = run_formal(script, values, blocked=blocked)
+    assert run_recon(script, values, conj=conj, blocked=blocked) == formal
+    assert run_module(script, values, conj=conj, seed=seed, blocked=blocked) == formal
 
 
 def test_generator_covers_every_construct():

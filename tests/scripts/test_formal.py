@@ -198,3 +198,32 @@ def test_build_net_rejects_bad_arguments():
     bad = Script(top="T", contains={"T": ["a"], "U": ["b"]}, succ=[("a", "b")])
     with pytest.raises(NodenetError, match="common option"):
         build_net(bad, Nodenet())
+
+
+@pytest.mark.parametrize("blocked", [["a"], ["a", "b"]])
+def test_chain_behind_a_blocked_head_cannot_start(blocked):
+    # all three mechanisms: the chain is unavailable, and with nothing left T fails
+    from core.nodenet import script_module as sm
+    from core.nodenet.scripts import outcome, request, run_until_done
+
+    from .helpers import make
+
+    values = {"fa": 1, "fb": 1}
+    ex = FormalExecutor(CHAIN, values, blocked=blocked)
+    assert ex.unavailable == {"a", "b"}
+    assert outcome(ex.run()) == "failure"
+    net, sn = make(CHAIN, values, blocked=blocked)
+    request(net, sn.source)
+    assert run_until_done(net, sn.uid("T"))[0] == "failed"
+    # b waits behind a (never started) unless it is inhibited itself
+    assert script_states_of(net, sn, "b") == ("inactive" if "b" in blocked else "requested")
+    net, sn = make(CHAIN, values, kind="concept", blocked=blocked)
+    sm.attach(net, sn.uid("T"), sn.source)
+    request(net, sn.source)
+    assert outcome(run_until_done(net, sn.uid("T"))[0]) == "failure"
+
+
+def script_states_of(net, sn, name):
+    from core.nodenet.scripts import script_state
+
+    return script_state(net, sn.uid(name))
