@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 
@@ -53,7 +54,8 @@ def build_net(n_links: int, seed: int = 0) -> tuple[Nodenet, float]:
     return net, time.perf_counter() - t0
 
 
-def _time(fn, min_time: float = 0.3, min_reps: int = 20) -> float:
+def _time(fn, min_time: float = 0.1, min_reps: int = 10) -> float:
+    """Mean time of one call over a block of calls lasting at least ``min_time``."""
     fn()
     reps, total = 0, 0.0
     while total < min_time or reps < min_reps:
@@ -62,6 +64,16 @@ def _time(fn, min_time: float = 0.3, min_reps: int = 20) -> float:
         total += time.perf_counter() - t0
         reps += 1
     return total / reps
+
+
+def _best_interleaved(a, b, rounds: int = 7) -> tuple[float, float]:
+    """Best block time of ``a`` and of ``b``, measured alternately so that load on this shared
+    machine hits both alike (the minimum is the least disturbed estimate)."""
+    ta, tb = [], []
+    for _ in range(rounds):
+        ta.append(_time(a))
+        tb.append(_time(b))
+    return min(ta), min(tb)
 
 
 def bench_size(n_links: int) -> dict[str, float]:
@@ -74,13 +86,13 @@ def bench_size(n_links: int) -> dict[str, float]:
     rows, cols, indptr, indices, data = net._csr  # noqa: SLF001 - benchmark reads the engine's matrix
     m = sp.csr_matrix((data, indices, indptr), shape=(rows, cols))
     x = np.random.default_rng(1).uniform(size=cols)
-    bare = _time(lambda: m @ x)
     batch = 10 if n_links <= 10_000 else 1
 
     def steps() -> None:
         net.step(batch)
 
-    per_step = _time(steps) / batch
+    per_batch, bare = _best_interleaved(steps, lambda: m @ x)
+    per_step = per_batch / batch
     return {
         "links": net.link_count,
         "nodes": net.node_count,
@@ -95,7 +107,11 @@ def bench_size(n_links: int) -> dict[str, float]:
 
 def main() -> dict:
     rows = [bench_size(n) for n in (1_000, 10_000, 100_000, 1_000_000)]
-    out = {"engine": rows, "micropsi2_theano_us": {"1k": 56, "10k": 64, "100k": 211}}
+    out = {
+        "engine": rows,
+        "micropsi2_theano_us": {"1k": 56, "10k": 64, "100k": 211},
+        "load_average": os.getloadavg()[0],
+    }
     print("\nEngine step time (mixed register/concept nets, ~10 links/node, activators on)")
     print(
         f"{'links':>9} {'nodes':>7} {'step µs':>10} {'links/s':>11} {'bare CSR µs':>12} "

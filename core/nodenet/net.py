@@ -1461,7 +1461,7 @@ class Nodenet:
             )
         # 2. gate inputs of the built-in node types
         if p.repeat_counts is not None:
-            x = np.repeat(s_in, p.repeat_counts)  # same as the gather below, twice as fast
+            x = None  # the gate function spreads the slots over the gates (np.repeat)
         else:
             x = g_in
             if p.copy_all:
@@ -1532,11 +1532,28 @@ class Nodenet:
             self._gain_noact = False
         return self._gain
 
-    def _gate_function(self, p: _Plan, ng: int, x: np.ndarray, table: np.ndarray | None) -> None:
+    def _gate_function(
+        self, p: _Plan, ng: int, x: np.ndarray | None, table: np.ndarray | None
+    ) -> None:
         if self._params_dirty:
             self._analyse_params(ng)
         g_out = self._g_out[:ng]
         top = self._uniform_max if self._uniform_max is not None else self._g_max[:ng]
+        if x is None:
+            assert p.repeat_counts is not None
+            s_in = self._s_in[: p.n_slots]
+            if self._fast_threshold and self._uniform_max is not None:
+                # every gate of a node has the same α: clip once per slot, then spread
+                y = np.maximum(s_in, 0.0)
+                np.minimum(y, top, out=y)
+                rep = np.repeat(y, p.repeat_counts)
+                gain = self._current_gain(p, ng, table)
+                if gain is None:
+                    g_out[:] = rep
+                else:
+                    np.multiply(rep, gain, out=g_out)
+                return
+            x = np.repeat(s_in, p.repeat_counts)
         if self._fast_threshold:
             # threshold-identity with θ = 0 is max(x, 0); with minimum <= 0 the floor is moot
             if ng > 20000:
