@@ -1,5 +1,13 @@
-"""Editor benchmark: open a 1,000-node / 3,000-link node space in Chromium, then measure the
-delay from a step to its colours arriving in the browser while the net runs at 20 steps/s.
+"""Editor benchmark: open a 1,000-node / 3,000-link node space in headless Chromium, then
+measure the delay from a step on the server to that step's colours being applied in the
+browser while the net runs at 20 steps/s, and the stepping rate with and without a browser.
+
+How the delay is measured: the browser subscribes to viser's scene store
+(``window.__viserSceneTree``) and, whenever the batched colour attribute of the node fills
+(``/net/activity``: node fills, gate and slot dots) changes, records the step the update carries and the time (and the time
+of the next animation frame, i.e. when it is drawn). The step number rides in the update
+itself: the benchmark sets the first node's colour to the step number (24
+bits), so each arrival names its step exactly. Delay = arrival - the step's time.
 
 Run with ``python -m bench.editor_bench``; writes bench/results/editor.json.
 """
@@ -11,6 +19,7 @@ import os
 import statistics
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -26,17 +35,26 @@ ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
+WATCHED = "/net/activity"
+SCENE_DONE = ["/net/activity", "/net/links/2", "/net/gates/outer", "/net/arrows/pos"]
 
-# Records when each step's update arrives: the step counter is sent right after that step's
-# colours (same controller pass, same websocket flush window), so its arrival marks theirs.
-_WATCH = """() => {
+_WATCH = """(key) => {
   window.__arrivals = [];
-  const seen = new Set();
+  window.__frames = 0;
+  const count = () => { window.__frames++; requestAnimationFrame(count); };
+  requestAnimationFrame(count);
+  let last = null;
   const check = () => {
-    const m = document.body.innerText.match(/step (\\d+) · running/);
-    if (m && !seen.has(m[1])) { seen.add(m[1]); window.__arrivals.push([+m[1], Date.now() / 1000]); }
+    const n = window.__viserSceneTree.getState()[key];
+    const c = n && n.message && n.message.props && n.message.props.batched_colors;
+    if (!c || c === last) return;
+    last = c;
+    const b = new Uint8Array(c.buffer, c.byteOffset, c.byteLength);
+    const rec = [b[0] + 256 * b[1] + 65536 * b[2], Date.now() / 1000, 0];
+    window.__arrivals.push(rec);
+    requestAnimationFrame(() => { rec[2] = Date.now() / 1000; });
   };
-  new MutationObserver(check).observe(document.body, {subtree: true, childList: true, characterData: true});
+  window.__unwatch = window.__viserSceneTree.subscribe(check);
 }"""
 
 
@@ -45,7 +63,30 @@ def _pct(xs: list[float], q: float) -> float:
     return xs[min(len(xs) - 1, int(q * (len(xs) - 1) + 0.5))]
 
 
-def main(seconds: float = 8.0) -> dict[str, Any]:
+def _stats(prefix: str, xs: list[float]) -> dict[str, float]:
+    if not xs:
+        return {f"{prefix}_median_ms": float("nan"), f"{prefix}_p95_ms": float("nan")}
+    return {
+        f"{prefix}_median_ms": 1000 * statistics.median(xs),
+        f"{prefix}_p95_ms": 1000 * _pct(xs, 0.95),
+        f"{prefix}_max_ms": 1000 * max(xs),
+    }
+
+
+def _rate(ctl: Any, rate: float | None, seconds: float = 3.0) -> float:
+    """Steps per second the runner reaches at ``rate`` (None: as fast as it can)."""
+    n0 = ctl.net.step_count
+    t = time.perf_counter()
+    if rate is None:
+        ctl.runner.run(None)
+    else:
+        ctl.call(None, "run", rate)
+    time.sleep(seconds)
+    ctl.call(None, "pause")
+    return (ctl.net.step_count - n0) / (time.perf_counter() - t)
+
+
+def main(seconds: float = 10.0) -> dict[str, Any]:
     from playwright.sync_api import sync_playwright
 
     from app.editor import EditorPanel
@@ -58,6 +99,11 @@ def main(seconds: float = 8.0) -> dict[str, Any]:
     server = AppServer([panel], host="127.0.0.1", port=0)
     ctl = panel.controller
     out: dict[str, Any] = {"nodes": net.node_count, "links": net.link_count}
+    out["load_before"] = os.getloadavg()
+    # without any browser: the runner alone
+    out["steps_per_s_max_no_browser"] = _rate(ctl, None)
+    out["steps_per_s_at_20_no_browser"] = _rate(ctl, 20)
+    net.reset()  # the marker colour encodes steps in 24 bits
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
@@ -65,69 +111,113 @@ def main(seconds: float = 8.0) -> dict[str, Any]:
             t0 = time.perf_counter()
             page.goto(server.url + "?fixedDpr=1")
             page.wait_for_function(
-                "(n) => { const s = window.__viserSceneTree?.getState();"
-                " return !!(s && s[n[0]] && s[n[1]] && s[n[2]]); }",
-                arg=["/net/fill/disc", "/net/links/2", "/net/gates/inner"],
+                "(ns) => { const s = window.__viserSceneTree?.getState();"
+                " return !!s && ns.every((n) => !!s[n]); }",
+                arg=SCENE_DONE,
                 timeout=60000,
-                polling=20,
+                polling=10,
             )
             page.evaluate(
                 "() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))"
             )
             out["open_s"] = time.perf_counter() - t0
-            time.sleep(2.0)  # shaders, glyph atlas
-            steps: list[tuple[int, float]] = []
-            ctl.step_hooks.append(lambda k: steps.append((k, time.time())))
-            page.evaluate(_WATCH)
+            time.sleep(2.0)  # shader compile, DPR settling
+            ui = next(iter(panel.uis.values()))
+            sent: list[int] = []
+            show = ui.show_activity
+
+            def recording(lay: Any, act: Any) -> None:
+                # The step number rides in the update itself: the first node's
+                # colour encodes it (same message, same size as without the marker).
+                if len(act.node):
+                    node = act.node.copy()
+                    k = act.step
+                    node[0] = (k & 255, (k >> 8) & 255, (k >> 16) & 255)
+                    act = replace(act, node=node)
+                    sent.append(k)
+                show(lay, act)
+
+            ui.show_activity = recording  # type: ignore[method-assign]
+            stepped: dict[int, float] = {}
+            ctl.step_hooks.append(lambda k: stepped.__setitem__(k, time.time()))
+            page.evaluate(_WATCH, WATCHED)
+            n0 = net.step_count
+            t1 = time.perf_counter()
             ctl.call(None, "run", 20)
             time.sleep(seconds)
             ctl.call(None, "pause")
+            out["steps_per_s_at_20_with_browser"] = (net.step_count - n0) / (
+                time.perf_counter() - t1
+            )
+            time.sleep(1.0)  # the last updates arrive
             arrivals: list[list[float]] = page.evaluate("() => window.__arrivals")
-            fps = page.evaluate(
+            out["browser_fps_while_running"] = page.evaluate("() => window.__frames") / (
+                time.perf_counter() - t1
+            )
+            out["browser_fps"] = page.evaluate(
                 "() => new Promise(r => { let n = 0; const t = performance.now();"
                 " const f = () => { n++; if (performance.now() - t < 2000) requestAnimationFrame(f);"
                 " else r(n / ((performance.now() - t) / 1000)); }; requestAnimationFrame(f); })"
             )
+            out["steps_per_s_max_with_browser"] = _rate(ctl, None)
+            page.screenshot(path=str(Path("test-artifacts") / "bench-1000.png"))
             browser.close()
-        times = [t for _, t in steps]
-        at = dict(steps)
-        delays = [a - at[int(k)] for k, a in arrivals if int(k) in at]
-        out["steps"] = len(steps)
-        out["steps_per_s"] = (len(steps) - 1) / (times[-1] - times[0]) if len(times) > 1 else 0.0
-        out["updates_received"] = len(delays)
-        out["delay_median_ms"] = 1000 * statistics.median(delays) if delays else float("nan")
-        out["delay_p95_ms"] = 1000 * _pct(delays, 0.95) if delays else float("nan")
-        out["delay_max_ms"] = 1000 * max(delays) if delays else float("nan")
-        out["browser_fps"] = fps
-        # Without a browser the same loop: stepping must not depend on drawing.
-        out["steps_per_s_at_100_target"] = _rate_without_browser(ctl, 100)
+        applied, drawn = [], []
+        for k, t_arr, t_draw in arrivals:
+            t_step = stepped.get(int(k))
+            if t_step is None:
+                continue  # colours from before the run
+            applied.append(t_arr - t_step)
+            if t_draw:
+                drawn.append(t_draw - t_step)
+        out["steps_run"] = len(stepped)
+        out["colour_updates_sent"] = len(sent)
+        out["colour_updates_matched"] = len(applied)
+        out.update(_stats("applied", applied))
+        out.update(_stats("drawn", drawn))
+        out["load_after"] = os.getloadavg()
     finally:
         server.stop()
     return out
 
 
-def _rate_without_browser(ctl: Any, rate: float) -> float:
-    n0 = ctl.session.net.step_count
-    ctl.call(None, "run", rate)
-    t = time.perf_counter()
-    time.sleep(2.0)
-    ctl.call(None, "pause")
-    return (ctl.session.net.step_count - n0) / (time.perf_counter() - t)
-
-
 def _report(r: dict[str, Any]) -> None:
     rows = [
         ("node space", f"{r['nodes']} nodes / {r['links']} links", ""),
-        ("open (page load to scene complete)", f"{r['open_s']:.2f} s", "target 2 s"),
-        ("step -> colours in browser, median", f"{r['delay_median_ms']:.1f} ms", "target 100 ms"),
-        ("step -> colours in browser, p95", f"{r['delay_p95_ms']:.1f} ms", ""),
-        ("step -> colours in browser, max", f"{r['delay_max_ms']:.1f} ms", ""),
-        ("stepping rate at 20 steps/s target", f"{r['steps_per_s']:.1f} steps/s", ""),
-        ("colour updates received", str(r["updates_received"]), f"of {r['steps']} steps"),
-        ("browser frame rate (software GL)", f"{r['browser_fps']:.1f} fps", ""),
         (
-            "stepping rate at 100 steps/s target",
-            f"{r['steps_per_s_at_100_target']:.1f} steps/s",
+            "load average before / after",
+            f"{r['load_before'][0]:.2f} / {r['load_after'][0]:.2f}",
+            "",
+        ),
+        ("open (page load to scene drawn)", f"{r['open_s']:.2f} s", "target 2 s"),
+        (
+            "step -> colours applied, median / p95",
+            f"{r['applied_median_ms']:.0f} / {r['applied_p95_ms']:.0f} ms",
+            "target 100 ms",
+        ),
+        (
+            "step -> colours drawn, median / p95",
+            f"{r['drawn_median_ms']:.0f} / {r['drawn_p95_ms']:.0f} ms",
+            "(next frame after applying)",
+        ),
+        (
+            "colour updates matched / sent",
+            f"{r['colour_updates_matched']} / {r['colour_updates_sent']}",
+            f"{r['steps_run']} steps",
+        ),
+        (
+            "browser frames/s while running / idle",
+            f"{r['browser_fps_while_running']:.1f} / {r['browser_fps']:.1f}",
+            "software GL",
+        ),
+        (
+            "steps/s at 20 target, with / without browser",
+            f"{r['steps_per_s_at_20_with_browser']:.1f} / {r['steps_per_s_at_20_no_browser']:.1f}",
+            "",
+        ),
+        (
+            "steps/s flat out, with / without browser",
+            f"{r['steps_per_s_max_with_browser']:.0f} / {r['steps_per_s_max_no_browser']:.0f}",
             "",
         ),
     ]

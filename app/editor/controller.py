@@ -59,6 +59,8 @@ REFUSED = (FormError, NodenetError)
 # Step N runs in the runner's thread beyond this many steps, so the editor stays responsive.
 SYNC_STEPS = 500
 STEP_BACK_HISTORY = 200
+# While running, monitor plots are resent at most this often (each resend is all series).
+PLOT_INTERVAL = 0.25
 
 
 @dataclass
@@ -182,6 +184,7 @@ class Controller:
         self._layouts: dict[str, Layout] = {}
         self._activity: dict[str, Activity] = {}
         self._last_activity = 0.0
+        self._last_plot = 0.0
         self.publish_interval = 1 / 30  # while running, colours go out at most this often
         # Called with the step number after every step, in the runner's thread (benchmark).
         self.step_hooks: list[Callable[[int], None]] = []
@@ -372,6 +375,8 @@ class Controller:
         step = net.step_count
         status_base = self._status_base()
         monitor_series: list[tuple[str, list[int], list[float]]] | None = None
+        plot_due = not running or now - self._last_plot >= PLOT_INTERVAL
+        plotted = False
         for cs in list(self.clients.values()):
             if not net.has_nodespace(cs.nodespace):
                 cs.nodespace = ROOT
@@ -417,11 +422,14 @@ class Controller:
                     cs.port.show_inspector(insp)
                     cs.shown_insp = insp
             mon_key = (step, tuple(m.id for m in self.runner.monitors))
-            if mon_key != cs.shown_monitors and (activity_due or fresh):
+            if mon_key != cs.shown_monitors and (plot_due or fresh):
+                plotted = True
                 if monitor_series is None:
                     monitor_series = self._monitor_series()
                 cs.port.show_monitors(monitor_series)
                 cs.shown_monitors = mon_key
+        if plotted:
+            self._last_plot = now
 
     def _monitor_series(self) -> list[tuple[str, list[int], list[float]]]:
         with self.runner.lock:  # the runner appends to the series under this lock

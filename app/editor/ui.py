@@ -68,6 +68,7 @@ class ClientUI:
         self._meshes = {name: polygon(*spec) for name, spec in SHAPES.items()}
         self._meshes["triangle_right"] = polygon(3, 0.0)
         self._meshes["bar"] = bar_mesh()
+        self._meshes["dot"] = polygon(12, 0.0)  # small discs: fewer triangles
         self._handles: dict[str, Any] = {}
         self._labels: dict[str, Any] = {}
         self._label_state: dict[str, tuple[str, Any]] = {}
@@ -192,7 +193,12 @@ class ClientUI:
 
         @h.on_drag("left")
         async def _(e: viser.SceneNodeDragEvent) -> None:
-            uids = self._shape_uids.get(shape, [])
+            # the activity batch starts with one instance per node (then gate and slot dots)
+            lay = self._lay
+            if key == "activity":
+                uids = lay.uids if lay is not None else []
+            else:
+                uids = self._shape_uids.get(shape, [])
             i = e.instance_index
             uid = uids[i] if i is not None and 0 <= i < len(uids) else None
             p = e.start_position if e.phase == "start" else e.end_position
@@ -273,24 +279,18 @@ class ClientUI:
         for shape, ix in self._shape_idx.items():
             tc = lay.type_colors[ix] if len(ix) else np.zeros((0, 3), np.uint8)
             self._batch(f"body/{shape}", shape, pos[ix], r, tc, 0.0, drag=True)
-            self._batch(
-                f"fill/{shape}",
-                shape,
-                pos[ix],
-                0.7 * r,
-                self._kept("fill/" + shape, len(ix)),
-                0.004 * r,
-                drag=True,
-            )
         gp, sp = lay.gate_pos(pos), lay.slot_pos(pos)
         port = lay.port
         self._batch("gates/outer", "square", gp, port * 1.42, type_colors(lay.gate_name), 0.006 * r)
+        self._batch("slots/outer", "dot", sp, port * 1.0, (200, 200, 210), 0.006 * r)
+        # Everything a step recolours is ONE batch (node fills, then gate dots, then slot
+        # dots), so a step sends one colour array: each colour upload is costly in a
+        # software-GL browser, whatever its size.
+        n, ng = len(lay.uids), len(gp)
+        scales = np.r_[np.full(n, 0.7 * r), np.full(ng, 0.9 * port), np.full(len(sp), 0.65 * port)]
+        apos = np.r_[pos.reshape(-1, 2), gp, sp]
         self._batch(
-            "gates/inner", "square", gp, port * 0.95, self._kept("gates/inner", len(gp)), 0.008 * r
-        )
-        self._batch("slots/outer", "disc", sp, port * 1.0, (200, 200, 210), 0.006 * r)
-        self._batch(
-            "slots/inner", "disc", sp, port * 0.65, self._kept("slots/inner", len(sp)), 0.008 * r
+            "activity", "dot", apos, scales, self._kept("activity", len(apos)), 0.008 * r, drag=True
         )
         # node spaces: large squares; portals: smaller darker squares for other node spaces
         self._batch("spaces", "square", lay.ns_pos, 1.35 * r, NODESPACE_COLOR, 0.0)
@@ -348,16 +348,10 @@ class ClientUI:
     def show_activity(self, lay: Layout, act: Activity) -> None:
         """Colours only: positions, shapes and labels are not resent on a step."""
         with self.client.atomic():
-            for shape, ix in self._shape_idx.items():
-                h = self._handles.get(f"fill/{shape}")
-                if h is not None and len(ix):
-                    h.batched_colors = act.node[ix]
-            h = self._handles.get("gates/inner")
-            if h is not None and len(act.gate) == len(h.batched_colors):
-                h.batched_colors = act.gate
-            h = self._handles.get("slots/inner")
-            if h is not None and len(act.slot) == len(h.batched_colors):
-                h.batched_colors = act.slot
+            h = self._handles.get("activity")
+            colours = np.r_[act.node, act.gate, act.slot]
+            if h is not None and len(colours) == len(h.batched_colors):
+                h.batched_colors = colours
             if act.script or "script" in self._handles:
                 ks = sorted(act.script)
                 p = (
@@ -367,13 +361,17 @@ class ClientUI:
                 )
                 cols = np.array([act.script[k] for k in ks], np.uint8).reshape(-1, 3)
                 self._batch("script", "disc", p, 0.3 * lay.r, cols, 0.01 * lay.r)
-        # The step counter is GUI text: re-rendering the panel costs the browser more than
-        # the colours, so while running it follows at most STEP_TEXT_HZ.
+        self._show_step(act.step)
+
+    def _show_step(self, step: int) -> None:
+        """The step counter is GUI text: re-rendering the panel costs the browser more than
+        the colours, so while running it follows at most STEP_TEXT_HZ."""
         st = self._status
         now = time.monotonic()
-        if st is not None and (not st.running or now - self._step_text_at >= 1 / STEP_TEXT_HZ):
-            self._step_text_at = now
-            self.step_md.content = self._step_text(st, act.step)
+        if st is None or (st.running and now - self._step_text_at < 1 / STEP_TEXT_HZ):
+            return
+        self._step_text_at = now
+        self.step_md.content = self._step_text(st, step)
 
     _last_sel: tuple[list[int], list[int], int | None, tuple[str, str] | None] | None = None
 
@@ -661,7 +659,7 @@ class ClientUI:
         self.status_md.content = f"**{st.file}{mark}** · net `{st.net_name}`" + (
             f" · linking from `{st.link_source}`" if st.link_source else ""
         )
-        self.step_md.content = self._step_text(st, st.step)
+        self._show_step(st.step)
         crumbs = tuple(_crumb_label(u, n) for u, n in st.breadcrumb)
         if old is None or old.breadcrumb != st.breadcrumb:
             self.crumbs.options = crumbs

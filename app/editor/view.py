@@ -16,7 +16,7 @@ from core.nodenet import Nodenet
 # ---------------------------------------------------------------------------- styles
 # Shapes: the number of polygon corners and a rotation; one batched mesh each.
 SHAPES: dict[str, tuple[int, float]] = {
-    "disc": (24, 0.0),
+    "disc": (16, 0.0),
     "hexagon": (6, 0.0),
     "triangle": (3, np.pi / 2),
     "triangle_down": (3, -np.pi / 2),

@@ -49,7 +49,7 @@ def editor(nets_dir: Path) -> Any:
 def page(browser: Any, editor: Any) -> Any:
     server, panel = editor
     pg = open_page(browser, server.url, W, H)
-    pg.wait_for_function("(n) => !!window.__viserSceneTree?.getState()[n]", arg="/net/fill/disc")
+    pg.wait_for_function("(n) => !!window.__viserSceneTree?.getState()[n]", arg="/net/activity")
     wait_until(lambda: panel.controller.clients, what="client registered")
     time.sleep(1.5)  # shader compile and camera settle
     yield pg
@@ -116,7 +116,7 @@ def _choose(page: Any, label: str, option: str) -> None:
 
 def test_open_shows_the_net(page: Any, editor: Any, artifacts: Path) -> None:
     tree = page.evaluate("() => Object.keys(window.__viserSceneTree.getState())")
-    for name in ("/net/body/triangle", "/net/body/disc", "/net/body/hexagon", "/net/gates/inner"):
+    for name in ("/net/body/triangle", "/net/body/disc", "/net/body/hexagon", "/net/activity"):
         assert name in tree
     assert any(n.startswith("/net/links/") for n in tree)
     _shot(page, artifacts, "editor-01-open.png")
