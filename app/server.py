@@ -6,6 +6,7 @@ browser connection the server makes one tab per panel and lets the panel fill it
 
 from __future__ import annotations
 
+import ipaddress
 import threading
 from collections.abc import Sequence
 from typing import Any, Protocol
@@ -26,6 +27,16 @@ class Panel(Protocol):
     def stop(self) -> None: ...
 
 
+def is_loopback(host: str) -> bool:
+    """True for localhost and loopback addresses (127.0.0.0/8, ::1); False for 0.0.0.0 etc."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:  # a host name: it may resolve to any interface
+        return False
+
+
 class AppServer:
     """A viser server with one tab per panel; binds loopback unless told otherwise."""
 
@@ -39,7 +50,7 @@ class AppServer:
         self.host = host
         self.panels = list(panels)
         self.viser = viser.ViserServer(host=host, port=port, label=label, verbose=False)
-        self.loopback = host in ("127.0.0.1", "localhost", "::1")
+        self.loopback = is_loopback(host)  # Python-running features only then
         self._lock = threading.Lock()
         self._configure_scene()
         for p in self.panels:

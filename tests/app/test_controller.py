@@ -540,3 +540,22 @@ def test_click_on_portal_enters_its_node_space(tmp_path: Path) -> None:
     assert lay.portal_uids == ["root"]
     assert do(c, 1, "click", *map(float, lay.portal_pos[0])) == "portal"
     assert c.clients[1].nodespace == "root"
+
+
+@pytest.mark.parametrize(
+    "host,expected",
+    [
+        ("127.0.0.1", True),
+        ("127.0.0.2", True),
+        ("::1", True),
+        ("localhost", True),
+        ("0.0.0.0", False),
+        ("192.168.1.5", False),
+        ("::", False),
+        ("example.org", False),
+    ],
+)
+def test_is_loopback(host: str, expected: bool) -> None:
+    from app.server import is_loopback
+
+    assert is_loopback(host) is expected
