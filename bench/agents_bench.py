@@ -7,9 +7,12 @@ agent in a second life that keeps its memory. Deterministic per seed.
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
 import statistics
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from core.agents import DEFAULT_NET, Agent, RandomAgent, island
@@ -17,6 +20,7 @@ from core.nodenet.persist import load_net
 
 SEEDS = tuple(range(10))
 MAX_STEPS = 12000  # a life that reaches this is counted as MAX_STEPS (censored)
+JOBS = min(2, os.cpu_count() or 1)  # a shared 2-core machine: at most two workers
 RESULTS = Path(__file__).parent / "results" / "agents.json"
 
 
@@ -41,9 +45,21 @@ def one_seed(seed: int, max_steps: int = MAX_STEPS) -> dict[str, object]:
     }
 
 
-def main(seeds: tuple[int, ...] = SEEDS, max_steps: int = MAX_STEPS) -> dict[str, object]:
+def _one(args: tuple[int, int]) -> dict[str, object]:
+    return one_seed(*args)
+
+
+def main(
+    seeds: tuple[int, ...] = SEEDS, max_steps: int = MAX_STEPS, jobs: int = JOBS
+) -> dict[str, object]:
     t0 = time.perf_counter()
-    rows = [one_seed(s, max_steps) for s in seeds]
+    work = [(s, max_steps) for s in seeds]
+    if jobs > 1:
+        # seeds are independent and deterministic: the result does not depend on jobs
+        with ProcessPoolExecutor(jobs) as ex:
+            rows = list(ex.map(_one, work))
+    else:
+        rows = [_one(w) for w in work]
     summary = {}
     for key in ("random", "life1", "life2"):
         vals = [int(r[key]) for r in rows]  # type: ignore[call-overload]
@@ -79,4 +95,9 @@ def main(seeds: tuple[int, ...] = SEEDS, max_steps: int = MAX_STEPS) -> dict[str
 
 
 if __name__ == "__main__":
-    main()
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--max-steps", type=int, default=MAX_STEPS)
+    ap.add_argument("--jobs", type=int, default=JOBS)
+    ap.add_argument("--seeds", type=int, default=len(SEEDS))
+    a = ap.parse_args()
+    main(tuple(range(a.seeds)), a.max_steps, a.jobs)

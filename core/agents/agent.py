@@ -22,15 +22,18 @@ from core.nodenet.scripts import Script, build_net, request, script_state
 from core.world import ACTIONS as WORLD_ACTIONS
 from core.world import World, WorldAdapter, default_world
 
-from .memory import ACTIONS, MOVES, REVERSE, ProtocolMemory, Situation, perceive
+from .memory import ACTIONS, CONSUMPTIVE, MOVES, REVERSE, ProtocolMemory, Situation, perceive
 from .motivation import E_MIN, MODULATORS, PHYSICAL, URGES, Motivation
 from .planner import Plan, make_plan
 
-CONSUME = {"food": "eat", "water": "drink", "integrity": "eat"}
+DEPTH_MIN, DEPTH_RES = 40, 60  # BFS depth 40 + 60 R: even a hurried plan can lead home
+GOAL_MIN = 0.1  # predicted (scaled) satisfaction that makes a place a goal
+SATED = 0.95  # a consuming motive keeps control until its level is back here
+HARM_MIN = 0.05  # predicted (scaled) harm that rules an action out
 EVENT = 0.005  # a level change (corrected for the body's own decay) that counts as an effect
 DECAY_EVERY = 20
-PLAN_WAIT = 60
-GOAL_PAUSE = 300  # ticks a goal that just failed (used up) is left alone  # request/confirm wait per plan step, in net steps (a move takes up to 14)
+PLAN_WAIT = 60  # request/confirm wait per plan step, in net steps (a move takes up to 14)
+GOAL_PAUSE = 400  # ticks a place where consuming just failed (used up) is left alone
 
 
 class AgentAdapter(WorldAdapter):
@@ -47,7 +50,9 @@ class AgentAdapter(WorldAdapter):
     def datasource_names(self) -> list[str]:
         return [*super().datasource_names(), *self.extra]
 
-    def sense(self) -> dict[str, float]:
+    def sense(self, apply: bool = True) -> dict[str, float]:
+        """World DataSources plus the motivational ones; written to the net unless ``apply``
+        is False (the agent then writes them once, after updating its motivation)."""
         values = self.world.sense(self.agent_id, self.near_slots)
         for name in WORLD_ACTIONS:
             values[name] = 0.0
@@ -56,7 +61,8 @@ class AgentAdapter(WorldAdapter):
                 self._seen[name] = res.seq
                 values[name] = float(res.outcome)
         values.update(self.extra)
-        self.net.set_datasources(values)
+        if apply:
+            self.net.set_datasources(values)
         return values
 
     def act(self) -> None:
@@ -81,6 +87,7 @@ class Pending:
     action: str
     sit: str
     levels: tuple[float, float, float]
+    percept: Situation | None = None  # what was perceived when it started
     ticks: int = 0
     moved: float = 0.0
 
@@ -173,12 +180,15 @@ class Agent:
         self.agent_id = world.add_agent() if agent_id is None else agent_id
         self.extra: dict[str, float] = dict(self.motivation.datasources())
         self.adapter = AgentAdapter(world, self.agent_id, self.net, self.extra)
+        self._written: dict[str, float] = {}
+        self._serving: dict[str, tuple[tuple[int, int], dict[str, str]]] = {}
         self.pending: Pending | None = None
         self.plan: RunningPlan | None = None
         self.sit: str | None = None
+        self.percept: Situation | None = None
         self.alive = True
         self.log = LifeLog()
-        self.failed_goals: dict[str, int] = {}
+        self.depleted: dict[tuple[tuple[int, int], str], int] = {}  # (place, action) -> tick
         self.harmed_by: str | None = None
         self._reversed = False
         self._heading: str | None = None
@@ -213,7 +223,7 @@ class Agent:
         """One world tick; False once the body is dead."""
         if not self.alive:
             return False
-        values = self.adapter.sense()
+        values = self.adapter.sense(apply=False)
         if values["body.alive"] < 0.5:
             self.alive = False
             self._end_plan(success=None)
@@ -222,7 +232,12 @@ class Agent:
         mot = self.motivation
         mot.update(body, self._neighbours())
         self.extra.update(mot.datasources())
-        self.net.set_datasources(dict(self.extra))
+        values.update(self.extra)
+        # only what changed since the last tick: the net keeps DataSource values
+        last = self._written
+        changed = {k: v for k, v in values.items() if last.get(k) != v}
+        self.net.set_datasources(changed)
+        last.update(changed)
         if self.pending is not None:
             self.pending.ticks += 1
             self.pending.moved += values["body.speed"]
@@ -242,7 +257,7 @@ class Agent:
         self.adapter.act()
         if self.adapter.started is not None and self.pending is None:
             lv = (body["food"], body["water"], body["integrity"])
-            self.pending = Pending(self.adapter.started, self.sit, lv)
+            self.pending = Pending(self.adapter.started, self.sit, lv, self.percept)
         self.world.step()
         self.log.ticks += 1
         if self.log.ticks % DECAY_EVERY == 0:
@@ -268,6 +283,7 @@ class Agent:
 
     def _recognise(self, values: dict[str, float]) -> str:
         s = perceive(values, self.world.gestalts, self.adapter.near_slots)
+        self.percept = s
         uid, known = self.memory.recognise(s, self._tested())
         return uid
 
@@ -294,24 +310,27 @@ class Agent:
         )
         effect = False
         self.harmed_by = None
+        changes: dict[str, float] = {}
         for k, u in enumerate(PHYSICAL):
             change = now[k] - p.levels[k] + drift[k]
             if now[k] >= 1.0 and change > 0:
                 change = max(change, EVENT * 2)  # capped at full: still a satisfaction
             if abs(change) > EVENT:
+                changes[u] = change
                 mem.learn_effect(do, u, change)
                 mem.reinforce(EFFECT_SCALE * change)
                 effect = effect or change > 0
                 if change < 0:
                     self.harmed_by = action
-        if action in CONSUME.values():
-            served = [u for u in PHYSICAL if CONSUME[u] == action and mem.effect(do, u) > 0]
+        if action in CONSUMPTIVE:
+            if p.percept is not None:
+                # what was within reach takes the credit (or blame), wherever it was
+                mem.learn_affordance(p.percept.here(), action, changes)
             if effect:
                 self.log.consumed[action] = self.log.consumed.get(action, 0) + 1
-            elif served:
-                for u in served:  # expected but did not come: extinction
-                    mem.learn_effect(do, u, 0.0)
-                self.failed_goals[do] = self.log.ticks
+            else:
+                # nothing came of it here for now (a nut eaten): leave this place alone
+                self.depleted[(mem.situation[p.sit].place, action)] = self.log.ticks
         if action in MOVES and (not ok or self.harmed_by):
             self._heading = None
         self.sit = new
@@ -330,14 +349,14 @@ class Agent:
                 self._end_plan(success=False)
             else:
                 rp.index += 1
-        elif action in CONSUME.values():
+        elif action in CONSUMPTIVE:
             mot.note_outcome(effect)
 
     # ---------------------------------------------------------------- deciding
     def _expectancies(self) -> dict[str, float]:
         out = {}
         for u in PHYSICAL:
-            g = sum(w for _, w in self.memory.goals(u))
+            g = self.memory.affordance_total(u)
             out[u] = E_MIN + (1 - E_MIN) * (1 - math.exp(-g))
         out["competence"] = self.motivation.levels["competence"]
         out["certainty"] = 0.5
@@ -347,47 +366,88 @@ class Agent:
     def _avoid(self, do: str) -> bool:
         return self.memory.harm(do) < -0.05
 
+    def _serves(self, features: tuple[str, ...], urge: str) -> str | None:
+        """The consumptive action expected to satisfy ``urge`` where these features are in
+        reach without expected harm (the strongest first), else None."""
+        best, val = None, GOAL_MIN
+        for a in CONSUMPTIVE:
+            pred = self.memory.predict(features, a)
+            if min(pred.values(), default=0.0) < -HARM_MIN:
+                continue  # it would hurt (a fly agaric feeds but poisons)
+            if pred.get(urge, 0.0) > val:
+                best, val = a, pred[urge]
+        return best
+
+    def _targets(self, urge: str) -> dict[str, str]:
+        """Remembered situations where a consumptive action is expected to satisfy ``urge``
+        (by what was within reach there), leaving out places found used up lately."""
+        mem = self.memory
+        key = (mem.aff_version, len(mem.situation))
+        if urge not in self._serving or self._serving[urge][0] != key:  # only after learning
+            serving = {}
+            for uid, s in mem.situation.items():
+                a = self._serves(s.here(), urge)
+                if a is not None:
+                    serving[uid] = a
+            self._serving[urge] = (key, serving)
+        return {
+            uid: a
+            for uid, a in self._serving[urge][1].items()
+            if not self._recently_depleted(mem.situation[uid].place, a)
+        }
+
     def _decide(self, values: dict[str, float]) -> None:
         mot, mem = self.motivation, self.memory
-        motive = mot.select(self._expectancies(), self.rng)
+        here = self.percept.here() if self.percept is not None else ()
+        cur = mot.motive
+        at_hand = self._serves(here, cur) if cur in PHYSICAL else None
+        if (
+            at_hand is not None
+            and mot.levels[cur] < SATED  # type: ignore[index]
+            and not self._recently_depleted(mem.situation[self.sit].place, at_hand)
+        ):
+            motive = cur  # consummation: the goal is in reach, go on until sated
+        else:
+            motive = mot.select(self._expectancies(), self.rng)
         R = mot.modulators["resolution"]
-        depth = int(20 + 60 * R)
+        depth = int(DEPTH_MIN + DEPTH_RES * R)
         if self.rng.random() < 0.1 * mot.modulators["securing"]:
             self._pulse("focus")  # orientation behaviour
             return
         if motive in PHYSICAL:
-            targets = {}
-            for do, _w in mem.goals(motive):
-                if self._recently_failed(do):
-                    continue  # it just failed (used up); another goal first
-                targets.setdefault(mem.sit_of_do[do], mem.action_of[do])
-            if self.sit in targets:
-                self._pulse(targets[self.sit])
+            a = self._serves(here, motive)
+            place = mem.situation[self.sit].place
+            if a is not None and not self._recently_depleted(place, a):
+                self._pulse(a)  # what is in reach now serves the motive
                 return
+            if self._trial(motive):
+                return
+            targets = self._targets(motive)
             plan = make_plan(mem, self.sit, targets, depth, avoid=self._avoid) if targets else None
             if plan is not None:
                 self._start_plan(plan, motive)
-                return
-            if self._trial(motive):
                 return
         elif motive is None and self.rng.random() > 0.3 + mot.modulators["activation"]:
             return  # little action readiness: rest this tick
         self._explore(depth)
 
-    def _recently_failed(self, do: str) -> bool:
-        return self.log.ticks - self.failed_goals.get(do, -(10**9)) < GOAL_PAUSE
+    def _recently_depleted(self, place: tuple[int, int], action: str) -> bool:
+        return self.log.ticks - self.depleted.get((place, action), -(10**9)) < GOAL_PAUSE
 
     def _trial(self, motive: str) -> bool:
-        """Trial and error: try the consuming action unless it was tried in this situation."""
-        a = CONSUME[motive]
-        do = self.memory.do_of.get((self.sit, a))
-        if do is not None and self.memory.succ[do] and self.memory.effect(do, motive) <= 0:
-            return False
-        if do is not None and (self._avoid(do) or self._recently_failed(do)):
-            return False
-        self.log.trials += 1
-        self._pulse(a)
-        return True
+        """Trial and error: a consumptive action where something within reach was never tried
+        with it, unless that is expected to hurt."""
+        here = self.percept.here() if self.percept is not None else ()
+        mem = self.memory
+        for a in CONSUMPTIVE:
+            if not mem.untested(here, a):
+                continue
+            if min(mem.predict(here, a).values(), default=0.0) < -HARM_MIN:
+                continue
+            self.log.trials += 1
+            self._pulse(a)
+            return True
+        return False
 
     def _explore(self, depth: int) -> None:
         mem = self.memory
@@ -422,7 +482,12 @@ class Agent:
         self._pulse(d)
 
     def _pulse(self, action: str) -> None:
-        """One action through the net: its command register drives its actuator for a step."""
+        """One action through the net: its command register drives its actuator for a step.
+        Not while that DataTarget is still high (a plan's last step lingers for a step or
+        two): the adapter starts actions on a rising edge, so a pulse then would be lost,
+        and pulses on every later tick would keep it high for good."""
+        if self.adapter._prev.get(action, 0.0) >= self.adapter.threshold:
+            return
         self.net.set_gate_output(self.cmd[action], "gen", 1.0)
 
     # ---------------------------------------------------------------- plans as scripts

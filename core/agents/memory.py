@@ -43,6 +43,8 @@ TRACE = 30  # how many preceding steps an urge change reinforces
 TRACE_DISCOUNT = 0.9  # reinforcement shrinks by this factor per step back
 EFFECT_GAIN = 4.0  # an urge change of 0.25 gives a need link of 1
 EFFECT_RATE = 0.5  # need links move this far towards the observed effect
+AFF_RATE = 0.5  # affordance prediction moves this far towards the observed effect
+CONSUMPTIVE: tuple[str, ...] = ("eat", "drink")  # actions on what is within reach
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,11 @@ class Situation:
 
     def name(self) -> str:
         return f"sit|{self.place[0]},{self.place[1]}|{self.ground}|{','.join(self.features)}"
+
+    def here(self) -> tuple[str, ...]:
+        """The features within reach: the ground and the objects ``@here`` (what eat and
+        drink can act on); affordances are learned on these."""
+        return (f"ground.{self.ground}", *(f for f in self.features if f.endswith("@here")))
 
     @staticmethod
     def parse(name: str) -> Situation:
@@ -141,13 +148,26 @@ class ProtocolMemory:
         self.effects: dict[str, dict[str, int]] = {}  # do uid -> {urge: need link id}
         self.feature_uid: dict[str, str] = {}
         self.trace: list[int] = []  # por link ids of the recent steps, newest last
+        # affordances: (feature, action) -> node uid; their learned effects, mirrored in Python
+        self.aff: dict[tuple[str, str], str] = {}
+        self.aff_links: dict[str, dict[str, int]] = {}  # aff uid -> {urge: need link id}
+        self.aff_w: dict[tuple[str, str], dict[str, float]] = {}  # (feature, action) -> effects
+        self.aff_version = 0  # bumped whenever an affordance is learned (for callers' caches)
         self._rebuild()
 
     # ------------------------------------------------------------- the cache
     def _rebuild(self) -> None:
         net = self.net
         for uid in net.nodes(self.ids["features"]):
-            self.feature_uid[net.node(uid).name] = uid
+            name = net.node(uid).name
+            if name.startswith("aff|"):
+                _, f, a = name.split("|")
+                self.aff[(f, a)] = uid
+                self.aff_links[uid] = {}
+                self.aff_w[(f, a)] = {}
+            else:
+                self.feature_uid[name] = uid
+        aff_key = {uid: k for k, uid in self.aff.items()}
         for uid in net.nodes(self.proto):
             name = net.node(uid).name
             if name.startswith("sit|"):
@@ -170,6 +190,9 @@ class ProtocolMemory:
             for li in net.outgoing_links(self.ids[f"need.{u}"], "gen"):
                 if li.target in self.action_of:
                     self.effects.setdefault(li.target, {})[u] = li.id
+                elif li.target in aff_key:
+                    self.aff_links[li.target][u] = li.id
+                    self.aff_w[aff_key[li.target]][u] = float(li.weight)
 
     def _index_sit(self, s: Situation, uid: str) -> None:
         self.sit_of[s] = uid
@@ -361,6 +384,98 @@ class ProtocolMemory:
         for lid in lids:
             self.net.delete_links([lid, self.ret_of.pop(lid)])
         self.trace = [t for t in self.trace if t not in dels]
+
+    # ------------------------------------------------------------ affordances
+    def _affordance(self, feature: str, action: str) -> str:
+        """The concept ``aff|<feature>|<action>`` (created on demand): doing ``action`` where
+        ``feature`` is within reach; sub links to the feature and the action concept."""
+        key = (feature, action)
+        if key not in self.aff:
+            net = self.net
+            f = f"feat.{feature}"
+            if f not in self.feature_uid:
+                k = len(self.feature_uid)
+                self.feature_uid[f] = net.create_node(
+                    "concept", self.ids["features"], name=f, position=(60.0 * (k % 20), 0.0)
+                )
+            x, y = net.node(self.feature_uid[f]).position
+            uid = net.create_node(
+                "concept",
+                self.ids["features"],
+                name=f"aff|{feature}|{action}",
+                position=(x + 10, y + 30 + 10 * CONSUMPTIVE.index(action)),
+            )
+            net.create_link(uid, "sub", self.feature_uid[f], "gen")
+            net.create_link(uid, "sub", self.ids[f"act.{action}"], "gen")
+            self.aff[key] = uid
+            self.aff_links[uid] = {}
+            self.aff_w[key] = {}
+        return self.aff[key]
+
+    def predict(self, features: Iterable[str], action: str) -> dict[str, float]:
+        """Expected level change (scaled by EFFECT_GAIN) per urge of ``action`` where these
+        features are within reach: the sum of their learned affordance weights."""
+        out: dict[str, float] = {}
+        for f in features:
+            for u, w in self.aff_w.get((f, action), {}).items():
+                out[u] = out.get(u, 0.0) + w
+        return out
+
+    def untested(self, features: Iterable[str], action: str) -> bool:
+        """Some feature within reach was never seen with this action (trial and error)."""
+        return any((f, action) not in self.aff for f in features)
+
+    def learn_affordance(
+        self, features: Sequence[str], action: str, changes: dict[str, float]
+    ) -> None:
+        """Rescorla-Wagner on the features within reach: the summed prediction moves by
+        AFF_RATE towards the observed (scaled) change, shared equally among the features,
+        so a feature present in failures too (grass) loses the credit to the one present
+        only in successes (a nut)."""
+        if action not in CONSUMPTIVE:
+            raise ValueError(f"affordances are learned for {CONSUMPTIVE}, not {action!r}")
+        feats = list(dict.fromkeys(features))
+        if not feats:
+            return
+        uids = [self._affordance(f, action) for f in feats]
+        self.aff_version += 1
+        pred = self.predict(feats, action)
+        urges = set(pred) | {u for u, c in changes.items() if c != 0.0}
+        ids, ws = [], []
+        for u in sorted(urges):
+            target = max(-1.0, min(1.0, EFFECT_GAIN * changes.get(u, 0.0)))
+            step = AFF_RATE * (target - pred.get(u, 0.0)) / len(feats)
+            for f, uid in zip(feats, uids, strict=True):
+                w = self.aff_w[(f, action)].get(u, 0.0) + step
+                self.aff_w[(f, action)][u] = w
+                lid = self.aff_links[uid].get(u)
+                if lid is None:
+                    self.aff_links[uid][u] = self.net.create_link(
+                        self.ids[f"need.{u}"], "gen", uid, "gen", weight=w
+                    )
+                else:
+                    ids.append(lid)
+                    ws.append(w)
+        if ids:
+            self.net.set_link_weights(ids, ws)
+
+    def affordance_total(self, urge: str) -> float:
+        """Sum of the positive learned affordance weights for ``urge`` (known ways to satisfy
+        it; the motive's expectancy rises with it)."""
+        return sum(max(0.0, e.get(urge, 0.0)) for e in self.aff_w.values())
+
+    def at_place(self, sit: str) -> list[str]:
+        """Every situation remembered at the same place and ground as ``sit`` (itself first)."""
+        s = self.situation[sit]
+        return [sit, *(self.sit_of[o] for o in self.by_place[(s.place, s.ground)] if o != s)]
+
+    def place_successors(self, sit: str) -> list[tuple[str, str, str, float]]:
+        """Remembered steps from any situation at ``sit``'s place: a place looks different
+        once a nut is eaten, but the way on from it is the same."""
+        out = []
+        for s in self.at_place(sit):
+            out.extend(self.successors(s))
+        return out
 
     def strength(self, lid: int) -> float:
         return float(self.net.get_link_weights([lid])[0])

@@ -22,6 +22,8 @@ MODULATORS: tuple[str, ...] = ("activation", "resolution", "selection_threshold"
 TOLERANCE = 0.2  # a physical level within this band below its target raises no urge
 COGNITIVE_WEIGHT = 0.25  # cognitive and social needs are less pressing than bodily ones
 E_MIN = 0.3  # expectancy of an urge without any known goal: trial and error may still work
+URGENCY_LEVEL = 0.35  # below this physical level the motive's pull grows steeply ...
+URGENCY_GAIN = 3.0  # ... up to (1 + this) times at level 0: a demand about to kill comes first
 AROUSAL_GAIN = 5.0  # how strongly a sudden urge change raises activation
 COMPETENCE_RATE = 0.1
 CERTAINTY_RATE = 0.05
@@ -111,6 +113,15 @@ class Motivation:
         k = self.levels["certainty"]
         self.levels["certainty"] = k + CERTAINTY_RATE * (float(expected) - k)
 
+    @staticmethod
+    def urgency(name: str, level: float) -> float:
+        """Factor on a motive's strength: 1 for cognitive urges and physical levels above
+        URGENCY_LEVEL, rising quadratically to 1 + URGENCY_GAIN at level 0."""
+        if name not in PHYSICAL:
+            return 1.0
+        x = _clip(1.0 - level / URGENCY_LEVEL)
+        return 1.0 + URGENCY_GAIN * x * x
+
     # ------------------------------------------------------------- modulators
     def _modulate(self) -> None:
         u = self.urges
@@ -142,14 +153,14 @@ class Motivation:
 
     # ---------------------------------------------------------------- motives
     def select(self, expectancies: Mapping[str, float], rng: np.random.Generator) -> str | None:
-        """Pick the motive: strength = expectancy · intensity; a rival replaces the current
+        """Pick the motive: strength = expectancy · intensity · urgency; a rival replaces the current
         motive only if it is stronger by more than the selection threshold (a fraction of the
         current strength); among the rivals
         that qualify, the chance is proportional to strength."""
         s = {}
         for name in URGES:
             e = _clip(float(expectancies.get(name, E_MIN)))
-            s[name] = e * self.urges[name]
+            s[name] = e * self.urges[name] * self.urgency(name, self.levels[name])
         self.strengths = s
         sigma = self.modulators["selection_threshold"]
         cur = self.motive

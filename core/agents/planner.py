@@ -40,12 +40,27 @@ def _edges(
 ) -> list[tuple[str, str, str, float]]:
     """Remembered steps out of sit (strongest outcome per action), self-loops left out."""
     best: dict[str, tuple[str, str, str, float]] = {}
-    for a, do, nxt, w in mem.successors(sit):
-        if nxt == sit or w < min_strength or avoid(do):
+    here = _key(mem, sit)
+    for a, do, nxt, w in mem.place_successors(sit):
+        if _key(mem, nxt) == here or w < min_strength or avoid(do):
             continue
         if a not in best or w > best[a][3] or (w == best[a][3] and nxt < best[a][2]):
             best[a] = (a, do, nxt, w)
     return sorted(best.values(), key=lambda e: (-e[3], e[0]))
+
+
+def _key(mem: ProtocolMemory, sit: str) -> tuple[tuple[int, int], int]:
+    """Plans run over places (cell and ground): the situations remembered at one place share
+    their ways on (objects there come and go, the place stays)."""
+    s = mem.situation[sit]
+    return s.place, s.ground
+
+
+def _by_key(mem: ProtocolMemory, targets: Mapping[str, str]) -> dict[tuple, str]:
+    out: dict[tuple, str] = {}
+    for sit, a in targets.items():
+        out.setdefault(_key(mem, sit), a)
+    return out
 
 
 def automatism(
@@ -57,16 +72,17 @@ def automatism(
 ) -> Plan | None:
     """Follow the strongest link (>= KEEP) from ``start`` until a target situation; targets
     maps situation uid -> the final action to perform there."""
-    sit, seen, steps = start, {start}, []
+    goal = _by_key(mem, targets)
+    sit, seen, steps = start, {_key(mem, start)}, []
     for _ in range(max_depth + 1):
-        if sit in targets:
-            return Plan((*steps, Step(sit, targets[sit], None)), "automatism")
-        edges = [e for e in _edges(mem, sit, avoid, KEEP) if e[2] not in seen]
+        if _key(mem, sit) in goal:
+            return Plan((*steps, Step(sit, goal[_key(mem, sit)], None)), "automatism")
+        edges = [e for e in _edges(mem, sit, avoid, KEEP) if _key(mem, e[2]) not in seen]
         if not edges:
             return None
         a, _do, nxt, _w = edges[0]
         steps.append(Step(sit, a, nxt))
-        seen.add(nxt)
+        seen.add(_key(mem, nxt))
         sit = nxt
     return None
 
@@ -83,28 +99,34 @@ def search(
     long and ``budget`` situations expanded: the shortest chain to a target, or None."""
     if max_depth < 0 or budget < 1:
         raise ValueError("max_depth must be >= 0 and budget >= 1")
-    parent: dict[str, tuple[str, str] | None] = {start: None}
-    depth = {start: 0}
-    queue = deque([start])
+    goal = _by_key(mem, targets)
+    # keyed by place; each place is represented by the first situation that reached it
+    parent: dict[tuple, tuple[str, str, tuple] | None] = {_key(mem, start): None}
+    rep = {_key(mem, start): start}
+    depth = {_key(mem, start): 0}
+    queue = deque([_key(mem, start)])
     expanded = 0
     while queue and expanded < budget:
-        sit = queue.popleft()
+        k = queue.popleft()
+        sit = rep[k]
         expanded += 1
-        if sit in targets:
-            steps = [Step(sit, targets[sit], None)]
-            cur = sit
+        if k in goal:
+            steps = [Step(sit, goal[k], None)]
+            cur = k
             while parent[cur] is not None:
-                prev, a = parent[cur]  # type: ignore[misc]
-                steps.append(Step(prev, a, cur))
+                prev_sit, a, prev = parent[cur]  # type: ignore[misc]
+                steps.append(Step(prev_sit, a, rep[cur]))
                 cur = prev
             return Plan(tuple(reversed(steps)), "search", expanded)
-        if depth[sit] >= max_depth:
+        if depth[k] >= max_depth:
             continue
         for a, _do, nxt, _w in _edges(mem, sit, avoid, 0.0):
-            if nxt not in parent:
-                parent[nxt] = (sit, a)
-                depth[nxt] = depth[sit] + 1
-                queue.append(nxt)
+            nk = _key(mem, nxt)
+            if nk not in parent:
+                parent[nk] = (sit, a, k)
+                rep[nk] = nxt
+                depth[nk] = depth[k] + 1
+                queue.append(nk)
     return None
 
 

@@ -1,0 +1,94 @@
+"""Feature-level affordances, place-level planning and urgency on hand-built situations."""
+
+import pytest
+
+from core.agents import Agent, build_agent_net, island
+from core.agents.memory import AFF_RATE, EFFECT_GAIN, ProtocolMemory, Situation
+from core.agents.motivation import URGENCY_GAIN, URGENCY_LEVEL, Motivation
+from core.agents.planner import search
+from core.nodenet import Nodenet
+
+
+def test_drink_in_shallow_water_generalises_to_other_shallow_cells():
+    mem = ProtocolMemory(Nodenet())
+    here = Situation((3, 4), 3, ())  # shallow water (ground 3), nothing else in reach
+    mem.learn_affordance(here.here(), "drink", {"water": 0.2})
+    # one feature (ground.3) takes all of the step: 0.5 * (4 * 0.2 - 0)
+    other = Situation((20, 9), 3, ("bush@N",))  # another cell, other objects further away
+    assert mem.predict(other.here(), "drink")["water"] == pytest.approx(AFF_RATE * 0.8)
+    assert mem.predict(Situation((3, 4), 0, ()).here(), "drink") == {}  # grass: nothing known
+    assert not mem.untested(other.here(), "drink") and mem.untested(other.here(), "eat")
+
+
+def test_rescorla_wagner_gives_the_credit_to_the_feature_only_present_in_successes():
+    mem = ProtocolMemory(Nodenet())
+    nut = Situation((1, 1), 0, ("nut@here",)).here()  # ground.0, nut@here
+    grass = Situation((2, 1), 0, ()).here()  # ground.0
+    mem.learn_affordance(nut, "eat", {"food": 0.15})
+    first = mem.predict(nut, "eat")["food"]
+    assert first == pytest.approx(AFF_RATE * EFFECT_GAIN * 0.15)  # summed over both features
+    for _ in range(20):  # eating nuts works, eating grass does not
+        mem.learn_affordance(nut, "eat", {"food": 0.15})
+        mem.learn_affordance(grass, "eat", {})
+    assert mem.predict(grass, "eat")["food"] == pytest.approx(0.0, abs=0.05)
+    assert mem.predict(nut, "eat")["food"] == pytest.approx(EFFECT_GAIN * 0.15, abs=0.05)
+    assert mem.aff_w[("nut@here", "eat")]["food"] > 0.5
+    with pytest.raises(ValueError, match="affordances"):
+        mem.learn_affordance(nut, "move_east", {})
+
+
+def test_harm_is_learned_with_the_benefit_and_survives_save_and_load(tmp_path):
+    from core.nodenet.persist import load_net, save_net
+
+    mem = ProtocolMemory(Nodenet())
+    agaric = Situation((5, 5), 0, ("red_mushroom@here",)).here()
+    mem.learn_affordance(agaric, "eat", {"food": 0.1, "integrity": -0.35})
+    p = mem.predict(agaric, "eat")
+    assert p["food"] > 0 and p["integrity"] < 0
+    save_net(mem.net, tmp_path / "m.json")
+    mem2 = ProtocolMemory(load_net(tmp_path / "m.json"))
+    assert mem2.predict(agaric, "eat") == pytest.approx(p)
+    assert mem2.affordance_total("food") == pytest.approx(mem.affordance_total("food"))
+
+
+def test_plans_run_over_places_so_a_changed_view_keeps_its_ways():
+    mem = ProtocolMemory(Nodenet())
+    with_nut = mem.recognise(Situation((0, 0), 0, ("nut@here",)), 3)[0]
+    without = mem.recognise(Situation((0, 0), 0, ()), 3)[0]
+    b = mem.recognise(Situation((1, 0), 3, ()), 3)[0]
+    assert with_nut != without
+    mem.record(with_nut, "move_east", b)  # the way east was learned while the nut was there
+    p = search(mem, without, {b: "drink"}, max_depth=3)
+    assert p is not None and p.actions == ["move_east", "drink"]
+
+
+def test_urgency_rises_steeply_near_zero_and_wins_selection():
+    assert Motivation.urgency("water", 0.5) == 1.0
+    assert Motivation.urgency("water", URGENCY_LEVEL) == pytest.approx(1.0)
+    assert Motivation.urgency("water", 0.0) == pytest.approx(1.0 + URGENCY_GAIN)
+    assert Motivation.urgency("certainty", 0.0) == 1.0
+    import numpy as np
+
+    m = Motivation()
+    # food 0.3 -> intensity 0.625; water 0.1 -> 0.875 * (1 + 3 * (1 - 0.1/0.35)^2) = 2.21
+    m.update({"food": 0.3, "water": 0.1, "integrity": 1.0})
+    m.select({"food": 1.0, "water": 0.5}, np.random.default_rng(0))
+    assert m.strengths["water"] == pytest.approx(0.5 * 0.875 * (1 + 3 * (1 - 0.1 / 0.35) ** 2))
+    assert m.strengths["water"] > 1.5 * m.strengths["food"]
+
+
+def test_agent_targets_any_remembered_place_with_a_learned_affordance():
+    net = build_agent_net()
+    w, aid = island(0)
+    ag = Agent(net, w, aid)
+    mem = ag.memory
+    s1 = mem.recognise(Situation((3, 4), 3, ()), 3)[0]
+    s2 = mem.recognise(Situation((9, 9), 3, ("stone@E",)), 3)[0]
+    mem.recognise(Situation((5, 5), 0, ()), 3)
+    agaric = mem.recognise(Situation((7, 7), 0, ("red_mushroom@here",)), 3)[0]
+    mem.learn_affordance(("ground.3",), "drink", {"water": 0.2})
+    mem.learn_affordance(("ground.0", "red_mushroom@here"), "eat", {"food": 0.1, "integrity": -0.3})
+    assert ag._targets("water") == {s1: "drink", s2: "drink"}
+    assert agaric not in ag._targets("food")  # it feeds, but the harm rules it out
+    ag.depleted[((3, 4), "drink")] = ag.log.ticks
+    assert ag._targets("water") == {s2: "drink"}  # just found used up: left alone for a while
