@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from pydantic import ValidationError
+
+from core.files import atomic_write_text
 
 from .actions import ACTIONS, GRID_MOVES, WHEELS, ActionResult, PendingAction
 from .agents import GRID, LOCOMOTION_NAMES, Probe
@@ -316,36 +317,6 @@ def load_world(path: str | os.PathLike[str]) -> World:
     except (OSError, UnicodeDecodeError) as exc:
         raise WorldFileError(name, "$", f"cannot read the file ({exc})") from None
     return world_from_model(parse_world_text(text, name), name)
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write via a temp file in the same directory, fsync, rename: no half-written files."""
-    target = Path(path)
-    directory = target.parent
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    try:
-        # mkstemp makes 0600 files; keep an existing file's mode, else the usual 0644.
-        mode = target.stat().st_mode & 0o777 if target.exists() else 0o644
-        os.chmod(tmp, mode)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    try:
-        dfd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(dfd)
-    finally:
-        os.close(dfd)
 
 
 def save_world(world: World, path: str | os.PathLike[str]) -> None:

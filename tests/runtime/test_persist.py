@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import signal
@@ -156,7 +157,7 @@ def _mutations(text: str) -> st.SearchStrategy[str]:
                 if action == "delete" and isinstance(parent, (dict, list)):
                     del parent[path[-1]]
                 else:
-                    parent[path[-1]] = draw(junk)
+                    parent[path[-1]] = copy.deepcopy(draw(junk))  # no shared objects
             except (KeyError, IndexError, TypeError):
                 pass
         out = json.dumps(d, allow_nan=True)
