@@ -39,10 +39,16 @@ from .view import (
 )
 
 REFUSED = (FormError, WorldError, WorldFileError, ValueError)
+MODULATOR_LABELS = {
+    "activation": "activation",
+    "resolution": "resolution",
+    "selection_threshold": "selection threshold",
+    "securing": "securing level",
+}
 TOOLS = ("select", "paint", "object", "agent")
 
-try:  # request/confirm script states, once core provides script nodes
-    from core.nodenet.recon import recon_states as _script_states
+try:  # request/confirm script states (recon nodes and script-module options)
+    from core.nodenet.scripts import script_states as _script_states
 except ImportError:  # pragma: no cover - depends on what core provides
     _script_states = None
 
@@ -75,8 +81,9 @@ class Inspector:
     title: str = "Nothing selected"
     text: str = ""
     values: dict[str, float] = field(default_factory=dict)  # object form / agent levels
-    bars: dict[str, float] = field(default_factory=dict)  # agent demands (urges) in [0, 1]
+    bars: dict[str, float] = field(default_factory=dict)  # demands, urges, modulators in [0, 1]
     net: str = ""
+    object_kind: str = ""  # the selected object's kind (editable)
 
 
 class SceneView(Protocol):
@@ -112,7 +119,7 @@ class ClientState:
     locomotion: str = "grid"
     selection: tuple[str, int] | None = None
     follow: bool = False
-    drag: int | None = None  # object id being dragged
+    drag: tuple[str, int] | None = None  # ("object" | "agent", id) being dragged
     minimap: bool = False
     shown_minimap: tuple[int, int] | None = None  # (tick, objects version) last drawn
     minimap_at: float = 0.0
@@ -138,6 +145,9 @@ class WorldController:
         self.tick_hooks: list[Callable[[int], None]] = []  # called after each tick
         self.frame_log: deque[tuple[int, float]] = deque(maxlen=20000)  # (tick, time.time())
         self.late_ticks = 0  # ticks that started more than one period after they were due
+        self.frames_deferred = 0  # frames put off because a tick was due (sim first)
+        self.tick_cost: deque[float] = deque(maxlen=2000)  # seconds per tick (CPU of the loop)
+        self.frame_cost: deque[float] = deque(maxlen=2000)  # seconds to build and send a frame
         self._q: queue.Queue[tuple[int | None, str, tuple[Any, ...], Future[Any] | None]] = (
             queue.Queue()
         )
@@ -193,6 +203,16 @@ class WorldController:
                     self._next_tick_at = now  # do not try to catch up in a burst
                 self._next_tick_at += period
                 self._tick(1)
+            # The view samples the latest state; the simulation never waits for it. While
+            # the next tick is already due, a frame is drawn only if the last one is older
+            # than 4 frame periods, so the view slows down first when the CPU is short.
+            if (
+                self.running
+                and time.monotonic() >= self._next_tick_at
+                and time.monotonic() - self._last_frame < 4.0 / self.max_fps
+            ):
+                self.frames_deferred += 1
+                continue
             self.publish()
 
     def handle(
@@ -226,7 +246,9 @@ class WorldController:
     # ------------------------------------------------------------------ running
     def _tick(self, n: int) -> None:
         for _ in range(n):
+            t0 = time.perf_counter()
             self.session.tick(1)
+            self.tick_cost.append(time.perf_counter() - t0)
             self._tick_times.append(time.monotonic())
             for hook in list(self.tick_hooks):
                 try:
@@ -346,8 +368,21 @@ class WorldController:
         cs.selection = ("agent", aid)
         return "agent"
 
-    def do_drag(self, cs: ClientState, phase: str, oid: int | None, x: float, y: float) -> None:
-        """Drag with the client's tool: paint along the stroke, or move the grabbed object."""
+    def do_drag(
+        self,
+        cs: ClientState,
+        phase: str,
+        oid: int | None,
+        x: float,
+        y: float,
+        kind: str = "object",
+    ) -> None:
+        """Drag with the client's tool: paint along the stroke, or move what was grabbed.
+
+        The active tool decides, whatever the drag started on: with *Paint terrain* a drag
+        that starts on an object or agent paints under it (nothing moves); only *Select /
+        move* moves the grabbed object (with its parts) or agent. Other tools ignore drags.
+        """
         if cs.tool == "paint":
             try:
                 self.session.paint(x, y, cs.terrain, cs.brush)
@@ -358,15 +393,20 @@ class WorldController:
         if cs.tool != "select":
             return
         if phase == "start":
-            cs.drag = oid
-            if oid is not None:
-                cs.selection = ("object", oid)
+            cs.drag = None if oid is None else (kind, int(oid))
+            if cs.drag is not None:
+                cs.selection = cs.drag
         if cs.drag is None:
             return
+        what, i = cs.drag
         try:
-            self.session.move_object(cs.drag, x, y)
+            if what == "agent":
+                self.session.move_agent(i, x, y)
+            else:
+                self.session.move_object(i, x, y)
         except WorldError:
             if phase == "end":
+                cs.drag = None
                 raise
         if phase == "end":
             cs.drag = None
@@ -394,6 +434,10 @@ class WorldController:
         oid = self._selected(cs, "object")
         f = validate(forms.ObjectForm, x=x, y=y, amount=amount)
         self.session.set_object(oid, f.x, f.y, f.amount)
+
+    def do_set_kind(self, cs: ClientState, kind: str) -> None:
+        oid = self._selected(cs, "object")
+        self.session.set_kind(oid, str(kind))
 
     def do_set_levels(self, cs: ClientState, food: Any, water: Any, integrity: Any) -> None:
         aid = self._selected(cs, "agent")
@@ -490,6 +534,20 @@ class WorldController:
             "water demand": 1 - b.water,
             "integrity demand": 1 - b.integrity,
         }
+        mot = s.motivation(aid)
+        if mot is not None:
+            lg = mot["log"]
+            lines.append(
+                f"motive **{mot['motive'] or 'none'}** · pleasure {mot['pleasure']:+.3f} · "
+                f"plan: {mot['plan'] or 'none'}"
+            )
+            lines.append(
+                f"{lg.plans} plans ({lg.plans_done} done, {lg.plans_aborted} aborted) · "
+                f"{lg.trials} trials · {lg.explorations} explorations · eaten/drunk "
+                + (", ".join(f"{k} {v}" for k, v in sorted(lg.consumed.items())) or "nothing")
+            )
+            bars.update({f"urge {u}": v for u, v in mot["urges"].items()})
+            bars.update({MODULATOR_LABELS[m]: v for m, v in mot["modulators"].items()})
         return Inspector(
             "agent",
             aid,
@@ -522,6 +580,7 @@ class WorldController:
             f"Object {i} · {info['kind']}",
             text,
             {"x": info["x"], "y": info["y"], "amount": info["amount"]},
+            object_kind=info["kind"],
         )
 
     def agents_table(self, limit: int = 25) -> str:
@@ -551,9 +610,11 @@ class WorldController:
             return
         if not self.running and not force and not self._dirty and w.tick == self._shown_tick:
             return
+        changed = force or self._dirty or w.tick != self._shown_tick
         self._dirty = False
         self._last_frame = now
-        if self.scene is not None:
+        t0 = time.perf_counter()
+        if self.scene is not None and changed:
             if s.terrain_version != self._shown_terrain or self._shown_terrain < 0:
                 self._shown_terrain = s.terrain_version
                 self.scene.show_terrain(*terrain_image(w))
@@ -562,10 +623,11 @@ class WorldController:
             if key != self._shown_objects:
                 self._shown_objects = key
                 self.scene.show_objects(object_groups(w))
-            frame = agent_frame(w)
+            frame = agent_frame(w, s.motivation_bars(w.agents.ids))
             self.scene.show_agents(frame)
             self._shown_tick = frame.tick
             self.frame_log.append((frame.tick, time.time()))
+            self.frame_cost.append(time.perf_counter() - t0)
         panels_due = force or not self.running or now - self._last_panels >= self.panel_interval
         if panels_due:
             self._last_panels = now

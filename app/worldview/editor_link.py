@@ -1,14 +1,21 @@
 """Showing an agent's net in the node-net editor tab.
 
-The editor (app/editor) has no public "show this net" request, so this module posts a
-``call_kw`` request to the editor's controller that replaces its session with one holding
-the agent's live net (the editor's own ``_replace_session``, the same path its Open button
-takes). While a world net is shown, each world tick nudges the editor to redraw, so its
+Uses the editor's public ``Controller.show_net(net)`` (thread-safe; it replaces the editor's
+session by one holding the agent's live net). Two things it does not cover are done here:
+
+* the editor's panel installs its own ``before_step`` driver on every new session; the world
+  feeds this net's DataSources, so a follow-up request clears the driver for this net only;
+* the editor frames a node space only the first time a browser shows it. Only the asking
+  browser's editor UI is told to frame again (its private ``_fitted_ns``), so other
+  browsers' cameras stay where they are. The editor has no public "frame this browser" call.
+
+While a world net is shown, each world tick nudges the editor to redraw (throttled), so its
 activations and script-state colours follow the running agent.
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from concurrent.futures import Future
 from typing import Any
@@ -26,26 +33,31 @@ class EditorLink:
         self._last = 0.0
 
     def open(self, net: Nodenet, client_id: int | None = None) -> Future[Any]:
-        """Show ``net`` in the editor (replacing its current net); the world keeps stepping it.
-
-        The editor frames a node space only the first time a browser shows it, so the asking
-        browser's editor UI is told to frame again (its ``_fitted_ns``): its camera moves
-        to the net.
-        """
-        from app.editor.session import Session
-
+        """Show ``net`` in the editor (replacing its current net); the world keeps stepping it."""
         ctl = self.editor.controller
+        done: Future[Any] = Future()
+        caller = threading.current_thread()
 
-        def swap(_cs: Any) -> None:
-            ctl._replace_session(Session(net))
-            # The world feeds this net's DataSources; an editor-side driver must not.
-            ctl.session.before_step = None
+        def after(_cs: Any = None) -> None:
+            if ctl.session.net is net:
+                ctl.session.before_step = None  # the world drives this net
             self.shown = net
             ui = getattr(self.editor, "uis", {}).get(client_id)
             if ui is not None and hasattr(ui, "_fitted_ns"):
-                ui._fitted_ns = None
+                ui._fitted_ns = None  # frame the net in the asking browser only
+            if not done.done():
+                done.set_result(None)
 
-        return ctl.post(None, "call_kw", swap)
+        def swapped(f: Future[Any]) -> None:
+            if f.exception() is not None:
+                done.set_exception(f.exception())  # type: ignore[arg-type]
+            elif threading.current_thread() is not caller:
+                after()  # on the editor's thread, before it draws the new net
+            else:  # the swap finished before we listened: run it there, in order
+                ctl.post(None, "call_kw", after)
+
+        ctl.show_net(net).add_done_callback(swapped)
+        return done
 
     def showing(self, net: Nodenet | None) -> bool:
         return net is not None and self.shown is net and self.editor.controller.session.net is net

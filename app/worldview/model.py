@@ -15,12 +15,14 @@ from typing import Any
 
 import numpy as np
 
+from core.agents import MODULATORS, URGES, Agent
 from core.nodenet import Nodenet
 from core.world import World, WorldAdapter, WorldError, load_world, save_world
 from core.world.persistence import atomic_write_text
 
 from .nets import NONE, NetCatalogue
 
+EXTRA_BARS = (*URGES[3:], *MODULATORS)  # scene bars of motivated agents after the demands
 NETS_SUFFIX = ".nets.json"  # sidecar: which net each agent runs (nets restart on load)
 
 
@@ -59,13 +61,33 @@ class UsedSources:
         self.net.step()
 
 
+class SharedWorld:
+    """A World as one core.agents Agent sees it: everything but ``step``.
+
+    ``Agent.tick()`` senses, decides, steps its net, acts and then steps the world; in a
+    world with many agents the session steps the world once per tick for all of them, so
+    the agent's own ``world.step()`` must do nothing.
+    """
+
+    def __init__(self, world: World) -> None:
+        self._world = world
+
+    def step(self, n: int = 1) -> None:
+        """The session steps the shared world (once per tick, after every agent acted)."""
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._world, name)
+
+
 @dataclass
 class AgentNet:
-    """An agent's net and its adapter (None for an agent without a net)."""
+    """An agent's net and its adapter (None for an agent without a net); ``agent`` is the
+    core.agents Agent (motivation, memory, plans) for motivated agents, else None."""
 
     name: str
     net: Nodenet | None
     adapter: WorldAdapter | None
+    agent: Agent | None = None
 
 
 class WorldSession:
@@ -81,16 +103,59 @@ class WorldSession:
 
     # ---------------------------------------------------------------- running
     def tick(self, n: int = 1) -> None:
-        """Lock-step: every net senses, steps once and acts, then the world steps once."""
+        """Lock-step: every net senses, steps once and acts, then the world steps once.
+
+        Actions are only requested before ``world.step``, so every agent senses the same
+        state whatever the order; motivated agents run their whole ``Agent.tick`` (sense,
+        motivation, decide, net step, act) on a SharedWorld whose step does nothing.
+        """
         for _ in range(n):
-            live = [a.adapter for a in self.nets.values() if a.adapter is not None]
+            live, motivated = [], []
+            for a in self.nets.values():
+                if a.agent is not None:
+                    if a.agent.alive:
+                        motivated.append(a.agent)
+                elif a.adapter is not None:
+                    live.append(a.adapter)
             for ad in live:
                 ad.sense()
+            for ag in motivated:
+                ag.tick()
             for ad in live:
                 ad.net.step()  # type: ignore[attr-defined]
             for ad in live:
                 ad.act()
             self.world.step()
+
+    def motivation(self, aid: int) -> dict[str, Any] | None:
+        """A motivated agent's urges, modulators, motive and plan (None for other agents)."""
+        a = self.nets.get(aid)
+        if a is None or a.agent is None:
+            return None
+        ag, m = a.agent, a.agent.motivation
+        plan = ag.plan
+        return {
+            "urges": {u: float(m.urges[u]) for u in URGES},
+            "modulators": {k: float(m.modulators[k]) for k in MODULATORS},
+            "motive": m.motive,
+            "pleasure": float(m.pleasure),
+            "plan": None if plan is None else f"{plan.plan.kind} for {plan.goal or '-'}",
+            "plan_space": None if plan is None else plan.nodespace,
+            "log": ag.log,
+        }
+
+    def motivation_bars(self, ids: np.ndarray) -> np.ndarray | None:
+        """(N, 7) extra scene bars per agent in ``ids`` order: urges competence, certainty,
+        affiliation and the four modulators; NaN rows for agents without motivation."""
+        if not any(a.agent is not None for a in self.nets.values()):
+            return None
+        out = np.full((len(ids), len(EXTRA_BARS)), np.nan)
+        for k, aid in enumerate(ids):
+            a = self.nets.get(int(aid))
+            if a is not None and a.agent is not None:
+                m = a.agent.motivation
+                out[k] = [m.urges[u] for u in URGES[3:]] + [m.modulators[x] for x in MODULATORS]
+        return out
 
     def net_steps(self, aid: int) -> int:
         a = self.nets.get(aid)
@@ -209,6 +274,24 @@ class WorldSession:
             ob.amount[row] = float(amount)
         self.objects_version += 1
 
+    def set_kind(self, oid: int, kind: str) -> None:
+        """Turn an object into another kind in place (same id and position, the new kind's
+        parts and full amount); a refused kind or position puts the old object back."""
+        w = self.world
+        with w.lock:
+            w.objects.kind_code(kind)  # unknown kinds raise WorldError
+            tree = self._subtree(oid)
+            _i, _k, parent, rx, ry, _amount = tree[0]
+            w.remove_object(oid)
+            try:
+                w.add_object(kind, rx, ry, parent=parent, oid=oid)
+            except WorldError:
+                if oid in w.objects.row_of:
+                    w.remove_object(oid)
+                self._readd([((t[3], t[4]), t) for t in tree])
+                raise
+        self.objects_version += 1
+
     def object_info(self, oid: int) -> dict[str, Any]:
         w = self.world
         with w.lock:
@@ -238,8 +321,40 @@ class WorldSession:
         return aid
 
     def _bind(self, aid: int, net_name: str, net: Nodenet | None) -> None:
+        if net is not None and self.catalogue.motivated(net_name):
+            ag = Agent(net, SharedWorld(self.world), aid, seed=aid)  # type: ignore[arg-type]
+            self.nets[aid] = AgentNet(net_name, net, ag.adapter, ag)
+            return
         ad = None if net is None else WorldAdapter(self.world, aid, UsedSources(net))
         self.nets[aid] = AgentNet(net_name, net, ad)
+
+    def move_agent(self, aid: int, x: float, y: float) -> None:
+        """Move a living agent to (x, y) (grid agents snap to the cell centre).
+
+        core.world has no move: the body is removed and re-added with the same id, name,
+        locomotion, heading and levels; a refused position puts it back where it was. A
+        running action is dropped; the agent's net and memory are untouched.
+        """
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise WorldError(f"agent position must be finite numbers, got ({x}, {y})")
+        w = self.world
+        with w.lock:
+            b = w.body(aid)
+            if not b.alive:
+                raise WorldError(f"agent {aid} is dead and cannot be moved")
+            w.remove_agent(aid)
+            kw = dict(locomotion=b.locomotion, heading=b.heading, name=b.name, aid=aid)
+            try:
+                w.add_agent(x, y, **kw)
+            except WorldError:
+                w.add_agent(b.x, b.y, **kw)
+                w.set_levels(aid, food=b.food, water=b.water, integrity=b.integrity)
+                raise
+            w.set_levels(aid, food=b.food, water=b.water, integrity=b.integrity)
+        a = self.nets.get(aid)
+        if a is not None and a.agent is not None:
+            # The dropped action will never report back; recognise the new place afresh.
+            a.agent.pending, a.agent.sit = None, None
 
     def set_net(self, aid: int, net_name: str) -> None:
         """Give an agent a fresh net of the catalogue."""

@@ -1,4 +1,6 @@
-"""Nets an agent can be given: built-in reflex nets and the saved nets of a folder."""
+"""Nets an agent can be given: built-in reflex nets, the saved nets of a folder, and motivated
+agents (core.agents: urges, modulators, protocol memory) running the default agent net or a
+saved one."""
 
 from __future__ import annotations
 
@@ -11,6 +13,9 @@ from core.world import ObjectKind
 NONE = "none"
 FORAGER = "forager:"  # + gestalt, e.g. "forager:mushroom"
 SAVED = "file:"  # + file name in the nets folder
+MOTIVATED = "motivated:"  # + "default" (saved_nets/agent_default.json) or a saved net's file
+MOTIVATED_DEFAULT = MOTIVATED + "default"
+DEFAULT_FILE = "agent_default.json"
 
 
 def forager_net(gestalt: str) -> Nodenet:
@@ -52,15 +57,26 @@ class NetCatalogue:
         self.nets_dir = nets_dir
 
     def names(self, kinds: Sequence[ObjectKind]) -> list[str]:
-        """``none``, a forager for every edible gestalt, then the saved nets' files."""
+        """``none``, a forager for every edible gestalt, the saved nets' files, then motivated
+        agents: the default agent net and every saved net whose file name starts with agent."""
         out = [NONE]
         for k in kinds:
             name = FORAGER + k.gestalt
             if k.eat is not None and name not in out:
                 out.append(name)
+        saved = []
         if self.nets_dir is not None and self.nets_dir.is_dir():
-            out += [SAVED + p.name for p in sorted(self.nets_dir.glob("*.json"))]
+            saved = [p.name for p in sorted(self.nets_dir.glob("*.json"))]
+        out += [SAVED + n for n in saved]
+        out.append(MOTIVATED_DEFAULT)
+        # Saved agent nets (e.g. one an agent learned in and was saved from) by file name.
+        out += [MOTIVATED + n for n in saved if n.startswith("agent") and n != DEFAULT_FILE]
         return out
+
+    @staticmethod
+    def motivated(name: str) -> bool:
+        """Whether ``name`` runs as a core.agents Agent (motivation, memory, planning)."""
+        return name.startswith(MOTIVATED)
 
     def make(self, name: str) -> Nodenet | None:
         """A fresh net for ``name`` (None for ``none``); raises ValueError if unknown."""
@@ -68,13 +84,21 @@ class NetCatalogue:
             return None
         if name.startswith(FORAGER) and len(name) > len(FORAGER):
             return forager_net(name[len(FORAGER) :])
+        if name == MOTIVATED_DEFAULT:
+            from core.agents import DEFAULT_NET
+
+            return _load(DEFAULT_NET)
+        if name.startswith(MOTIVATED):
+            name = SAVED + name[len(MOTIVATED) :]
         if name.startswith(SAVED) and self.nets_dir is not None:
             fname = name[len(SAVED) :]
             path = self.nets_dir / fname
             if "/" in fname or "\\" in fname or not path.is_file():
                 raise ValueError(f"no saved net {fname!r} in {self.nets_dir}")
             return _load(path)
-        raise ValueError(f"unknown net {name!r} (use none, forager:<gestalt> or file:<name>)")
+        raise ValueError(
+            f"unknown net {name!r} (use none, forager:<gestalt>, file:<name> or motivated:<name>)"
+        )
 
 
 def _load(path: Path) -> Nodenet:

@@ -32,6 +32,23 @@ _MESH_KW: dict[str, Any] = dict(
     lod="off", cast_shadow=False, receive_shadow=False, side="double", flat_shading=True
 )
 FOV = float(np.deg2rad(40))
+# Panel bars of the selected agent: demands (every agent), then a motivated agent's urges and
+# modulators (colours match the scene bars where there is one).
+BAR_WIDGETS = (
+    ("food demand", "orange"),
+    ("water demand", "blue"),
+    ("integrity demand", "green"),
+    ("urge food", "orange"),
+    ("urge water", "blue"),
+    ("urge integrity", "green"),
+    ("urge competence", "grape"),
+    ("urge certainty", "yellow"),
+    ("urge affiliation", "cyan"),
+    ("activation", "red"),
+    ("resolution", "indigo"),
+    ("selection threshold", "pink"),
+    ("securing level", "lime"),
+)
 TOOL_LABELS = {
     "select": "Select / move",
     "paint": "Paint terrain",
@@ -50,7 +67,7 @@ class WorldScene:
         self._terrain: Any = None
         self._objects: dict[tuple[int, float], Any] = {}
         self._object_ids: dict[tuple[int, float], np.ndarray] = {}
-        self._agents: Any = None
+        self._agent_ids = np.zeros(0, np.int64)
         self._bars: dict[str, Any] = {}
         self.clock = self.scene.add_label(
             f"{ROOT}/clock", "tick 0", position=(*ORIGIN, 0.2), anchor="bottom-left"
@@ -65,6 +82,16 @@ class WorldScene:
         @h.on_drag("left")
         async def _(e: viser.SceneNodeDragEvent) -> None:
             self._drag(e.phase, e.client_id, None, e.end_position)
+
+    def _bind_agents(self, h: Any) -> None:
+        @h.on_drag("left")
+        async def _(e: viser.SceneNodeDragEvent) -> None:
+            ids = self._agent_ids
+            aid = None
+            if e.instance_index is not None and e.instance_index < len(ids):
+                aid = int(ids[e.instance_index])
+            x, y = from_scene(float(e.end_position[0]), float(e.end_position[1]))
+            self.ctl.post(e.client_id, "drag", e.phase, aid, x, y, "agent")
 
     def _bind_objects(self, key: tuple[int, float], h: Any) -> None:
         @h.on_drag("left")
@@ -142,14 +169,21 @@ class WorldScene:
                 del self._bars[name]
             return
         if h is None:
-            self._bars[name] = self.scene.add_batched_meshes_simple(
+            self._bars[name] = h = self.scene.add_batched_meshes_simple(
                 f"{ROOT}/{name}", mesh[0], mesh[1], **arrays, **_MESH_KW
             )
+            if name == "agents":
+                self._bind_agents(h)
             return
+        # Only what changed goes to the browsers (viser would compare again, but each
+        # skipped assignment also saves a copy on the way).
         for k, v in arrays.items():
-            setattr(h, k, v)
+            old = getattr(h, k)
+            if old is None or old.shape != v.shape or not np.array_equal(old, v):
+                setattr(h, k, v)
 
     def show_agents(self, fr: AgentFrame) -> None:
+        self._agent_ids = fr.ids
         n, nb = len(fr.ids), len(fr.bar_positions)
         r = self.ctl.session.world.config.agent_radius
         ident = np.tile([1.0, 0.0, 0.0, 0.0], (nb, 1)).astype(np.float32)
@@ -263,18 +297,16 @@ class ClientUI:
         with gui.add_folder("Selection", expand_by_default=True):
             self.insp_md = gui.add_markdown("Nothing selected")
             self.bars = {
-                name: gui.add_progress_bar(0.0, color=c, visible=False)
-                for name, c in (
-                    ("food demand", "orange"),
-                    ("water demand", "blue"),
-                    ("integrity demand", "green"),
-                )
+                name: gui.add_progress_bar(0.0, color=c, visible=False) for name, c in BAR_WIDGETS
             }
+            self.bars_md = gui.add_markdown("", visible=False)
             self.fields = {
                 k: gui.add_text(k, "", visible=False)
                 for k in ("x", "y", "amount", "food", "water", "integrity")
             }
             self.apply = gui.add_button("Apply", visible=False)
+            self.sel_kind = gui.add_dropdown("Kind", ["-"], visible=False)
+            self.set_kind = gui.add_button("Change kind", visible=False)
             self.sel_net = gui.add_dropdown("Net", ["none"], visible=False)
             self.set_net = gui.add_button("Give this net", visible=False)
             self.follow = gui.add_checkbox("Follow with camera", False, visible=False)
@@ -289,6 +321,10 @@ class ClientUI:
                 self._post("set_object", f["x"], f["y"], f["amount"])
             elif self._insp.kind == "agent":
                 self._post("set_levels", f["food"], f["water"], f["integrity"])
+
+        @self.set_kind.on_click
+        def _(_e: Any) -> None:
+            self._post("set_kind", self.sel_kind.value)
 
         @self.set_net.on_click
         def _(_e: Any) -> None:
@@ -353,6 +389,7 @@ class ClientUI:
         self.net.options = nets
         self.sel_net.options = nets
         self.kind.options = kinds or ["-"]
+        self.sel_kind.options = kinds or ["-"]
         types = [t.name for t in self.ctl.session.world.terrain.types]
         self.terrain.options = types
 
@@ -362,9 +399,14 @@ class ClientUI:
         self.insp_md.content = f"**{insp.title}**  \n{insp.text}" if insp.text else insp.title
         agent, obj = insp.kind == "agent", insp.kind == "object"
         for name, bar in self.bars.items():
-            bar.visible = agent
-            if agent:
-                bar.value = float(np.clip(insp.bars.get(name, 0.0), 0, 1) * 100)
+            bar.visible = agent and name in insp.bars
+            if bar.visible:
+                bar.value = float(np.clip(insp.bars[name], 0, 1) * 100)
+        # Progress bars have no caption: one line names them in order.
+        shown = [n for n, _c in BAR_WIDGETS if agent and n in insp.bars]
+        self.bars_md.visible = bool(shown)
+        if shown:
+            self.bars_md.content = "Bars: " + " · ".join(f"{n} {insp.bars[n]:.2f}" for n in shown)
         fresh = (old.kind, old.id) != (insp.kind, insp.id)
         for k, h in self.fields.items():
             h.visible = k in insp.values
@@ -380,6 +422,9 @@ class ClientUI:
             h.visible = agent
         if agent and fresh:
             self.sel_net.value = insp.net
+        self.sel_kind.visible = self.set_kind.visible = obj
+        if obj and fresh and insp.object_kind in self.sel_kind.options:
+            self.sel_kind.value = insp.object_kind
         self.delete.visible = agent or obj
 
     def show_agents_table(self, text: str) -> None:

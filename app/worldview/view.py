@@ -26,6 +26,20 @@ GESTALT_SHAPES: tuple[tuple[int, float], ...] = (
 )
 BAR_NAMES = ("food", "water", "integrity")
 BAR_COLOURS = np.array([[235, 150, 40], [60, 140, 235], [70, 200, 90]], np.uint8)
+# Motivated agents' extra bars: urges competence, certainty, affiliation; then the modulators
+# activation, resolution, selection threshold, securing level.
+EXTRA_COLOURS = np.array(
+    [
+        [200, 110, 220],
+        [230, 220, 80],
+        [90, 220, 220],
+        [240, 90, 90],
+        [150, 150, 255],
+        [255, 170, 200],
+        [170, 230, 120],
+    ],
+    np.uint8,
+)
 BAR_W, BAR_H, BAR_GAP = 1.0, 0.11, 0.14
 AGENT_COLOURS = {
     "grid": (250, 250, 250),
@@ -184,7 +198,9 @@ class AgentFrame:
 
 def agent_frame(world: World, extra_bars: np.ndarray | None = None) -> AgentFrame:
     """Agents with heading, and bars above each: the demands (1 − level: food, water,
-    integrity, the urges of a body) and then any ``extra_bars`` (N, k) values in [0, 1]."""
+    integrity, the urges of a body) and then any ``extra_bars`` (N, k) values in [0, 1]
+    (motivated agents: cognitive and social urges, modulators). NaN values draw no bar, so
+    agents without motivation show only their three demands."""
     v = world.agents_view()
     n = len(v["id"])
     r = world.config.agent_radius
@@ -200,16 +216,22 @@ def agent_frame(world: World, extra_bars: np.ndarray | None = None) -> AgentFram
     vals = demands if extra_bars is None or n == 0 else np.c_[demands, extra_bars]
     b = vals.shape[1]
     k = np.tile(np.arange(b), n)
-    base = (
-        np.repeat(v["pos"], b, axis=0)
-        + np.c_[np.full(n * b, -BAR_W / 2), r + 0.2 + BAR_GAP * (b - 1 - k)]
-    )
+    flat = vals.reshape(-1)
+    keep = np.isfinite(flat)
+    # Bars stack upwards from the agent: the extra bars first in thinner rows (the first
+    # extra topmost), then the three demands with food on top.
+    ne = b - 3
+    thin = 0.6 * BAR_GAP
+    lift = np.where(k < 3, ne * thin + (2 - k) * BAR_GAP, (b - 1 - k) * thin)
+    height = np.where(k < 3, BAR_H, 0.6 * BAR_H)
+    base = np.repeat(v["pos"], b, axis=0) + np.c_[np.full(n * b, -BAR_W / 2), r + 0.2 + lift]
+    base, flat, k, height = base[keep], flat[keep], k[keep], height[keep]
+    m = len(flat)
     bar_pos = to_scene(base, Z_BAR + 0.005)
     back = to_scene(base, Z_BAR)
-    lens = np.maximum(vals.reshape(-1), 0.0) * BAR_W
-    scales = np.c_[np.maximum(lens, 1e-3), np.full(n * b, BAR_H), np.ones(n * b)].astype(np.float32)
-    extra_col = np.array([[200, 110, 220], [230, 220, 80], [90, 220, 220], [240, 120, 120]])
-    palette = np.r_[BAR_COLOURS, extra_col[: max(0, b - 3)]].astype(np.uint8)
+    lens = np.clip(flat, 0.0, 1.0) * BAR_W
+    scales = np.c_[np.maximum(lens, 1e-3), height, np.ones(m)].astype(np.float32)
+    palette = np.r_[BAR_COLOURS, EXTRA_COLOURS[: max(0, b - 3)]].astype(np.uint8)
     return AgentFrame(
         tick=int(world.tick),
         ids=v["id"].copy(),
@@ -218,7 +240,7 @@ def agent_frame(world: World, extra_bars: np.ndarray | None = None) -> AgentFram
         colours=col,
         bar_positions=bar_pos,
         bar_scales=scales,
-        bar_colours=palette[k] if n else np.zeros((0, 3), np.uint8),
+        bar_colours=palette[k] if m else np.zeros((0, 3), np.uint8),
         back_positions=back,
         world_pos=v["pos"].copy(),
         levels=v["levels"].copy(),

@@ -213,3 +213,79 @@ def test_views_terrain_objects_agents_hits() -> None:
     assert gp == pytest.approx((3.0, 4.0))
     mini = minimap_image(w, aid)
     assert mini.ndim == 3 and (mini == (255, 60, 200)).all(axis=2).any()
+
+
+def test_motivated_agent_urges_modulators_bars_and_files(ctl: Any, tmp_path: Path) -> None:
+    c, cs, port = ctl
+    w = c.session.world
+    assert "motivated:default" in c._net_names()
+    do(c, "set_tool", "agent", {"net": "motivated:default"})
+    do(c, "click", 3.5, 3.5)
+    mid = cs.selection[1]
+    do(c, "set_tool", "agent", {"net": "forager:mushroom"})
+    do(c, "click", 9.5, 3.5)
+    fid = cs.selection[1]
+    do(c, "select", "agent", mid)
+    do(c, "step", 30)
+    assert w.tick == 30 and c.session.net_steps(mid) == 30 and c.session.net_steps(fid) == 30
+    insp = port.inspector
+    for name in ("urge competence", "urge certainty", "urge affiliation", "urge food"):
+        assert 0.0 <= insp.bars[name] <= 1.0
+    for name in ("activation", "resolution", "selection threshold", "securing level"):
+        assert 0.0 <= insp.bars[name] <= 1.0
+    m = c.session.nets[mid].agent.motivation
+    assert insp.bars["activation"] == pytest.approx(m.modulators["activation"])
+    assert "motive" in insp.text
+    # Scene: 3 demand bars for the forager, 3 + 7 for the motivated agent.
+    fr = c.scene.agents
+    assert len(fr.bar_positions) == 3 + 10
+    # The motivated agent keeps its kind of net over save and load (fresh memory).
+    do(c, "save", "mot")
+    do(c, "load", "mot")
+    a = c.session.nets[mid]
+    assert a.name == "motivated:default" and a.agent is not None
+    assert c.session.nets[fid].agent is None
+
+
+def test_drag_agents_and_drags_follow_the_active_tool(ctl: Any) -> None:
+    c, cs, port = ctl
+    w = c.session.world
+    do(c, "set_tool", "agent", {"net": "forager:mushroom"})
+    do(c, "click", 3.5, 3.5)
+    aid = cs.selection[1]
+    oid = do(c, "call", lambda k: k.session.add_object("champignon", 8.5, 5.5))
+    do(c, "set_tool", "select", {})
+    do(c, "drag", "start", aid, 3.5, 3.5, "agent")
+    do(c, "drag", "end", aid, 6.2, 4.4, "agent")
+    b = w.body(aid)
+    assert (b.x, b.y) == (6.5, 4.5) and cs.selection == ("agent", aid)  # grid: cell centre
+    # Onto deep water: refused with a notification, the agent stays.
+    with pytest.raises(WorldError):
+        do(c, "drag", "start", aid, 6.5, 4.5, "agent")
+        do(c, "drag", "end", aid, 6.5, 11.5, "agent")
+    assert (w.body(aid).x, w.body(aid).y) == (6.5, 4.5)
+    assert port.notes[-1][2] == "red"
+    # With the paint tool a drag that starts on an object paints; the object stays.
+    do(c, "set_tool", "paint", {"terrain": "sand"})
+    do(c, "drag", "start", oid, 8.5, 5.5, "object")
+    do(c, "drag", "end", oid, 9.5, 5.5, "object")
+    sand = w.terrain.code_of("sand")
+    assert w.terrain.codes[5, 8] == sand and w.terrain.codes[5, 9] == sand
+    assert tuple(w.objects.pos[w.objects.row_of[oid]]) == (8.5, 5.5)
+
+
+def test_change_object_kind(ctl: Any) -> None:
+    c, cs, port = ctl
+    w = c.session.world
+    do(c, "set_tool", "object", {"kind": "champignon"})
+    do(c, "click", 5.5, 5.5)
+    oid = cs.selection[1]
+    assert port.inspector.object_kind == "champignon"
+    do(c, "set_kind", "fly_agaric")
+    r = w.objects.row_of[oid]
+    assert w.objects.kinds[int(w.objects.kind[r])].name == "fly_agaric"
+    assert tuple(w.objects.pos[r]) == (5.5, 5.5)
+    assert port.inspector.object_kind == "fly_agaric"
+    with pytest.raises(WorldError):
+        do(c, "set_kind", "dragon")
+    assert w.objects.kinds[int(w.objects.kind[w.objects.row_of[oid]])].name == "fly_agaric"

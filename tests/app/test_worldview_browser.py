@@ -1,6 +1,7 @@
 """End-to-end world-view tests in headless Chromium, in order against one app and one page:
 paint terrain, place food and an agent, refuse bad input, run and watch the agent eat,
-save and reload, open the agent's net in the editor. Screenshots go to test-artifacts/.
+save and reload, open the agent's net in the editor, place a motivated agent (urge and
+modulator bars) and drag it. Screenshots go to test-artifacts/.
 """
 
 from __future__ import annotations
@@ -200,3 +201,35 @@ def test_click_agent_opens_its_net_in_the_editor(page: Any, app: Any, artifacts:
     page.get_by_role("tab", name="Node net").click()
     time.sleep(1.0)
     _shot(page, artifacts, "worldview_6_agent_net_in_editor.png")
+
+
+def test_motivated_agent_bars_and_dragging_it(page: Any, app: Any, artifacts: Path) -> None:
+    wv = app[2]
+    w, ctl = _world(app), wv.controller
+    page.get_by_role("tab", name="World", exact=True).click()
+    button(page, "Look at world").click()
+    wait_camera_on_world(wv)
+    time.sleep(0.8)
+    _tool(page, app, "Place agent", "agent", Agent_net="motivated:default")
+    start = (3.5, 9.5)
+    _click(page, app, start)
+    wait_until(lambda: len(w.agents.ids) == 2, what="motivated agent placed")
+    aid = int(w.agents.ids[-1])
+    assert ctl.session.nets[aid].agent is not None
+    button(page, "Step").click()
+    wait_until(lambda: ctl.session.net_steps(aid) >= 1, what="motivated agent stepped")
+    # The selected agent's urges and modulators are shown as bars, named in order.
+    visible(page, page.get_by_text("urge competence", exact=False)).wait_for()
+    visible(page, page.get_by_text("securing level", exact=False)).wait_for()
+    _shot(page, artifacts, "worldview_7_motivated_bars.png")
+    # Drag it with the select tool: it moves to the cell under the pointer.
+    _tool(page, app, "Select / move", "select")
+    a, b = world_px(wv, start, W, H), world_px(wv, (7.5, 9.5), W, H)
+    page.mouse.move(*a)
+    page.mouse.down()
+    page.mouse.move(*b, steps=20)
+    page.mouse.up()
+    wait_until(lambda: w.body(aid).x == 7.5, what="agent dragged east")
+    assert w.body(aid).y == 9.5
+    time.sleep(0.5)
+    _shot(page, artifacts, "worldview_8_agent_dragged.png")
