@@ -29,7 +29,6 @@ from .planner import Plan, make_plan
 DEPTH_MIN, DEPTH_RES = 40, 60  # BFS depth 40 + 60 R: even a hurried plan can lead home
 GOAL_MIN = 0.1  # predicted (scaled) satisfaction that makes a place a goal
 SATED = 0.95  # a consuming motive keeps control until its level is back here
-HARM_MIN = 0.05  # predicted (scaled) harm that rules an action out
 EVENT = 0.005  # a level change (corrected for the body's own decay) that counts as an effect
 DECAY_EVERY = 20
 PLAN_WAIT = 60  # request/confirm wait per plan step, in net steps (a move takes up to 14)
@@ -368,13 +367,12 @@ class Agent:
 
     def _serves(self, features: tuple[str, ...], urge: str) -> str | None:
         """The consumptive action expected to satisfy ``urge`` where these features are in
-        reach without expected harm (the strongest first), else None."""
+        reach, if the expected change summed over all levels is a gain too (a fly agaric
+        feeds but poisons more); the strongest first, else None."""
         best, val = None, GOAL_MIN
         for a in CONSUMPTIVE:
             pred = self.memory.predict(features, a)
-            if min(pred.values(), default=0.0) < -HARM_MIN:
-                continue  # it would hurt (a fly agaric feeds but poisons)
-            if pred.get(urge, 0.0) > val:
+            if pred.get(urge, 0.0) > val and sum(pred.values()) > GOAL_MIN:
                 best, val = a, pred[urge]
         return best
 
@@ -436,14 +434,14 @@ class Agent:
 
     def _trial(self, motive: str) -> bool:
         """Trial and error: a consumptive action where something within reach was never tried
-        with it, unless that is expected to hurt."""
+        with it."""
         here = self.percept.here() if self.percept is not None else ()
         mem = self.memory
         for a in CONSUMPTIVE:
             if not mem.untested(here, a):
                 continue
-            if min(mem.predict(here, a).values(), default=0.0) < -HARM_MIN:
-                continue
+            # a new feature is tried even beside a known harm (a nut on a bush like the
+            # thorn bush that hurt): only trying tells which of them the harm belongs to
             self.log.trials += 1
             self._pulse(a)
             return True

@@ -43,7 +43,10 @@ TRACE = 30  # how many preceding steps an urge change reinforces
 TRACE_DISCOUNT = 0.9  # reinforcement shrinks by this factor per step back
 EFFECT_GAIN = 4.0  # an urge change of 0.25 gives a need link of 1
 EFFECT_RATE = 0.5  # need links move this far towards the observed effect
-AFF_RATE = 0.5  # affordance prediction moves this far towards the observed effect
+AFF_RATE = 1.0  # the summed prediction moves all the way to the last observed effect
+PART_HERE = 1.6  # a sensed part this close belongs to an object in reach (no extent is sensed)
+GROUND_SALIENCE = 0.2  # the ground is background: an object in reach takes most of the credit
+HERE = 1.0  # an object whose near edge is this close to the agent's centre is within reach
 CONSUMPTIVE: tuple[str, ...] = ("eat", "drink")  # actions on what is within reach
 
 
@@ -70,9 +73,9 @@ class Situation:
         return Situation((int(x), int(y)), int(ground), tuple(f for f in feats.split(",") if f))
 
 
-def _where(dx: float, dy: float, dist: float) -> str:
-    if dist < 1.6:
-        return "here"  # within reach of eat/drink from a neighbouring cell
+def _where(dx: float, dy: float, dist: float, extent: float = 0.0) -> str:
+    if dist - extent / 2 <= HERE:
+        return "here"  # within reach of eat/drink (a mushroom on a diagonal cell is not)
     sector = ("E", "NE", "N", "NW", "W", "SW", "S", "SE")[
         round(math.atan2(dy, dx) / (math.pi / 4)) % 8
     ]
@@ -88,11 +91,14 @@ def perceive(values: dict[str, float], gestalts: Sequence[str], near_slots: int 
             g = gestalts[gid - 1] if 0 < gid <= len(gestalts) else "thing"
             red = values[f"near.{i}.red"] > 0.6 and values[f"near.{i}.green"] < 0.3
             d = values[f"near.{i}.dist"]
-            where = _where(values[f"near.{i}.dx"], values[f"near.{i}.dy"], d)
+            ext = values.get(f"near.{i}.extent", 0.0)
+            where = _where(values[f"near.{i}.dx"], values[f"near.{i}.dy"], d, ext)
             feats.append((d, f"{'red_' if red else ''}{g}@{where}"))
     if values.get("seen.nut.present", 0.0) > 0.5:
         d = values["seen.nut.dist"]
-        feats.append((d, f"nut@{_where(values['seen.nut.dx'], values['seen.nut.dy'], d)}"))
+        # a part (a nut) is in reach with its whole (the bush), not by its own distance
+        where = "here" if d < PART_HERE else _where(values["seen.nut.dx"], values["seen.nut.dy"], d)
+        feats.append((d, f"nut@{where}"))
     feats.sort()
     place = (int(math.floor(values["body.x"])), int(math.floor(values["body.y"])))
     return Situation(place, int(round(values["body.terrain"])), tuple(f for _, f in feats))
@@ -429,9 +435,9 @@ class ProtocolMemory:
         self, features: Sequence[str], action: str, changes: dict[str, float]
     ) -> None:
         """Rescorla-Wagner on the features within reach: the summed prediction moves by
-        AFF_RATE towards the observed (scaled) change, shared equally among the features,
-        so a feature present in failures too (grass) loses the credit to the one present
-        only in successes (a nut)."""
+        AFF_RATE towards the observed (scaled) change, shared by salience (objects 1, the
+        ground GROUND_SALIENCE), so a feature present in failures too (grass) loses the
+        credit to the one present only in successes (a nut)."""
         if action not in CONSUMPTIVE:
             raise ValueError(f"affordances are learned for {CONSUMPTIVE}, not {action!r}")
         feats = list(dict.fromkeys(features))
@@ -441,12 +447,14 @@ class ProtocolMemory:
         self.aff_version += 1
         pred = self.predict(feats, action)
         urges = set(pred) | {u for u, c in changes.items() if c != 0.0}
+        alpha = [GROUND_SALIENCE if f.startswith("ground.") else 1.0 for f in feats]
+        total = sum(alpha)
         ids, ws = [], []
         for u in sorted(urges):
             target = max(-1.0, min(1.0, EFFECT_GAIN * changes.get(u, 0.0)))
-            step = AFF_RATE * (target - pred.get(u, 0.0)) / len(feats)
-            for f, uid in zip(feats, uids, strict=True):
-                w = self.aff_w[(f, action)].get(u, 0.0) + step
+            err = AFF_RATE * (target - pred.get(u, 0.0))
+            for f, uid, a in zip(feats, uids, alpha, strict=True):
+                w = self.aff_w[(f, action)].get(u, 0.0) + err * a / total
                 self.aff_w[(f, action)][u] = w
                 lid = self.aff_links[uid].get(u)
                 if lid is None:
