@@ -1,13 +1,21 @@
 """World-view benchmark: 100 agents with nets among 1,000 objects, shown in a real browser.
 
-Run with `python -m bench.worldview_bench`. Starts the app's server with the world tab on a
-free loopback port, opens headless Chromium on it, runs the world at 20 ticks per second
-(every agent senses, steps its net and acts each tick) with frames going out at up to
-20 per second, and records in the page when each frame (the world clock label) arrives.
-Reports the achieved tick and frame rates, the frame delay (server send to browser
-receipt, same machine clock) and whether the simulation or the view fell behind. Writes
-bench/results/worldview.json; main() returns the same dict. Skips (returns a note) when
-/usr/bin/chromium is missing.
+Run with `python -m bench.worldview_bench`. 90 reflex foragers and 10 motivated agents
+(core.agents, default net) on a 128 x 128 map. It waits (up to WAIT_QUIET s) for the 1-minute
+load average to fall below QUIET_LOAD, because other processes on a 2-core machine take the
+CPU from both the simulation and the software-rendering browser, and records the load.
+
+1. Without a browser: the cost of one tick by phase (reflex senses, motivated agents' whole
+   tick, reflex net steps, acts, world step) and of building one frame.
+2. With headless Chromium on the app's server (free loopback port): the world runs at 20
+   ticks/s with frames at up to 20/s; the page records when each frame (the world clock
+   label) arrives. Reports achieved ticks/s, late ticks, frames deferred so a tick could run,
+   frames the browser applied per second, its animation frames per second, frame delay
+   (server send to browser receipt, same machine clock) and whether the simulation or the view
+   fell behind.
+
+Writes bench/results/worldview.json; main() returns the same dict. Skips (returns a note)
+when /usr/bin/chromium is missing.
 """
 
 from __future__ import annotations
@@ -33,7 +41,8 @@ ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-AGENTS, OBJECTS, RATE, SECONDS = 100, 1000, 20.0, 12.0
+AGENTS, MOTIVATED, OBJECTS, RATE, SECONDS = 100, 10, 1000, 20.0, 12.0
+QUIET_LOAD, WAIT_QUIET = 1.5, 120.0
 
 # Polls the scene tree every animation frame and records (tick, Date.now()) for each new
 # world-clock text: the moment the browser has that frame's state.
@@ -59,18 +68,75 @@ def build_session() -> Any:
     session = WorldSession(world, NetCatalogue(None))
     for i in range(AGENTS):
         x, y = world.random_free_position()
-        session.add_agent(x, y, "forager:mushroom" if i % 2 == 0 else "forager:nut")
+        if i < MOTIVATED:
+            net = "motivated:default"
+        else:
+            net = "forager:mushroom" if i % 2 == 0 else "forager:nut"
+        session.add_agent(x, y, net)
     return session
 
 
-def _stats(values: list[float]) -> dict[str, float]:
-    if not values:
-        return {"median": float("nan"), "p95": float("nan"), "max": float("nan")}
-    a = np.asarray(values)
+def wait_quiet() -> dict[str, Any]:
+    """Wait until the 1-minute load average is below QUIET_LOAD (at most WAIT_QUIET s)."""
+    t0 = time.monotonic()
+    while os.getloadavg()[0] >= QUIET_LOAD and time.monotonic() - t0 < WAIT_QUIET:
+        time.sleep(5)
+    load = os.getloadavg()
     return {
-        "median": round(float(np.median(a)), 1),
-        "p95": round(float(np.percentile(a, 95)), 1),
-        "max": round(float(a.max()), 1),
+        "load_average_at_start": [round(x, 2) for x in load],
+        "waited_s_for_quiet": round(time.monotonic() - t0, 1),
+        "quiet": bool(load[0] < QUIET_LOAD),
+    }
+
+
+def tick_profile(session: Any, ticks: int = 60) -> dict[str, Any]:
+    """Milliseconds per tick by phase, in the order WorldSession.tick runs them."""
+    from app.worldview.view import agent_frame, object_groups
+
+    phases = ("reflex_sense", "motivated_tick", "reflex_net_step", "reflex_act", "world_step")
+    cost: dict[str, list[float]] = {k: [] for k in phases}
+    total: list[float] = []
+    frame: list[float] = []
+    w = session.world
+    for _ in range(ticks):
+        live = [a.adapter for a in session.nets.values() if a.agent is None and a.adapter]
+        mot = [a.agent for a in session.nets.values() if a.agent is not None and a.agent.alive]
+        t = [time.perf_counter()]
+        for ad in live:
+            ad.sense()
+        t.append(time.perf_counter())
+        for ag in mot:
+            ag.tick()
+        t.append(time.perf_counter())
+        for ad in live:
+            ad.net.step()
+        t.append(time.perf_counter())
+        for ad in live:
+            ad.act()
+        t.append(time.perf_counter())
+        w.step()
+        t.append(time.perf_counter())
+        for k, name in enumerate(phases):
+            cost[name].append((t[k + 1] - t[k]) * 1000)
+        total.append((t[-1] - t[0]) * 1000)
+        f0 = time.perf_counter()
+        agent_frame(w, session.motivation_bars(w.agents.ids))
+        object_groups(w)
+        frame.append((time.perf_counter() - f0) * 1000)
+    out: dict[str, Any] = {k: round(float(np.median(v)), 2) for k, v in cost.items()}
+    out["tick_total"] = _stats(total, 2)
+    out["frame_build"] = _stats(frame, 2)
+    return out
+
+
+def _stats(values: Any, digits: int = 1) -> dict[str, float]:
+    if not len(values):
+        return {"median": float("nan"), "p95": float("nan"), "max": float("nan")}
+    a = np.asarray(values, float)
+    return {
+        "median": round(float(np.median(a)), digits),
+        "p95": round(float(np.percentile(a, 95)), digits),
+        "max": round(float(a.max()), digits),
     }
 
 
@@ -84,6 +150,8 @@ def main() -> dict[str, Any]:
     from app.server import AppServer
     from app.worldview import WorldViewPanel
 
+    quiet = wait_quiet()
+    profile = tick_profile(build_session())
     session = build_session()
     panel = WorldViewPanel(session, Path("/tmp/worldview-bench-worlds"))
     server = AppServer([panel], host="127.0.0.1", port=0)
@@ -100,7 +168,9 @@ def main() -> dict[str, Any]:
             time.sleep(2.0)  # shader compile, first frames
             page.evaluate(RECORDER)
             ctl.frame_log.clear()
-            ctl.late_ticks = 0
+            ctl.late_ticks = ctl.frames_deferred = 0
+            ctl.tick_cost.clear()
+            ctl.frame_cost.clear()
             tick0, t0, cpu0 = session.world.tick, time.perf_counter(), time.process_time()
             ctl.call(None, "run")
             time.sleep(SECONDS)
@@ -128,8 +198,10 @@ def main() -> dict[str, Any]:
         "benchmark": "world view in headless Chromium",
         "python": platform.python_version(),
         "machine": platform.machine(),
-        "load_average": list(os.getloadavg()),
+        **quiet,
+        "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
         "agents": AGENTS,
+        "motivated_agents": MOTIVATED,
         "objects": len(session.world.objects.ids),
         "target_ticks_per_s": RATE,
         "target_frames_per_s": RATE,
@@ -137,10 +209,14 @@ def main() -> dict[str, Any]:
         "ticks": ticks,
         "achieved_ticks_per_s": round(tick_rate, 2),
         "late_ticks": ctl.late_ticks,
+        "frames_deferred_for_ticks": ctl.frames_deferred,
+        "tick_ms_no_browser": profile,
+        "tick_ms_live": _stats(np.asarray(ctl.tick_cost) * 1000, 2),
+        "frame_publish_ms_live": _stats(np.asarray(ctl.frame_cost) * 1000, 2),
         "server_cpu_share": round(cpu / wall, 2),
         "frames_sent": len(sent),
         "frames_seen_in_browser": len(got),
-        "browser_frame_updates_per_s": round(fps, 2),
+        "browser_frames_applied_per_s": round(fps, 2),
         "browser_animation_frames_per_s": round(raf / (wall + 0.5), 1),
         "frame_delay_ms": _stats(delays),
         "frame_delay_ms_first_third": early,

@@ -206,12 +206,11 @@ class WorldController:
             # The view samples the latest state; the simulation never waits for it. While
             # the next tick is already due, a frame is drawn only if the last one is older
             # than 4 frame periods, so the view slows down first when the CPU is short.
-            if (
-                self.running
-                and time.monotonic() >= self._next_tick_at
-                and time.monotonic() - self._last_frame < 4.0 / self.max_fps
-            ):
-                self.frames_deferred += 1
+            now = time.monotonic()
+            since = now - self._last_frame
+            if self.running and now >= self._next_tick_at and since < 4.0 / self.max_fps:
+                if since >= 1.0 / self.max_fps:
+                    self.frames_deferred += 1  # a frame was due: counted once per loop pass
                 continue
             self.publish()
 
