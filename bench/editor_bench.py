@@ -4,7 +4,7 @@ browser while the net runs at 20 steps/s, and the stepping rate with and without
 
 How the delay is measured: the browser subscribes to viser's scene store
 (``window.__viserSceneTree``) and, whenever the batched colour attribute of the node fills
-(``/net/activity``: node fills, gate and slot dots) changes, records the step the update carries and the time (and the time
+(``/net/act/nodes``, the node fills) changes, records the step the update carries and the time (and the time
 of the next animation frame, i.e. when it is drawn). The step number rides in the update
 itself: the benchmark sets the first node's colour to the step number (24
 bits), so each arrival names its step exactly. Delay = arrival - the step's time.
@@ -35,8 +35,8 @@ ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-WATCHED = "/net/activity"
-SCENE_DONE = ["/net/activity", "/net/links/2", "/net/gates/outer", "/net/arrows/pos"]
+WATCHED = "/net/act/nodes"
+SCENE_DONE = ["/net/act/nodes", "/net/links/gen", "/net/gates/outer", "/net/body/disc"]
 
 _WATCH = """(key) => {
   window.__arrivals = [];
@@ -46,7 +46,7 @@ _WATCH = """(key) => {
   let last = null;
   const check = () => {
     const n = window.__viserSceneTree.getState()[key];
-    const c = n && n.message && n.message.props && n.message.props.batched_colors;
+    const c = n && n.message && n.message.props && n.message.props.colors;
     if (!c || c === last) return;
     last = c;
     const b = new Uint8Array(c.buffer, c.byteOffset, c.byteLength);

@@ -25,17 +25,13 @@ from .view import (
     PORTAL_COLOR,
     PORTAL_SIZE,
     SHAPES,
-    WEIGHT_BUCKETS,
     Layout,
     arrowheads,
-    bar_mesh,
     ground_point,
-    link_colors,
+    link_mesh,
     polygon,
     type_colors,
-    weight_bucket,
     xheads,
-    z_rotation,
 )
 
 ROOT_NAME = "/net"
@@ -46,6 +42,7 @@ NODE_LABEL_LIMIT = int(os.environ.get("EDITOR_NODE_LABEL_LIMIT", "300"))
 SELECTED_LABEL_LIMIT = 50
 STEP_TEXT_HZ = 4.0
 IDLE_FILL = (55, 60, 75)
+LINK_WIDTH = (0.05, 0.15)  # link width in node radii: base + per unit |weight|
 _MESH_KW: dict[str, Any] = dict(
     lod="off", cast_shadow=False, receive_shadow=False, side="double", flat_shading=True
 )
@@ -66,9 +63,6 @@ class ClientUI:
         self.cid = client.client_id
         self.scene = client.scene
         self._meshes = {name: polygon(*spec) for name, spec in SHAPES.items()}
-        self._meshes["triangle_right"] = polygon(3, 0.0)
-        self._meshes["bar"] = bar_mesh()
-        self._meshes["dot"] = polygon(12, 0.0)  # small discs: fewer triangles
         self._handles: dict[str, Any] = {}
         self._labels: dict[str, Any] = {}
         self._label_state: dict[str, tuple[str, Any]] = {}
@@ -193,12 +187,7 @@ class ClientUI:
 
         @h.on_drag("left")
         async def _(e: viser.SceneNodeDragEvent) -> None:
-            # the activity batch starts with one instance per node (then gate and slot dots)
-            lay = self._lay
-            if key == "activity":
-                uids = lay.uids if lay is not None else []
-            else:
-                uids = self._shape_uids.get(shape, [])
+            uids = self._shape_uids.get(shape, [])
             i = e.instance_index
             uid = uids[i] if i is not None and 0 <= i < len(uids) else None
             p = e.start_position if e.phase == "start" else e.end_position
@@ -281,54 +270,59 @@ class ClientUI:
             self._batch(f"body/{shape}", shape, pos[ix], r, tc, 0.0, drag=True)
         gp, sp = lay.gate_pos(pos), lay.slot_pos(pos)
         port = lay.port
-        self._batch("gates/outer", "square", gp, port * 1.42, type_colors(lay.gate_name), 0.006 * r)
-        self._batch("slots/outer", "dot", sp, port * 1.0, (200, 200, 210), 0.006 * r)
-        # Everything a step recolours is ONE batch (node fills, then gate dots, then slot
-        # dots), so a step sends one colour array: each colour upload is costly in a
-        # software-GL browser, whatever its size.
-        n, ng = len(lay.uids), len(gp)
-        scales = np.r_[np.full(n, 0.7 * r), np.full(ng, 0.9 * port), np.full(len(sp), 0.65 * port)]
-        apos = np.r_[pos.reshape(-1, 2), gp, sp]
-        self._batch(
-            "activity", "dot", apos, scales, self._kept("activity", len(apos)), 0.008 * r, drag=True
+        # Ports and activity fills are point clouds: one vertex per dot, where a batched mesh
+        # costs a polygon's vertices, each reading its transform from a texture. Software-GL
+        # browsers redraw the whole scene after every change, so this is most of a frame.
+        self._points(
+            "gates/outer", gp, type_colors(lay.gate_name), 2.84 * port, "square", 0.006 * r
+        )
+        self._points("slots/outer", sp, (200, 200, 210), 2.0 * port, "circle", 0.006 * r)
+        self._points(
+            "act/nodes", pos, self._kept_pc("act/nodes", len(pos)), 1.4 * r, "circle", 0.008 * r
+        )
+        self._points(
+            "act/gates", gp, self._kept_pc("act/gates", len(gp)), 1.8 * port, "circle", 0.008 * r
+        )
+        self._points(
+            "act/slots", sp, self._kept_pc("act/slots", len(sp)), 1.3 * port, "circle", 0.008 * r
         )
         # node spaces: large squares; portals: smaller darker squares for other node spaces
         self._batch("spaces", "square", lay.ns_pos, 1.35 * r, NODESPACE_COLOR, 0.0)
         self._batch("portals", "square", lay.portal_pos, PORTAL_SIZE * r, PORTAL_COLOR, 0.0)
-        # links (inside and border-crossing) in one line node per weight bucket: thickness
-        # shows |weight|; arrowheads (two batches for all links) show direction and sign
+        # Links (inside and border-crossing) with their arrowheads (bars for negative
+        # weights) are plain meshes, one per link type (its colour), rebuilt when the layout
+        # changes: viser's screen-space line segments and batched meshes cost software-GL
+        # browsers far more per frame. Width shows |weight|.
         seg = np.r_[lay.segments(pos), lay.xsegments(pos)]
-        cols = np.r_[link_colors(lay), type_colors(lay.x_type)]
+        types = [*lay.link_type, *lay.x_type]
         weight = np.r_[lay.link_weight, lay.x_weight]
-        bucket = weight_bucket(weight)
-        for b, (_, px) in enumerate(WEIGHT_BUCKETS):
-            m = bucket == b
-            n = int(m.sum())
-            pts = np.zeros((n, 2, 3), np.float32)
-            pts[:, :, :2] = seg[m]
-            pts[:, :, 2] = -0.01 * r
-            c = np.repeat(cols[m][:, None, :], 2, axis=1)
-            key = f"links/{b}"
+        width = r * (LINK_WIDTH[0] + LINK_WIDTH[1] * np.minimum(np.abs(weight), 1.0))
+        t1, _ = arrowheads(lay, pos)
+        t2, _ = xheads(lay, pos)
+        tip = np.r_[t1, t2]
+        tarr = np.asarray(types, dtype=object)
+        present = set(types)
+        for key in [k for k in self._handles if k.startswith("links/") and k[6:] not in present]:
+            self._handles.pop(key).remove()
+        for t in sorted(present):
+            m = tarr == t
+            v, f = link_mesh(seg[m], width[m], tip[m], 1.6 * port, weight[m] < 0, -0.01 * r)
+            key = f"links/{t}"
             h = self._handles.get(key)
-            if n == 0:
-                if h is not None:
-                    h.remove()
-                    del self._handles[key]
-            elif h is None:
-                self._handles[key] = self.scene.add_line_segments(
-                    f"{ROOT_NAME}/{key}", pts, c, thickness=px, thickness_units="screen"
+            if h is None:
+                self._handles[key] = self.scene.add_mesh_simple(
+                    f"{ROOT_NAME}/{key}",
+                    v,
+                    f,
+                    color=tuple(int(c) for c in type_colors([t])[0]),
+                    flat_shading=True,
+                    side="double",
+                    cast_shadow=False,
+                    receive_shadow=False,
                 )
             else:
-                h.points, h.colors = pts, c
-        t1, a1 = arrowheads(lay, pos)
-        t2, a2 = xheads(lay, pos)
-        tip, ang = np.r_[t1, t2], np.r_[a1, a2]
-        pos_w = weight >= 0
-        for key, shape, m in (
-            ("arrows/pos", "triangle_right", pos_w),
-            ("arrows/neg", "bar", ~pos_w),
-        ):
-            self._batch(key, shape, tip[m], 1.6 * port, cols[m], 0.003 * r, wxyz=z_rotation(ang[m]))
+                with self.client.atomic():
+                    h.vertices, h.faces = v, f
 
     def _kept(self, key: str, n: int) -> Any:
         """The colours a batch shows now if it keeps its size (activity survives a redraw)."""
@@ -336,6 +330,41 @@ class ClientUI:
         if h is not None and len(h.batched_colors) == n:
             return h.batched_colors
         return IDLE_FILL
+
+    def _kept_pc(self, key: str, n: int) -> Any:
+        h = self._handles.get(key)
+        if h is not None and len(h.colors) == n:
+            return h.colors
+        return IDLE_FILL
+
+    def _points(
+        self, key: str, pos: np.ndarray, colors: Any, size: float, shape: str, z: float
+    ) -> None:
+        """Create, update or remove one point cloud of ``len(pos)`` dots ``size`` wide."""
+        n = len(pos)
+        h = self._handles.get(key)
+        if n == 0:
+            if h is not None:
+                h.remove()
+                del self._handles[key]
+            return
+        P = _xyz(pos, z)
+        C = np.broadcast_to(np.asarray(colors, np.uint8), (n, 3)).copy()
+        size = 0.5 * size  # viser draws a point twice point_size wide (in world units)
+        if h is None:
+            self._handles[key] = self.scene.add_point_cloud(
+                f"{ROOT_NAME}/{key}",
+                P,
+                C,
+                point_size=float(size),
+                point_shape=shape,  # type: ignore[arg-type]
+                precision="float32",  # nets laid out in pixels need more than float16
+            )
+            return
+        with self.client.atomic():
+            h.points, h.colors = P, C
+            if h.point_size != float(size):
+                h.point_size = float(size)
 
     def show_positions(self, lay: Layout, pos: np.ndarray) -> None:
         with self.client.atomic():
@@ -348,10 +377,14 @@ class ClientUI:
     def show_activity(self, lay: Layout, act: Activity) -> None:
         """Colours only: positions, shapes and labels are not resent on a step."""
         with self.client.atomic():
-            h = self._handles.get("activity")
-            colours = np.r_[act.node, act.gate, act.slot]
-            if h is not None and len(colours) == len(h.batched_colors):
-                h.batched_colors = colours
+            for key, colours in (
+                ("act/nodes", act.node),
+                ("act/gates", act.gate),
+                ("act/slots", act.slot),
+            ):
+                h = self._handles.get(key)
+                if h is not None and len(colours) == len(h.colors):
+                    h.colors = colours
             if act.script or "script" in self._handles:
                 ks = sorted(act.script)
                 p = (

@@ -16,7 +16,7 @@ from core.nodenet import Nodenet
 # ---------------------------------------------------------------------------- styles
 # Shapes: the number of polygon corners and a rotation; one batched mesh each.
 SHAPES: dict[str, tuple[int, float]] = {
-    "disc": (16, 0.0),
+    "disc": (10, 0.0),
     "hexagon": (6, 0.0),
     "triangle": (3, np.pi / 2),
     "triangle_down": (3, -np.pi / 2),
@@ -62,8 +62,6 @@ SCRIPT_STATE_COLORS: dict[str, tuple[int, int, int]] = {
     "failed": (230, 50, 50),
     "failure": (230, 50, 50),
 }
-# Thickness buckets for |weight| (pixels): weight is visible as line width.
-WEIGHT_BUCKETS: tuple[tuple[float, float], ...] = ((0.34, 1.5), (0.67, 3.0), (np.inf, 5.0))
 
 
 def style_for(net: Nodenet, type_name: str) -> tuple[str, tuple[int, int, int]]:
@@ -76,17 +74,12 @@ def style_for(net: Nodenet, type_name: str) -> tuple[str, tuple[int, int, int]]:
 
 
 def polygon(corners: int, rot: float) -> tuple[np.ndarray, np.ndarray]:
-    """A flat unit-radius polygon (a fan around the centre) as vertices and faces."""
+    """A flat unit-radius polygon as vertices and faces (a fan from the first corner:
+    corners - 2 triangles; software-GL browsers pay for every triangle on every frame)."""
     ang = rot + np.linspace(0, 2 * np.pi, corners, endpoint=False)
-    v = np.r_[[[0.0, 0.0, 0.0]], np.c_[np.cos(ang), np.sin(ang), np.zeros(corners)]]
-    f = np.array([[0, 1 + i, 1 + (i + 1) % corners] for i in range(corners)], np.uint32)
+    v = np.c_[np.cos(ang), np.sin(ang), np.zeros(corners)]
+    f = np.array([[0, i, i + 1] for i in range(1, corners - 1)], np.uint32)
     return v.astype(np.float32), f
-
-
-def bar_mesh() -> tuple[np.ndarray, np.ndarray]:
-    """A short bar across the +x direction: the end of an inhibitory (negative) link."""
-    v = np.array([[-0.25, -1, 0], [0.25, -1, 0], [0.25, 1, 0], [-0.25, 1, 0]], np.float32)
-    return v, np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
 
 
 def activation_colors(a: np.ndarray) -> np.ndarray:
@@ -343,16 +336,6 @@ def type_colors(types: list[str]) -> np.ndarray:
     return np.array([LINK_COLORS.get(t, OTHER_LINK) for t in types], np.uint8).reshape(-1, 3)
 
 
-def link_colors(lay: Layout) -> np.ndarray:
-    return type_colors(lay.link_type)
-
-
-def weight_bucket(w: np.ndarray) -> np.ndarray:
-    """Index into WEIGHT_BUCKETS for each weight."""
-    edges = np.array([b for b, _ in WEIGHT_BUCKETS[:-1]])
-    return np.searchsorted(edges, np.abs(w), side="right")
-
-
 def arrowheads(lay: Layout, pos: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Arrowhead positions (E, 2) just before the slot port and their angles (E,)."""
     return heads(lay.segments(pos), np.full(len(lay.link_ids), 2.2 * lay.port))
@@ -372,12 +355,6 @@ def xheads(lay: Layout, pos: np.ndarray | None = None) -> tuple[np.ndarray, np.n
     """Arrowheads of the border-crossing links: at the far end's edge or at the slot port."""
     back = np.where(lay.x_out, lay.x_end_r + 1.2 * lay.port, 2.2 * lay.port)
     return heads(lay.xsegments(pos), back)
-
-
-def z_rotation(angles: np.ndarray) -> np.ndarray:
-    """wxyz quaternions for rotations about +z."""
-    h = np.asarray(angles) / 2
-    return np.c_[np.cos(h), np.zeros_like(h), np.zeros_like(h), np.sin(h)]
 
 
 # ---------------------------------------------------------------------------- hit-testing
@@ -477,3 +454,44 @@ def in_rect(uv: np.ndarray, lo: tuple[float, float], hi: tuple[float, float]) ->
     lo_a = np.minimum(lo, hi)
     hi_a = np.maximum(lo, hi)
     return np.all((uv >= lo_a) & (uv <= hi_a), axis=1)
+
+
+def link_mesh(
+    seg: np.ndarray,
+    width: np.ndarray,
+    tip: np.ndarray,
+    size: float,
+    negative: np.ndarray,
+    z: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One plain mesh for links: a quad per link (``width`` wide, start to ``tip``) and at
+    ``tip`` a triangle pointing along the link, or a bar across it for negative weights.
+
+    Returns (vertices (V, 3) float32, faces (F, 3) uint32).
+    """
+    e = len(seg)
+    if e == 0:
+        return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32)
+    d = seg[:, 1] - seg[:, 0]
+    u = d / np.maximum(np.linalg.norm(d, axis=1), 1e-12)[:, None]
+    n = np.c_[-u[:, 1], u[:, 0]]
+    hw = (0.5 * width)[:, None]
+    a = seg[:, 0]
+    shaft = np.stack([a - n * hw, tip - n * hw, tip + n * hw, a + n * hw], axis=1)  # (E, 4, 2)
+    # heads: 4 corners each (a triangle repeats its apex), so every link has 8 vertices
+    s = size
+    tri = np.stack(
+        [tip + s * u, tip + s * (-0.5 * u + 0.866 * n), tip + s * (-0.5 * u - 0.866 * n)], axis=1
+    )
+    tri = np.concatenate([tri, tri[:, :1]], axis=1)
+    bar = np.stack(
+        [tip + s * (-0.25 * u - n), tip + s * (0.25 * u - n), tip + s * (0.25 * u + n)]
+        + [tip + s * (-0.25 * u + n)],
+        axis=1,
+    )
+    head = np.where(negative[:, None, None], bar, tri)
+    v = np.concatenate([shaft, head], axis=1)  # (E, 8, 2)
+    verts = np.concatenate([v, np.full((e, 8, 1), z)], axis=2).reshape(-1, 3).astype(np.float32)
+    local = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]], np.uint32)
+    faces = (local[None, :, :] + 8 * np.arange(e, dtype=np.uint32)[:, None, None]).reshape(-1, 3)
+    return verts, faces

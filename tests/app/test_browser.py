@@ -49,7 +49,7 @@ def editor(nets_dir: Path) -> Any:
 def page(browser: Any, editor: Any) -> Any:
     server, panel = editor
     pg = open_page(browser, server.url, W, H)
-    pg.wait_for_function("(n) => !!window.__viserSceneTree?.getState()[n]", arg="/net/activity")
+    pg.wait_for_function("(n) => !!window.__viserSceneTree?.getState()[n]", arg="/net/act/nodes")
     wait_until(lambda: panel.controller.clients, what="client registered")
     time.sleep(1.5)  # shader compile and camera settle
     yield pg
@@ -116,9 +116,9 @@ def _choose(page: Any, label: str, option: str) -> None:
 
 def test_open_shows_the_net(page: Any, editor: Any, artifacts: Path) -> None:
     tree = page.evaluate("() => Object.keys(window.__viserSceneTree.getState())")
-    for name in ("/net/body/triangle", "/net/body/disc", "/net/body/hexagon", "/net/activity"):
+    for name in ("/net/body/triangle", "/net/body/disc", "/net/body/hexagon", "/net/act/nodes"):
         assert name in tree
-    assert any(n.startswith("/net/links/") for n in tree)
+    assert "/net/links/gen" in tree  # one mesh per link type, arrowheads included
     _shot(page, artifacts, "editor-01-open.png")
 
 
@@ -255,7 +255,7 @@ def test_python_monitor_and_links_into_node_spaces(page: Any, editor: Any, artif
     ctl = _ctl(editor)
     cid = next(iter(ctl.clients))
     tree = page.evaluate("() => Object.keys(window.__viserSceneTree.getState())")
-    assert any(n.startswith("/net/arrows/") for n in tree)
+    assert any(n.startswith("/net/links/") for n in tree)
     page.get_by_role("button", name="Add Python monitor").wait_for(state="visible")
     _type(page, editor, "Python expression", "py_expr", "net.step_count / 10")
     page.get_by_role("button", name="Add Python monitor").click()
