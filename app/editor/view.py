@@ -464,34 +464,45 @@ def link_mesh(
     negative: np.ndarray,
     z: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One plain mesh for links: a quad per link (``width`` wide, start to ``tip``) and at
-    ``tip`` a triangle pointing along the link, or a bar across it for negative weights.
+    """One plain mesh for links, few triangles each (software GL pays per triangle): a
+    wedge ``width`` wide at the source narrowing to ``tip``, and at ``tip`` a triangle
+    pointing along the link, or a bar across it for negative weights.
 
     Returns (vertices (V, 3) float32, faces (F, 3) uint32).
     """
-    e = len(seg)
-    if e == 0:
+    if len(seg) == 0:
         return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32)
     d = seg[:, 1] - seg[:, 0]
     u = d / np.maximum(np.linalg.norm(d, axis=1), 1e-12)[:, None]
     n = np.c_[-u[:, 1], u[:, 0]]
     hw = (0.5 * width)[:, None]
-    a = seg[:, 0]
-    shaft = np.stack([a - n * hw, tip - n * hw, tip + n * hw, a + n * hw], axis=1)  # (E, 4, 2)
-    # heads: 4 corners each (a triangle repeats its apex), so every link has 8 vertices
-    s = size
-    tri = np.stack(
-        [tip + s * u, tip + s * (-0.5 * u + 0.866 * n), tip + s * (-0.5 * u - 0.866 * n)], axis=1
+    a, s = seg[:, 0], size
+    parts_v, parts_f = [], []
+    base = 0
+    for m, shape in ((~negative, "arrow"), (negative, "bar")):
+        k = int(m.sum())
+        if not k:
+            continue
+        am, tm, um, nm, hm = a[m], tip[m], u[m], n[m], hw[m]
+        wedge = [am - nm * hm, tm + 0.2 * s * um, am + nm * hm]
+        if shape == "arrow":
+            head = [
+                tm + s * um,
+                tm + s * (-0.5 * um + 0.866 * nm),
+                tm + s * (-0.5 * um - 0.866 * nm),
+            ]
+            local = [[0, 1, 2], [3, 4, 5]]
+        else:
+            head = [tm + s * (-0.25 * um - nm), tm + s * (0.25 * um - nm)]
+            head += [tm + s * (0.25 * um + nm), tm + s * (-0.25 * um + nm)]
+            local = [[0, 1, 2], [3, 4, 5], [3, 5, 6]]
+        v = np.stack(wedge + head, axis=1)  # (k, corners, 2)
+        c = v.shape[1]
+        parts_v.append(np.concatenate([v, np.full((k, c, 1), z)], axis=2).reshape(-1, 3))
+        off = base + c * np.arange(k, dtype=np.int64)[:, None, None]
+        parts_f.append((np.asarray(local)[None] + off).reshape(-1, 3))
+        base += c * k
+    return (
+        np.concatenate(parts_v).astype(np.float32),
+        np.concatenate(parts_f).astype(np.uint32),
     )
-    tri = np.concatenate([tri, tri[:, :1]], axis=1)
-    bar = np.stack(
-        [tip + s * (-0.25 * u - n), tip + s * (0.25 * u - n), tip + s * (0.25 * u + n)]
-        + [tip + s * (-0.25 * u + n)],
-        axis=1,
-    )
-    head = np.where(negative[:, None, None], bar, tri)
-    v = np.concatenate([shaft, head], axis=1)  # (E, 8, 2)
-    verts = np.concatenate([v, np.full((e, 8, 1), z)], axis=2).reshape(-1, 3).astype(np.float32)
-    local = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]], np.uint32)
-    faces = (local[None, :, :] + 8 * np.arange(e, dtype=np.uint32)[:, None, None]).reshape(-1, 3)
-    return verts, faces

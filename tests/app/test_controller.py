@@ -559,3 +559,15 @@ def test_is_loopback(host: str, expected: bool) -> None:
     from app.server import is_loopback
 
     assert is_loopback(host) is expected
+
+
+def test_link_mesh_has_a_wedge_and_a_head_per_link() -> None:
+    from app.editor.view import link_mesh
+
+    seg = np.array([[[0, 0], [10, 0]], [[0, 0], [0, 5]], [[1, 1], [4, 1]]], float)
+    tip = np.array([[9, 0], [0, 4], [3, 1]], float)
+    neg = np.array([False, True, False])
+    v, f = link_mesh(seg, np.full(3, 0.4), tip, 0.5, neg, -0.1)
+    assert v.shape == (2 * 6 + 7, 3) and np.all(v[:, 2] == np.float32(-0.1))
+    assert len(f) == 2 * 2 + 3 and f.max() == len(v) - 1  # arrows: 2 triangles, bars: 3
+    assert np.allclose(v[3, :2], (9.5, 0))  # the first arrow's head points along its link
