@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -140,26 +141,34 @@ def _stats(values: Any, digits: int = 1) -> dict[str, float]:
     }
 
 
-def main() -> dict[str, Any]:
-    if not os.path.exists(CHROMIUM):
-        result: dict[str, Any] = {"skipped": f"{CHROMIUM} not installed"}
-        print(result)
-        return result
+def run_browser(nice: int = 0) -> dict[str, Any]:
+    """One browser run: the world at RATE ticks/s for SECONDS with Chromium watching.
+
+    ``nice`` > 0 starts Chromium through ``nice -n`` so it gets only the CPU the simulation
+    leaves: on this 2-core machine the browser's software WebGL otherwise takes CPU from
+    the simulation, which a browser on the user's own machine would not.
+    """
     from playwright.sync_api import sync_playwright
 
     from app.server import AppServer
     from app.worldview import WorldViewPanel
 
-    quiet = wait_quiet()
-    profile = tick_profile(build_session())
+    exe = CHROMIUM
+    tmp = None
+    if nice:
+        tmp = tempfile.NamedTemporaryFile("w", suffix=".sh", delete=False)
+        tmp.write(f'#!/bin/sh\nexec nice -n {int(nice)} {CHROMIUM} "$@"\n')
+        tmp.close()
+        os.chmod(tmp.name, 0o755)
+        exe = tmp.name
     session = build_session()
-    panel = WorldViewPanel(session, Path("/tmp/worldview-bench-worlds"))
+    panel = WorldViewPanel(session, Path(tempfile.gettempdir()) / "worldview-bench-worlds")
     server = AppServer([panel], host="127.0.0.1", port=0)
     ctl = panel.controller
     ctl.rate, ctl.max_fps = RATE, RATE
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+            browser = p.chromium.launch(executable_path=exe, headless=True, args=ARGS)
             page = browser.new_page(viewport={"width": 1280, "height": 720})
             page.goto(server.url + "?fixedDpr=1&hideViserLogo")
             page.wait_for_function(
@@ -171,6 +180,7 @@ def main() -> dict[str, Any]:
             ctl.late_ticks = ctl.frames_deferred = 0
             ctl.tick_cost.clear()
             ctl.frame_cost.clear()
+            load0 = [round(x, 2) for x in os.getloadavg()]
             tick0, t0, cpu0 = session.world.tick, time.perf_counter(), time.process_time()
             ctl.call(None, "run")
             time.sleep(SECONDS)
@@ -184,6 +194,8 @@ def main() -> dict[str, Any]:
             browser.close()
     finally:
         server.stop()
+        if tmp is not None:
+            os.unlink(tmp.name)
     sent = {tick: ts for tick, ts in ctl.frame_log}
     got = [(tk, ms / 1000.0) for tk, ms in frames if tk in sent and tk > tick0]
     delays = [(ts - sent[tk]) * 1000 for tk, ts in got]
@@ -192,25 +204,14 @@ def main() -> dict[str, Any]:
     third = max(1, len(delays) // 3)
     early, late = _stats(delays[:third]), _stats(delays[-third:])
     tick_rate = ticks / wall
-    sim_behind = tick_rate < 0.95 * RATE
-    view_behind = late["median"] > early["median"] + 50 or fps < 0.9 * min(RATE, tick_rate)
-    result = {
-        "benchmark": "world view in headless Chromium",
-        "python": platform.python_version(),
-        "machine": platform.machine(),
-        **quiet,
-        "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
-        "agents": AGENTS,
-        "motivated_agents": MOTIVATED,
-        "objects": len(session.world.objects.ids),
-        "target_ticks_per_s": RATE,
-        "target_frames_per_s": RATE,
+    return {
+        "chromium_nice": nice,
+        "load_average_before_run": load0,
         "seconds": round(wall, 2),
         "ticks": ticks,
         "achieved_ticks_per_s": round(tick_rate, 2),
         "late_ticks": ctl.late_ticks,
         "frames_deferred_for_ticks": ctl.frames_deferred,
-        "tick_ms_no_browser": profile,
         "tick_ms_live": _stats(np.asarray(ctl.tick_cost) * 1000, 2),
         "frame_publish_ms_live": _stats(np.asarray(ctl.frame_cost) * 1000, 2),
         "server_cpu_share": round(cpu / wall, 2),
@@ -221,13 +222,43 @@ def main() -> dict[str, Any]:
         "frame_delay_ms": _stats(delays),
         "frame_delay_ms_first_third": early,
         "frame_delay_ms_last_third": late,
-        "simulation_fell_behind": bool(sim_behind),
-        "view_fell_behind_simulation": bool(view_behind),
+        "simulation_fell_behind": bool(tick_rate < 0.95 * RATE),
+        "view_fell_behind_simulation": bool(
+            late["median"] > early["median"] + 50 or fps < 0.9 * min(RATE, tick_rate)
+        ),
+    }
+
+
+def main() -> dict[str, Any]:
+    if not os.path.exists(CHROMIUM):
+        result: dict[str, Any] = {"skipped": f"{CHROMIUM} not installed"}
+        print(result)
+        return result
+    quiet = wait_quiet()
+    profile = tick_profile(build_session())
+    same = run_browser(0)
+    niced = run_browser(10)
+    result = {
+        "benchmark": "world view in headless Chromium",
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
+        **quiet,
+        "agents": AGENTS,
+        "motivated_agents": MOTIVATED,
+        "objects": OBJECTS,
+        "viewport": "1280x720, fixedDpr=1, software WebGL (SwiftShader)",
+        "target_ticks_per_s": RATE,
+        "target_frames_per_s": RATE,
+        "tick_ms_no_browser": profile,
+        "browser_same_priority": same,
+        "browser_niced": niced,
+        "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
     }
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(result, indent=1) + "\n")
     for k, v in result.items():
-        print(f"{k:32} {v}")
+        print(f"{k:24} {v}")
     return result
 
 

@@ -100,7 +100,7 @@ class ClientPort(Protocol):
     def show_status(self, status: Status) -> None: ...
     def show_inspector(self, insp: Inspector) -> None: ...
     def show_agents_table(self, text: str) -> None: ...
-    def show_selection(self, pos: np.ndarray | None, radius: float) -> None: ...
+    def show_selection(self, pos: np.ndarray | None, radius: float, label: str = "") -> None: ...
     def show_choices(self, worlds: list[str], nets: list[str], kinds: list[str]) -> None: ...
     def look_at(self, x: float, y: float, height: float | None) -> None: ...
     def show_minimap(self, image: np.ndarray | None) -> None: ...
@@ -587,18 +587,24 @@ class WorldController:
         v = s.world.agents_view()
         if not len(v["id"]):
             return "No agents: arm *Place agent* and click the map."
-        rows = ["| agent | net | steps | food | water | integ. |", "|---|---|---|---|---|---|"]
+        rows = [
+            "| agent | net | steps | food | water | integ. | motive |",
+            "|---|---|---|---|---|---|---|",
+        ]
         for k, aid in enumerate(v["id"][:limit]):
             a = s.nets.get(int(aid))
             name = a.name if a is not None else NONE
             d = 1 - v["levels"][k]
             dead = "" if v["alive"][k] else " †"
+            motive = ""
+            if a is not None and a.agent is not None:
+                motive = a.agent.motivation.motive or "none"
             rows.append(
                 f"| {int(aid)}{dead} | {name} | {s.net_steps(int(aid))} | {d[0]:.2f} | "
-                f"{d[1]:.2f} | {d[2]:.2f} |"
+                f"{d[1]:.2f} | {d[2]:.2f} | {motive} |"
             )
         if len(v["id"]) > limit:
-            rows.append(f"| … {len(v['id']) - limit} more | | | | | |")
+            rows.append(f"| … {len(v['id']) - limit} more | | | | | | |")
         return "demands (1 − level)\n\n" + "\n".join(rows)
 
     def publish(self, force: bool = False) -> None:
@@ -669,18 +675,22 @@ class WorldController:
                 sel_agent = cs.selection[1] if cs.selection and cs.selection[0] == "agent" else None
                 cs.port.show_minimap(minimap_image(w, sel_agent))
         sel: Any = None
-        radius = 0.0
+        radius, label = 0.0, ""
         if cs.selection is not None:
             kind, i = cs.selection
             if kind == "agent" and i in w.agents.row_of:
-                p = w.agents.pos[w.agents.row_of[i]]
+                row = w.agents.row_of[i]
+                p = w.agents.pos[row]
                 sel, radius = to_scene(p, 0.06)[0], w.config.agent_radius * 1.6
+                a = self.session.nets.get(i)
+                label = f"{w.agents.names[row]} · {a.name if a else NONE}"
                 if cs.follow:
                     cs.port.look_at(float(p[0]), float(p[1]), 14.0)
             elif kind == "object" and i in w.objects.row_of:
                 r = w.objects.row_of[i]
                 sel, radius = to_scene(w.objects.pos[r], 0.06)[0], float(w.objects.radius[r]) + 0.2
-        key = None if sel is None else (tuple(np.round(sel, 3)), round(radius, 3))
+                label = f"{w.objects.kinds[int(w.objects.kind[r])].name} {i}"
+        key = None if sel is None else (tuple(np.round(sel, 3)), round(radius, 3), label)
         if key != cs.shown_sel:
             cs.shown_sel = key
-            cs.port.show_selection(sel, radius)
+            cs.port.show_selection(sel, radius, label)

@@ -231,6 +231,7 @@ class ClientUI:
         self.cid = client.client_id
         self._open_net = open_net
         self._halo: Any = None
+        self._label: Any = None
         self._mini_panel: Any = None
         self._mini: Any = None
         self._insp = Inspector("none")
@@ -430,11 +431,22 @@ class ClientUI:
     def show_agents_table(self, text: str) -> None:
         self.table.content = text
 
-    def show_selection(self, pos: np.ndarray | None, radius: float) -> None:
+    def show_selection(self, pos: np.ndarray | None, radius: float, label: str = "") -> None:
+        """The per-browser halo and the one name label (labels are one scene node each, so
+        only the selection is labelled)."""
         if pos is None:
             if self._halo is not None:
                 self._halo.visible = False
+            if self._label is not None:
+                self._label.visible = False
             return
+        lp = (float(pos[0]), float(pos[1]) - radius - 0.1, 0.2)
+        if self._label is None:
+            self._label = self.client.scene.add_label(
+                "/world_selection_label", label, position=lp, anchor="top-center"
+            )
+        else:
+            self._label.text, self._label.position, self._label.visible = label, lp, True
         wx = np.array([[1.0, 0, 0, 0]], np.float32)
         p = np.asarray(pos, np.float32).reshape(1, 3)
         s = np.array([radius], np.float32)

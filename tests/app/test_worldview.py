@@ -44,8 +44,8 @@ class FakePort:
     def show_agents_table(self, text: str) -> None:
         self.table = text
 
-    def show_selection(self, pos: Any, radius: float) -> None:
-        self.selection = pos
+    def show_selection(self, pos: Any, radius: float, label: str = "") -> None:
+        self.selection, self.label = pos, label
 
     def show_choices(self, worlds: list[str], nets: list[str], kinds: list[str]) -> None:
         self.choices = (worlds, nets, kinds)
@@ -236,6 +236,8 @@ def test_motivated_agent_urges_modulators_bars_and_files(ctl: Any, tmp_path: Pat
     m = c.session.nets[mid].agent.motivation
     assert insp.bars["activation"] == pytest.approx(m.modulators["activation"])
     assert "motive" in insp.text
+    assert port.label == "agent1 · motivated:default"
+    assert "| motive |" in port.table
     # Scene: 3 demand bars for the forager, 3 + 7 for the motivated agent.
     fr = c.scene.agents
     assert len(fr.bar_positions) == 3 + 10
