@@ -291,3 +291,55 @@ def test_change_object_kind(ctl: Any) -> None:
     with pytest.raises(WorldError):
         do(c, "set_kind", "dragon")
     assert w.objects.kinds[int(w.objects.kind[w.objects.row_of[oid]])].name == "fly_agaric"
+
+
+def test_editor_link_uses_show_net_and_reframes_only_the_asking_browser() -> None:
+    import threading
+    from types import SimpleNamespace
+
+    from app.worldview.editor_link import EditorLink
+    from app.worldview.nets import forager_net
+
+    class FakeEditorController:
+        """Runs posted requests on its own thread, like the editor's controller."""
+
+        def __init__(self) -> None:
+            self.session = SimpleNamespace(net=None, before_step="demo driver")
+            self.calls: list[str] = []
+
+        def _run(self, fn: Any, fut: Future[Any]) -> None:
+            def go() -> None:
+                fut.set_result(fn(None))
+
+            t = threading.Thread(target=go)
+            t.start()
+            t.join()
+
+        def show_net(self, net: Any) -> Future[Any]:
+            self.calls.append("show_net")
+            fut: Future[Any] = Future()
+
+            def swap(_cs: Any) -> None:
+                self.session = SimpleNamespace(net=net, before_step="demo driver")
+
+            self._run(swap, fut)
+            return fut
+
+        def post(self, _cid: Any, action: str, fn: Any = None) -> Future[Any]:
+            self.calls.append(action)
+            fut: Future[Any] = Future()
+            if action == "call_kw":
+                self._run(fn, fut)
+            else:
+                fut.set_result(None)
+            return fut
+
+    ctl = FakeEditorController()
+    uis = {1: SimpleNamespace(_fitted_ns="root"), 2: SimpleNamespace(_fitted_ns="root")}
+    link = EditorLink(SimpleNamespace(controller=ctl, uis=uis))
+    net = forager_net("mushroom")
+    link.open(net, client_id=1).result(timeout=5)
+    assert ctl.calls[0] == "show_net"
+    assert ctl.session.net is net and ctl.session.before_step is None
+    assert uis[1]._fitted_ns is None and uis[2]._fitted_ns == "root"
+    assert link.showing(net)
