@@ -4,13 +4,15 @@ Node spaces of the agent net (created by :func:`ensure_layout`):
 
 * ``motivation``: a sensor per urge (DataSource ``urge.<u>``) feeding a concept ``need.<u>``;
 * ``actions``: a concept ``act.<a>`` per action;
-* ``features``: a concept per perceived feature (``feat.<gestalt>@<where>``, ``feat.ground.<n>``);
+* ``features``: a concept per perceived feature (``feat.<gestalt>:<rgb>@<where>``,
+  ``feat.ground.<n>``) and affordance concepts ``aff|<feature>|<action>``;
 * ``protocol``: situation concepts ``sit|<place>|<ground>|<features>`` and schema concepts
   ``do|<situation uid>|<action>`` (a situation with the action performed in it).
 
 Links: ``sit --por--> do --por--> sit'`` (with ret reciprocals) is one experienced step;
 ``do --sub--> act.<a>``; ``sit --sub--> feat``; ``need.<u> --gen--> do`` is a learned effect
-(weight > 0 satisfied the need, < 0 harmed it). The Python index here is a cache rebuilt from
+(weight > 0 satisfied the need, < 0 harmed it); ``need.<u> --gen--> aff`` is a learned
+affordance weight (Rescorla-Wagner). The Python index here is a cache rebuilt from
 node names and links, so a saved and reloaded net has the same memory.
 """
 
@@ -39,8 +41,8 @@ W_REPEAT = 0.05  # added when a step is experienced again
 W_MAX = 0.95  # below 1 so that activation spreading around a loop dies out
 KEEP = 0.5  # links at or above this strength do not decay (paper §4.3)
 DECAY = 1e-4  # per tick, linear (MicroPsi 1's SLOW decay), for links below KEEP
-TRACE = 30  # how many preceding steps an urge change reinforces
-TRACE_DISCOUNT = 0.9  # reinforcement shrinks by this factor per step back
+TRACE = 40  # how many preceding steps an urge change reinforces
+TRACE_DISCOUNT = 0.97  # per step back: a chain of ~20 steps before a 0.15 meal persists
 EFFECT_GAIN = 4.0  # an urge change of 0.25 gives a need link of 1
 EFFECT_RATE = 0.5  # need links move this far towards the observed effect
 AFF_RATE = 1.0  # the summed prediction moves all the way to the last observed effect
@@ -89,11 +91,16 @@ def perceive(values: dict[str, float], gestalts: Sequence[str], near_slots: int 
         if values.get(f"near.{i}.present", 0.0) > 0.5:
             gid = int(round(values[f"near.{i}.gestalt"]))
             g = gestalts[gid - 1] if 0 < gid <= len(gestalts) else "thing"
-            red = values[f"near.{i}.red"] > 0.6 and values[f"near.{i}.green"] < 0.3
+            # colour in tenths per channel: the paper's colour modality; it tells a hazel from
+            # a thorn bush (both gestalt "bush") and a fly agaric from a champignon
+            col = "".join(
+                str(min(9, int(values.get(f"near.{i}.{c}", 0.0) * 10)))
+                for c in ("red", "green", "blue")
+            )
             d = values[f"near.{i}.dist"]
             ext = values.get(f"near.{i}.extent", 0.0)
             where = _where(values[f"near.{i}.dx"], values[f"near.{i}.dy"], d, ext)
-            feats.append((d, f"{'red_' if red else ''}{g}@{where}"))
+            feats.append((d, f"{g}:{col}@{where}"))
     if values.get("seen.nut.present", 0.0) > 0.5:
         d = values["seen.nut.dist"]
         # a part (a nut) is in reach with its whole (the bush), not by its own distance

@@ -92,3 +92,48 @@ def test_agent_targets_any_remembered_place_with_a_learned_affordance():
     assert agaric not in ag._targets("food")  # it feeds, but the harm rules it out
     ag.depleted[((3, 4), "drink")] = ag.log.ticks
     assert ag._targets("water") == {s2: "drink"}  # just found used up: left alone for a while
+
+
+def _values(objs, nut=None):
+    """World DataSources for perceive(): objs = [(gestalt id, dx, dy, extent, (r, g, b))]."""
+    v = {"body.x": 5.5, "body.y": 7.5, "body.terrain": 0.0, "seen.nut.present": 0.0}
+    for i, (gid, dx, dy, ext, (r, g, b)) in enumerate(objs):
+        v.update(
+            {
+                f"near.{i}.present": 1.0,
+                f"near.{i}.gestalt": float(gid),
+                f"near.{i}.dx": dx,
+                f"near.{i}.dy": dy,
+                f"near.{i}.dist": (dx * dx + dy * dy) ** 0.5,
+                f"near.{i}.extent": ext,
+                f"near.{i}.red": r,
+                f"near.{i}.green": g,
+                f"near.{i}.blue": b,
+            }
+        )
+    if nut is not None:
+        v.update({"seen.nut.present": 1.0, "seen.nut.dx": nut[0], "seen.nut.dy": nut[1]})
+        v["seen.nut.dist"] = (nut[0] ** 2 + nut[1] ** 2) ** 0.5
+    return v
+
+
+def test_perception_within_reach_and_colour():
+    from core.agents.memory import perceive
+
+    gestalts = ("bush", "mushroom")
+    # a hazel bush east (edge 0.4 away: in reach), a fly agaric on the diagonal cell (edge 1.3
+    # away: out of reach), a nut 1.3 from the centre but on the bush in reach
+    s = perceive(
+        _values(
+            [(1, 1.0, 0.0, 1.2, (0.2, 0.5, 0.15)), (2, 1.0, 1.0, 0.3, (0.85, 0.1, 0.1))],
+            nut=(1.3, 0.2),
+        ),
+        gestalts,
+        near_slots=2,
+    )
+    assert s.place == (5, 7)
+    assert "bush:251@here" in s.features and "nut@here" in s.features
+    assert "mushroom:811@NE" in s.features  # not in reach, and not a champignon (987)
+    assert s.here() == ("ground.0", "bush:251@here", "nut@here")
+    thorn = perceive(_values([(1, 0.0, 1.0, 1.2, (0.35, 0.40, 0.15))]), gestalts, near_slots=1)
+    assert thorn.features == ("bush:341@here",)  # same gestalt, another colour

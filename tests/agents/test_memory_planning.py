@@ -2,7 +2,7 @@
 
 import pytest
 
-from core.agents.memory import DECAY, KEEP, W_NEW, ProtocolMemory, Situation
+from core.agents.memory import DECAY, KEEP, TRACE_DISCOUNT, W_NEW, ProtocolMemory, Situation
 from core.agents.planner import automatism, make_plan, search
 from core.nodenet import Nodenet
 
@@ -52,7 +52,7 @@ def test_reinforcement_follows_the_size_of_the_change_and_discounts_back():
     l0, l1 = mem.trace
     mem.reinforce(-0.1)  # a harm counts by its size too
     assert mem.strength(l1) == pytest.approx(W_NEW + 0.1)
-    assert mem.strength(l0) == pytest.approx(W_NEW + 0.09)
+    assert mem.strength(l0) == pytest.approx(W_NEW + 0.1 * TRACE_DISCOUNT)
     assert mem.net.get_link_weights([mem.ret_of[l1]])[0] == pytest.approx(W_NEW + 0.1)
 
 
