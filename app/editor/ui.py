@@ -324,14 +324,8 @@ class ClientUI:
                 with self.client.atomic():
                     h.vertices, h.faces = v, f
 
-    def _kept(self, key: str, n: int) -> Any:
-        """The colours a batch shows now if it keeps its size (activity survives a redraw)."""
-        h = self._handles.get(key)
-        if h is not None and len(h.batched_colors) == n:
-            return h.batched_colors
-        return IDLE_FILL
-
     def _kept_pc(self, key: str, n: int) -> Any:
+        """The colours a point cloud shows now if it keeps its size (activity survives a redraw)."""
         h = self._handles.get(key)
         if h is not None and len(h.colors) == n:
             return h.colors
@@ -370,7 +364,6 @@ class ClientUI:
         with self.client.atomic():
             self._draw_positions(lay, pos)
             self._sync_labels(lay, pos)
-            self._sel_pos = pos
             if self._last_sel is not None:
                 self._draw_selection(lay, pos, *self._last_sel)
 
