@@ -6,7 +6,8 @@ load average to fall below QUIET_LOAD, because other processes on a 2-core machi
 CPU from both the simulation and the software-rendering browser, and records the load.
 
 1. Without a browser: the cost of one tick by phase (reflex senses, motivated agents' whole
-   tick, reflex net steps, acts, world step) and of building one frame.
+   tick, reflex net steps, acts, world step) and of building one frame; then the app server
+   running the world with no browser connected.
 2. With headless Chromium on the app's server (free loopback port): the world runs at 20
    ticks/s with frames at up to 20/s; the page records when each frame (the world clock
    label) arrives. Reports achieved ticks/s, late ticks, frames deferred so a tick could run,
@@ -141,6 +142,33 @@ def _stats(values: Any, digits: int = 1) -> dict[str, float]:
     }
 
 
+def run_server_only(seconds: float = 6.0) -> dict[str, Any]:
+    """The app server with the world tab running at RATE, no browser connected: what the
+    controller thread achieves next to viser's threads (same process, shared GIL)."""
+    from app.server import AppServer
+    from app.worldview import WorldViewPanel
+
+    session = build_session()
+    panel = WorldViewPanel(session, Path(tempfile.gettempdir()) / "worldview-bench-worlds")
+    server = AppServer([panel], host="127.0.0.1", port=0)
+    ctl = panel.controller
+    ctl.rate, ctl.max_fps = RATE, RATE
+    try:
+        tick0, t0 = session.world.tick, time.perf_counter()
+        ctl.call(None, "run")
+        time.sleep(seconds)
+        ctl.call(None, "pause")
+        wall = time.perf_counter() - t0
+    finally:
+        server.stop()
+    return {
+        "achieved_ticks_per_s": round((session.world.tick - tick0) / wall, 2),
+        "late_ticks": ctl.late_ticks,
+        "tick_ms": _stats(np.asarray(ctl.tick_cost) * 1000, 2),
+        "frame_publish_ms": _stats(np.asarray(ctl.frame_cost) * 1000, 2),
+    }
+
+
 def run_browser(nice: int = 0) -> dict[str, Any]:
     """One browser run: the world at RATE ticks/s for SECONDS with Chromium watching.
 
@@ -236,6 +264,7 @@ def main() -> dict[str, Any]:
         return result
     quiet = wait_quiet()
     profile = tick_profile(build_session())
+    server_only = run_server_only()
     same = run_browser(0)
     niced = run_browser(10)
     result = {
@@ -251,6 +280,7 @@ def main() -> dict[str, Any]:
         "target_ticks_per_s": RATE,
         "target_frames_per_s": RATE,
         "tick_ms_no_browser": profile,
+        "server_no_browser": server_only,
         "browser_same_priority": same,
         "browser_niced": niced,
         "load_average_at_end": [round(x, 2) for x in os.getloadavg()],

@@ -536,14 +536,17 @@ class WorldController:
         mot = s.motivation(aid)
         if mot is not None:
             lg = mot["log"]
+            n = {k: getattr(lg, k, 0) for k in ("plans", "plans_done", "plans_aborted")}
+            n.update({k: getattr(lg, k, 0) for k in ("trials", "explorations")})
+            consumed = getattr(lg, "consumed", {}) or {}
             lines.append(
                 f"motive **{mot['motive'] or 'none'}** · pleasure {mot['pleasure']:+.3f} · "
                 f"plan: {mot['plan'] or 'none'}"
             )
             lines.append(
-                f"{lg.plans} plans ({lg.plans_done} done, {lg.plans_aborted} aborted) · "
-                f"{lg.trials} trials · {lg.explorations} explorations · eaten/drunk "
-                + (", ".join(f"{k} {v}" for k, v in sorted(lg.consumed.items())) or "nothing")
+                f"{n['plans']} plans ({n['plans_done']} done, {n['plans_aborted']} aborted) · "
+                f"{n['trials']} trials · {n['explorations']} explorations · eaten/drunk "
+                + (", ".join(f"{k} {v}" for k, v in sorted(consumed.items())) or "nothing")
             )
             bars.update({f"urge {u}": v for u, v in mot["urges"].items()})
             bars.update({MODULATOR_LABELS[m]: v for m, v in mot["modulators"].items()})

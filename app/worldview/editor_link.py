@@ -32,8 +32,16 @@ class EditorLink:
         self.shown: Nodenet | None = None
         self._last = 0.0
 
-    def open(self, net: Nodenet, client_id: int | None = None) -> Future[Any]:
-        """Show ``net`` in the editor (replacing its current net); the world keeps stepping it."""
+    def open(
+        self, net: Nodenet, client_id: int | None = None, nodespace: str | None = None
+    ) -> Future[Any]:
+        """Show ``net`` in the editor (replacing its current net); the world keeps stepping it.
+
+        ``nodespace`` (a motivated agent's running plan) is entered in the asking browser
+        through the editor's public ``enter`` request, so the plan's request/confirm script
+        and its state colours are what that browser sees; if the plan ends and its node space
+        is deleted, the editor falls back to the root node space.
+        """
         ctl = self.editor.controller
         done: Future[Any] = Future()
         caller = threading.current_thread()
@@ -57,6 +65,8 @@ class EditorLink:
                 ctl.post(None, "call_kw", after)
 
         ctl.show_net(net).add_done_callback(swapped)
+        if nodespace is not None and client_id is not None:
+            ctl.post(client_id, "enter", nodespace)  # runs after the swap: requests are ordered
         return done
 
     def showing(self, net: Nodenet | None) -> bool:

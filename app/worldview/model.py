@@ -133,13 +133,15 @@ class WorldSession:
         if a is None or a.agent is None:
             return None
         ag, m = a.agent, a.agent.motivation
-        plan = ag.plan
+        plan = getattr(ag, "plan", None)
         return {
             "urges": {u: float(m.urges[u]) for u in URGES},
             "modulators": {k: float(m.modulators[k]) for k in MODULATORS},
             "motive": m.motive,
             "pleasure": float(m.pleasure),
-            "plan": None if plan is None else f"{plan.plan.kind} for {plan.goal or '-'}",
+            "plan": None
+            if plan is None
+            else f"{getattr(plan.plan, 'kind', 'plan')} for {plan.goal or '-'}",
             "plan_space": None if plan is None else plan.nodespace,
             "log": ag.log,
         }

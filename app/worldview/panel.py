@@ -76,7 +76,8 @@ class WorldViewPanel:
             a = ctl.session.nets.get(int(aid or 0))
             if a is None or a.net is None:
                 raise ValueError(f"agent {aid} has no net to open")
-            self.link.open(a.net, client_id)
+            plan = getattr(a.agent, "plan", None)
+            self.link.open(a.net, client_id, getattr(plan, "nodespace", None))
             cs = ctl.clients.get(client_id)
             if cs is not None:
                 # Watch both at once: the world stays in view as a floating mini-map.

@@ -328,6 +328,8 @@ def test_editor_link_uses_show_net_and_reframes_only_the_asking_browser() -> Non
         def post(self, _cid: Any, action: str, fn: Any = None) -> Future[Any]:
             self.calls.append(action)
             fut: Future[Any] = Future()
+            if action == "enter":
+                self.entered = (_cid, fn)
             if action == "call_kw":
                 self._run(fn, fut)
             else:
@@ -343,3 +345,6 @@ def test_editor_link_uses_show_net_and_reframes_only_the_asking_browser() -> Non
     assert ctl.session.net is net and ctl.session.before_step is None
     assert uis[1]._fitted_ns is None and uis[2]._fitted_ns == "root"
     assert link.showing(net)
+    # A motivated agent's running plan: its node space is entered in the asking browser.
+    link.open(net, client_id=2, nodespace="plan-space").result(timeout=5)
+    assert ctl.entered == (2, "plan-space")
