@@ -45,7 +45,8 @@ TRACE = 40  # how many preceding steps an urge change reinforces
 TRACE_DISCOUNT = 0.97  # per step back: a chain of ~20 steps before a 0.15 meal persists
 EFFECT_GAIN = 4.0  # an urge change of 0.25 gives a need link of 1
 EFFECT_RATE = 0.5  # need links move this far towards the observed effect
-AFF_RATE = 1.0  # the summed prediction moves all the way to the last observed effect
+AFF_RATE = 1.0  # the summed prediction moves all the way to an observed effect ...
+AFF_EXTINCTION = 0.25  # ... but only this far when nothing came of it (used up, regrowing)
 PART_HERE = 1.6  # a sensed part this close belongs to an object in reach (no extent is sensed)
 GROUND_SALIENCE = 0.2  # the ground is background: an object in reach takes most of the credit
 HERE = 1.0  # an object whose near edge is this close to the agent's centre is within reach
@@ -442,9 +443,10 @@ class ProtocolMemory:
         self, features: Sequence[str], action: str, changes: dict[str, float]
     ) -> None:
         """Rescorla-Wagner on the features within reach: the summed prediction moves by
-        AFF_RATE towards the observed (scaled) change, shared by salience (objects 1, the
-        ground GROUND_SALIENCE), so a feature present in failures too (grass) loses the
-        credit to the one present only in successes (a nut)."""
+        AFF_RATE towards an observed (scaled) change, AFF_EXTINCTION towards 0 when nothing
+        changed, shared by salience (objects 1, the ground GROUND_SALIENCE), so a feature
+        present in failures too (grass) loses the credit to the one present only in
+        successes (a nut)."""
         if action not in CONSUMPTIVE:
             raise ValueError(f"affordances are learned for {CONSUMPTIVE}, not {action!r}")
         feats = list(dict.fromkeys(features))
@@ -459,7 +461,8 @@ class ProtocolMemory:
         ids, ws = [], []
         for u in sorted(urges):
             target = max(-1.0, min(1.0, EFFECT_GAIN * changes.get(u, 0.0)))
-            err = AFF_RATE * (target - pred.get(u, 0.0))
+            rate = AFF_RATE if target != 0.0 else AFF_EXTINCTION
+            err = rate * (target - pred.get(u, 0.0))
             for f, uid, a in zip(feats, uids, alpha, strict=True):
                 w = self.aff_w[(f, action)].get(u, 0.0) + err * a / total
                 self.aff_w[(f, action)][u] = w

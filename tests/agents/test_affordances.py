@@ -3,7 +3,7 @@
 import pytest
 
 from core.agents import Agent, build_agent_net, island
-from core.agents.memory import AFF_RATE, EFFECT_GAIN, ProtocolMemory, Situation
+from core.agents.memory import AFF_EXTINCTION, AFF_RATE, EFFECT_GAIN, ProtocolMemory, Situation
 from core.agents.motivation import URGENCY_GAIN, URGENCY_LEVEL, Motivation
 from core.agents.planner import search
 from core.nodenet import Nodenet
@@ -33,6 +33,10 @@ def test_rescorla_wagner_gives_the_credit_to_the_feature_only_present_in_success
     assert mem.predict(grass, "eat")["food"] == pytest.approx(0.0, abs=0.05)
     assert mem.predict(nut, "eat")["food"] == pytest.approx(EFFECT_GAIN * 0.15, abs=0.05)
     assert mem.aff_w[("nut@here", "eat")]["food"] > 0.5
+    # a used-up nut (nothing came of it) weakens the prediction only by AFF_EXTINCTION
+    before = mem.predict(nut, "eat")["food"]
+    mem.learn_affordance(nut, "eat", {})
+    assert mem.predict(nut, "eat")["food"] == pytest.approx(before * (1 - AFF_EXTINCTION))
     with pytest.raises(ValueError, match="affordances"):
         mem.learn_affordance(nut, "move_east", {})
 
