@@ -403,11 +403,12 @@ class ClientUI:
             bar.visible = agent and name in insp.bars
             if bar.visible:
                 bar.value = float(np.clip(insp.bars[name], 0, 1) * 100)
-        # Progress bars have no caption: one line names them in order.
+        # Progress bars have no caption: a small table names them, in the same order.
         shown = [n for n, _c in BAR_WIDGETS if agent and n in insp.bars]
         self.bars_md.visible = bool(shown)
         if shown:
-            self.bars_md.content = "Bars: " + " · ".join(f"{n} {insp.bars[n]:.2f}" for n in shown)
+            rows = "\n".join(f"| {n} | {insp.bars[n]:.2f} |" for n in shown)
+            self.bars_md.content = "| bars, top to bottom | value |\n|---|---|\n" + rows
         fresh = (old.kind, old.id) != (insp.kind, insp.id)
         for k, h in self.fields.items():
             h.visible = k in insp.values

@@ -220,7 +220,9 @@ def test_motivated_agent_bars_and_dragging_it(page: Any, app: Any, artifacts: Pa
     wait_until(lambda: ctl.session.net_steps(aid) >= 1, what="motivated agent stepped")
     # The selected agent's urges and modulators are shown as bars, named in order.
     visible(page, page.get_by_text("urge competence", exact=False)).wait_for()
-    visible(page, page.get_by_text("securing level", exact=False)).wait_for()
+    securing = visible(page, page.get_by_text("securing level", exact=False))
+    securing.wait_for()
+    securing.scroll_into_view_if_needed()
     _shot(page, artifacts, "worldview_7_motivated_bars.png")
     # Drag it with the select tool: it moves to the cell under the pointer.
     _tool(page, app, "Select / move", "select")
