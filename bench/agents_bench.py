@@ -1,8 +1,9 @@
 """Survival benchmark (issue 6): steps survived in the default island over 10 seeds by a random
 agent, by the motivated agent (saved_nets/agent_default.json) in its first life, and by the same
-agent in a second life that keeps its memory. Deterministic per seed.
+agent in a second life that keeps its memory. Deterministic per seed (also across --jobs).
 
-``python -m bench.agents_bench`` prints the table and writes bench/results/agents.json.
+``python -m bench.agents_bench [--max-steps N] [--jobs J] [--seeds K]`` prints the table and
+writes bench/results/agents.json. Seeds run in up to two worker processes.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from core.agents import DEFAULT_NET, Agent, RandomAgent, island
 from core.nodenet.persist import load_net
 
 SEEDS = tuple(range(10))
-MAX_STEPS = 12000  # a life that reaches this is counted as MAX_STEPS (censored)
+MAX_STEPS = 15000  # a life that reaches this is counted as MAX_STEPS (censored); see docs
 JOBS = min(2, os.cpu_count() or 1)  # a shared 2-core machine: at most two workers
 RESULTS = Path(__file__).parent / "results" / "agents.json"
 
@@ -85,6 +86,11 @@ def main(
             f"{stat:>6} "
             + " ".join(f"{summary[k][stat]:>8.0f}" for k in ("random", "life1", "life2"))
         )
+    print(
+        "capped "
+        + " ".join(f"{summary[k]['capped']:>8}" for k in ("random", "life1", "life2"))
+        + f"  (lives reaching the cap of {max_steps} ticks count as {max_steps})"
+    )
     print(
         f"life 1 / random = {out['ratio_life1_vs_random']:.2f}, "
         f"life 2 / random = {out['ratio_life2_vs_random']:.2f} ({out['seconds']} s)"

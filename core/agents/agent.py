@@ -8,6 +8,7 @@ request/confirm scripts), the adapter acts and the world steps.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -180,7 +181,7 @@ class Agent:
         self.extra: dict[str, float] = dict(self.motivation.datasources())
         self.adapter = AgentAdapter(world, self.agent_id, self.net, self.extra)
         self._written: dict[str, float] = {}
-        self._serving: dict[str, tuple[tuple[int, int], dict[str, str]]] = {}
+        self._serving: dict[str, tuple[int, int, dict[str, str]]] = {}
         self.pending: Pending | None = None
         self.plan: RunningPlan | None = None
         self.sit: str | None = None
@@ -380,17 +381,18 @@ class Agent:
         """Remembered situations where a consumptive action is expected to satisfy ``urge``
         (by what was within reach there), leaving out places found used up lately."""
         mem = self.memory
-        key = (mem.aff_version, len(mem.situation))
-        if urge not in self._serving or self._serving[urge][0] != key:  # only after learning
-            serving = {}
-            for uid, s in mem.situation.items():
-                a = self._serves(s.here(), urge)
+        version, done, serving = self._serving.get(urge, (-1, 0, {}))
+        if version != mem.aff_version:  # learning changed the predictions: look at all again
+            done, serving = 0, {}
+        if done < len(mem.situation):  # only the situations added since the last look
+            for uid in itertools.islice(mem.situation, done, None):
+                a = self._serves(mem.here_of[uid], urge)
                 if a is not None:
                     serving[uid] = a
-            self._serving[urge] = (key, serving)
+            self._serving[urge] = (mem.aff_version, len(mem.situation), serving)
         return {
             uid: a
-            for uid, a in self._serving[urge][1].items()
+            for uid, a in serving.items()
             if not self._recently_depleted(mem.situation[uid].place, a)
         }
 

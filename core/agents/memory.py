@@ -153,7 +153,8 @@ class ProtocolMemory:
         self.proto = self.ids["protocol"]
         self.sit_of: dict[Situation, str] = {}
         self.by_place: dict[tuple[tuple[int, int], int], list[Situation]] = {}
-        self.situation: dict[str, Situation] = {}
+        self.situation: dict[str, Situation] = {}  # in the order they were made
+        self.here_of: dict[str, tuple[str, ...]] = {}  # uid -> Situation.here()
         self.do_of: dict[tuple[str, str], str] = {}  # (sit uid, action) -> do uid
         self.action_of: dict[str, str] = {}  # do uid -> action
         self.sit_of_do: dict[str, str] = {}
@@ -211,6 +212,7 @@ class ProtocolMemory:
     def _index_sit(self, s: Situation, uid: str) -> None:
         self.sit_of[s] = uid
         self.situation[uid] = s
+        self.here_of[uid] = s.here()
         self.by_place.setdefault((s.place, s.ground), []).append(s)
 
     # ----------------------------------------------------------- recognition

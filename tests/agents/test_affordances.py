@@ -45,7 +45,7 @@ def test_harm_is_learned_with_the_benefit_and_survives_save_and_load(tmp_path):
     from core.nodenet.persist import load_net, save_net
 
     mem = ProtocolMemory(Nodenet())
-    agaric = Situation((5, 5), 0, ("red_mushroom@here",)).here()
+    agaric = Situation((5, 5), 0, ("mushroom:811@here",)).here()
     mem.learn_affordance(agaric, "eat", {"food": 0.1, "integrity": -0.35})
     p = mem.predict(agaric, "eat")
     assert p["food"] > 0 and p["integrity"] < 0
@@ -89,9 +89,9 @@ def test_agent_targets_any_remembered_place_with_a_learned_affordance():
     s1 = mem.recognise(Situation((3, 4), 3, ()), 3)[0]
     s2 = mem.recognise(Situation((9, 9), 3, ("stone@E",)), 3)[0]
     mem.recognise(Situation((5, 5), 0, ()), 3)
-    agaric = mem.recognise(Situation((7, 7), 0, ("red_mushroom@here",)), 3)[0]
+    agaric = mem.recognise(Situation((7, 7), 0, ("mushroom:811@here",)), 3)[0]
     mem.learn_affordance(("ground.3",), "drink", {"water": 0.2})
-    mem.learn_affordance(("ground.0", "red_mushroom@here"), "eat", {"food": 0.1, "integrity": -0.3})
+    mem.learn_affordance(("ground.0", "mushroom:811@here"), "eat", {"food": 0.1, "integrity": -0.3})
     assert ag._targets("water") == {s1: "drink", s2: "drink"}
     assert agaric not in ag._targets("food")  # it feeds, but the harm rules it out
     ag.depleted[((3, 4), "drink")] = ag.log.ticks
