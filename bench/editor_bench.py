@@ -9,7 +9,8 @@ of the next animation frame, i.e. when it is drawn). The step number rides in th
 itself: the benchmark sets the first node's colour to the step number (24
 bits), so each arrival names its step exactly. Delay = arrival - the step's time.
 
-Run with ``python -m bench.editor_bench``; writes bench/results/editor.json.
+Run with ``python -m bench.editor_bench [--fixed-dpr]``; writes bench/results/editor.json
+(editor-fixed-dpr.json with ``--fixed-dpr``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import json
 import os
 import statistics
+import sys
 import tempfile
 import time
 from dataclasses import replace
@@ -86,7 +88,7 @@ def _rate(ctl: Any, rate: float | None, seconds: float = 3.0) -> float:
     return (ctl.net.step_count - n0) / (time.perf_counter() - t)
 
 
-def main(seconds: float = 10.0) -> dict[str, Any]:
+def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
     from playwright.sync_api import sync_playwright
 
     from app.editor import EditorPanel
@@ -98,7 +100,11 @@ def main(seconds: float = 10.0) -> dict[str, Any]:
     panel = EditorPanel(Session(net), Path(tempfile.mkdtemp()), before_step=pulse_driver())
     server = AppServer([panel], host="127.0.0.1", port=0)
     ctl = panel.controller
-    out: dict[str, Any] = {"nodes": net.node_count, "links": net.link_count}
+    out: dict[str, Any] = {
+        "nodes": net.node_count,
+        "links": net.link_count,
+        "fixed_dpr": fixed_dpr,
+    }
     out["load_before"] = os.getloadavg()
     # without any browser: the runner alone
     out["steps_per_s_max_no_browser"] = _rate(ctl, None)
@@ -109,7 +115,9 @@ def main(seconds: float = 10.0) -> dict[str, Any]:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
             page = browser.new_page(viewport={"width": 1280, "height": 720})
             t0 = time.perf_counter()
-            page.goto(server.url + "?fixedDpr=1")
+            # By default the page adapts its resolution to its frame rate, as it does for users;
+            # --fixed-dpr draws every frame at full resolution (the slowest case).
+            page.goto(server.url + ("?fixedDpr=1" if fixed_dpr else ""))
             page.wait_for_function(
                 "(ns) => { const s = window.__viserSceneTree?.getState();"
                 " return !!s && ns.every((n) => !!s[n]); }",
@@ -229,7 +237,9 @@ def _report(r: dict[str, Any]) -> None:
 if __name__ == "__main__":
     if not os.path.exists(CHROMIUM):
         raise SystemExit(f"{CHROMIUM} is needed for this benchmark (apt-get install chromium)")
-    res = main()
+    fixed = "--fixed-dpr" in sys.argv
+    res = main(fixed_dpr=fixed)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(res, indent=2))
+    out = RESULTS.with_name("editor-fixed-dpr.json") if fixed else RESULTS
+    out.write_text(json.dumps(res, indent=2))
     _report(res)

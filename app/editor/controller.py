@@ -263,6 +263,10 @@ class Controller:
             self._q.put((None, "noop", (), None))
 
     def _loop(self) -> None:
+        try:
+            self._layout(ROOT)  # ready before the first browser connects
+        except Exception:  # noqa: BLE001 - drawing must not keep the controller from starting
+            traceback.print_exc()
         while not self._stop.is_set():
             timeout = 0.5
             if self._stepped.is_set():  # colours are waiting: come back when they are due
@@ -412,6 +416,8 @@ class Controller:
                 )
                 cs.shown_sel = sel
                 cs.shown_insp = None
+            if not getattr(cs.port, "gui_ready", True):
+                continue  # its panel is still being built: scene only for now
             status = self._status(cs, status_base)
             if status != cs.shown_status:
                 cs.port.show_status(status)

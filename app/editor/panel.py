@@ -95,7 +95,9 @@ class EditorPanel:
 
         ui = ClientUI(client, self.controller, tab)
         self.uis[client.client_id] = ui
-        self.controller.post(None, "connect", client.client_id, ui)
+        self.controller.post(None, "connect", client.client_id, ui)  # draws the net now
+        ui.build_gui()
+        self.controller.post(None, "noop")  # publish the panel's contents
 
     def detach(self, client: viser.ClientHandle) -> None:
         self.uis.pop(client.client_id, None)

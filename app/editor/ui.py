@@ -74,8 +74,16 @@ class ClientUI:
         self._fitted_ns: str | None = None
         self._status: Status | None = None
         self._insp = Inspector("none")
-        self._build_gui(container)
+        self._container = container
+        # The scene goes out first (the controller draws it on "connect"); the panel's
+        # widgets follow in build_gui, and the controller fills them once gui_ready is set.
+        self.gui_ready = False
         self._bind_scene()
+
+    def build_gui(self) -> None:
+        """Create this browser's panel (about 90 widgets: most of a page's opening time)."""
+        self._build_gui(self._container)
+        self.gui_ready = True
 
     # ================================================================== scene
     def _post(self, action: str, *args: Any) -> None:
