@@ -108,6 +108,7 @@ class LifeLog:
     plans: int = 0
     plans_done: int = 0
     plans_aborted: int = 0
+    plans_switched: int = 0  # given up for a stronger rival motive
     automatisms: int = 0
     trials: int = 0
     explorations: int = 0
@@ -349,6 +350,11 @@ class Agent:
                 self._end_plan(success=False)
             else:
                 rp.index += 1
+                # the motive is re-weighed at every step: a rival that has become stronger by
+                # more than the selection threshold (thirst on the way to a herb) takes over
+                if mot.select(self._expectancies(), self.rng) != rp.goal:
+                    self.log.plans_switched += 1
+                    self._end_plan(success=None)
         elif action in CONSUMPTIVE:
             mot.note_outcome(effect)
 
@@ -553,6 +559,7 @@ class Agent:
             "plans": lg.plans,
             "plans_done": lg.plans_done,
             "plans_aborted": lg.plans_aborted,
+            "plans_switched": lg.plans_switched,
             "automatisms": lg.automatisms,
             "trials": lg.trials,
             "explorations": lg.explorations,

@@ -141,3 +141,34 @@ def test_perception_within_reach_and_colour():
     assert s.here() == ("ground.0", "bush:251@here", "nut@here")
     thorn = perceive(_values([(1, 0.0, 1.0, 1.2, (0.35, 0.40, 0.15))]), gestalts, near_slots=1)
     assert thorn.features == ("bush:341@here",)  # same gestalt, another colour
+
+
+def test_a_stronger_rival_motive_takes_over_a_running_plan():
+    from core.agents.planner import make_plan
+
+    w, aid = island(0)
+    ag = Agent(build_agent_net(), w, aid)
+    ag.run(1)
+    b = w.body(aid)
+    codes = w.terrain_codes()
+    x, y = int(b.x), int(b.y)
+    assert codes[y, x + 1] == 0 and codes[y, x + 2] == 0  # grass to the east (seed 0)
+    mem = ag.memory
+    here = ag.sit
+    nxt = mem.recognise(Situation((x + 1, y), 0, ()), 3)[0]
+    far = mem.recognise(Situation((x + 2, y), 0, ("nut@here",)), 3)[0]
+    mem.record(here, "move_east", nxt)
+    mem.record(nxt, "move_east", far)
+    mem.learn_affordance(("ground.0", "nut@here"), "eat", {"food": 0.15})
+    w.set_levels(aid, food=0.5)
+    ag.motivation.motive = "food"
+    plan = make_plan(mem, here, ag._targets("food"), 5)
+    assert plan is not None and plan.actions == ["move_east", "move_east", "eat"]
+    ag._start_plan(plan, "food")
+    w.set_levels(aid, water=0.05)  # thirst becomes urgent while the plan runs
+    for _ in range(30):
+        ag.tick()
+        if ag.plan is None:
+            break
+    assert ag.plan is None and ag.log.plans_switched == 1
+    assert ag.motivation.motive == "water"
