@@ -158,6 +158,7 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
                 time.perf_counter() - t1
             )
             time.sleep(1.0)  # the last updates arrive
+            sent_at_20 = len(sent)
             arrivals: list[list[float]] = page.evaluate("() => window.__arrivals")
             out["browser_fps_while_running"] = page.evaluate("() => window.__frames") / (
                 time.perf_counter() - t1
@@ -179,7 +180,7 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
             if t_draw:
                 drawn.append(t_draw - t_step)
         out["steps_run"] = len(stepped)
-        out["colour_updates_sent"] = len(sent)
+        out["colour_updates_sent"] = sent_at_20  # during the 20 steps/s run
         out["colour_updates_matched"] = len(applied)
         out.update(_stats("applied", applied))
         out.update(_stats("drawn", drawn))
@@ -211,7 +212,7 @@ def _report(r: dict[str, Any]) -> None:
         (
             "colour updates matched / sent",
             f"{r['colour_updates_matched']} / {r['colour_updates_sent']}",
-            f"{r['steps_run']} steps",
+            "at 20 steps/s (the browser shows the newest per frame)",
         ),
         (
             "browser frames/s while running / idle",
