@@ -71,10 +71,25 @@ def start_editor(net: Any, nets_dir: Path, before_step: Any = None) -> tuple[Any
     return server, panel
 
 
+DISMISS_SOFTWARE_GL_NOTICE = """
+new MutationObserver(() => {
+  for (const el of document.querySelectorAll('.mantine-Notification-root')) {
+    if (el.innerText.includes('Software WebGL')) {
+      const b = el.querySelector('button');
+      if (b) b.click(); else el.remove();
+    }
+  }
+}).observe(document, {childList: true, subtree: true});
+"""
+
+
 def open_page(browser: Any, url: str, width: int = 1280, height: int = 720) -> Any:
     """A new page on the editor, connected, with the software-GL notice dismissed."""
     ctx = browser.new_context(viewport={"width": width, "height": height}, accept_downloads=True)
     page = ctx.new_page()
+    # The software-GL notice can appear late (after the FPS check) and then covers the canvas
+    # where tests click; close it whenever it shows up, not just once.
+    page.add_init_script(DISMISS_SOFTWARE_GL_NOTICE)
     page.goto(url + "?fixedDpr=1&hideViserLogo")
     page.wait_for_function(
         "() => !document.body.innerText.includes('Connecting...')", timeout=30000
