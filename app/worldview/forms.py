@@ -6,33 +6,15 @@ meant for a notification; nothing in the world changes until a form validated.
 
 from __future__ import annotations
 
-import math
 import re
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import Field, ValidationError, field_validator
 
+from app.forms import Form, FormError, finite_number
 
-class FormError(ValueError):
-    """A refused input; the message is shown to the user."""
-
-
-def _finite(v: Any) -> float:
-    if isinstance(v, bool):
-        raise ValueError("must be a number")
-    if isinstance(v, str):
-        v = v.strip()
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{v!r} is not a number") from None
-    if not math.isfinite(f):
-        raise ValueError("must be finite")
-    return f
-
-
-class _Form(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+_finite = finite_number
+_Form = Form
 
 
 class ObjectForm(_Form):
