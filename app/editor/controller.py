@@ -25,6 +25,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from app.dispatch import apply_request
 from core.nodenet import RECIPROCAL, ROOT, Nodenet, NodenetError
 from core.nodenet import commands as cmd
 from core.nodenet.persist import MonitorModel, save_net
@@ -294,23 +295,7 @@ class Controller:
                 fut.set_result(None)
             return
         cs = self.clients.get(client_id) if client_id is not None else None
-        try:
-            result = getattr(self, "do_" + action)(cs, *args)
-        except REFUSED as exc:
-            if cs is not None:
-                cs.port.notify("Refused", str(exc), "red")
-            if fut is not None:
-                fut.set_exception(exc)
-            return
-        except Exception as exc:  # a bug must not kill the controller thread
-            traceback.print_exc()
-            if cs is not None:
-                cs.port.notify("Error", repr(exc), "red")
-            if fut is not None:
-                fut.set_exception(exc)
-            return
-        if fut is not None:
-            fut.set_result(result)
+        apply_request(self, cs, action, args, fut, REFUSED)
 
     def _check_run_end(self) -> None:
         """Tell everyone why a background run ended by itself (condition met, error)."""

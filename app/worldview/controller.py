@@ -21,6 +21,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from app.dispatch import apply_request
 from core.world import WorldError, WorldFileError
 
 from . import forms
@@ -223,24 +224,10 @@ class WorldController:
                 fut.set_result(None)
             return
         cs = self.clients.get(client_id) if client_id is not None else None
-        try:
-            result = getattr(self, "do_" + action)(cs, *args)
-            self._dirty = True
-        except REFUSED as exc:
-            if cs is not None:
-                cs.port.notify("Refused", str(exc), "red")
-            if fut is not None:
-                fut.set_exception(exc)
-            return
-        except Exception as exc:  # a bug must not kill the controller thread
-            traceback.print_exc()
-            if cs is not None:
-                cs.port.notify("Error", repr(exc), "red")
-            if fut is not None:
-                fut.set_exception(exc)
-            return
-        if fut is not None:
-            fut.set_result(result)
+        apply_request(self, cs, action, args, fut, REFUSED, after=self._mark_dirty)
+
+    def _mark_dirty(self) -> None:
+        self._dirty = True
 
     # ------------------------------------------------------------------ running
     def _tick(self, n: int) -> None:

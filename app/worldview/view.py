@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.editor.view import ground_point as scene_ground_point
 from core.world import World
 
 ORIGIN = np.array([-1000.0, 0.0])
@@ -103,14 +104,8 @@ def ground_point(
     origin: tuple[float, ...], direction: tuple[float, ...]
 ) -> tuple[float, float] | None:
     """Where a camera ray meets the z = 0 plane, in world coordinates."""
-    o, d = np.asarray(origin, float), np.asarray(direction, float)
-    if abs(d[2]) < 1e-12:
-        return None
-    t = -o[2] / d[2]
-    if t < 0:
-        return None
-    p = o + t * d
-    return from_scene(p[0], p[1])
+    p = scene_ground_point(origin, direction)
+    return None if p is None else from_scene(*p)
 
 
 # ---------------------------------------------------------------------------- terrain
