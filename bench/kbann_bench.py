@@ -1,7 +1,7 @@
 """Promoter benchmark: leave-one-out errors of the theory, KBANN and plain backprop.
 
-Run with ``python -m bench.kbann_bench``; prints the table, writes bench/results/kbann.json
-and saves the trained KBANN net to saved_nets/promoters_kbann.json.
+Run with ``python -m bench.kbann_bench [--seeds N]``; prints the table, writes
+bench/results/kbann.json and saves the trained KBANN net to saved_nets/promoters_kbann.json.
 """
 
 from __future__ import annotations
@@ -18,29 +18,33 @@ SAVED = ROOT / "saved_nets" / "promoters_kbann.json"
 PUBLISHED = {"untrained_theory": None, "kbann": 4, "backprop": 8}
 
 
-def main() -> dict:
+def main(spread_seeds: int = 1) -> dict:
     """Run the benchmark, print the table and write the results; returns them."""
     t0 = time.perf_counter()
-    result = run_benchmark(save_to=SAVED)
+    result = run_benchmark(save_to=SAVED, spread_seeds=spread_seeds)
     result["wall_seconds"] = time.perf_counter() - t0
     n = result["examples"]
     print(f"Promoter leave-one-out errors ({n} examples)")
-    print(f"{'system':<18} {'ours':>8} {'published':>10} {'seconds':>8}")
-    for key, label in (
-        ("untrained_theory", "untrained theory"),
-        ("kbann", "KBANN"),
-        ("backprop", "backprop (MLP)"),
-    ):
-        pub = PUBLISHED[key]
+    print(f"{'system':<34} {'ours':>8} {'published':>10} {'seconds':>8}")
+    kb = result["kbann"]
+    rows = [
+        ("untrained theory (omega 4)", result["untrained_theory"], PUBLISHED["untrained_theory"]),
+        ("KBANN, omega by inner 5-fold CV", kb, PUBLISHED["kbann"]),
+        ("backprop (MLP 228-4-1)", result["backprop"], PUBLISHED["backprop"]),
+    ]
+    for label, row, pub in rows:
         pub_s = f"{pub}/{n}" if pub is not None else "-"
-        row = result[key]
-        print(f"{label:<18} {row['errors']:>4}/{n} {pub_s:>10} {row['seconds']:>8.1f}")
+        print(f"{label:<34} {row['errors']:>4}/{n} {pub_s:>10} {row['seconds']:>8.1f}")
+    print(f"  omega chosen by the 106 folds: {kb['chosen']}; misclassified: {kb['wrong']}")
+    fixed = ", ".join(f"omega {om}: {e}" for om, e in kb["fixed_omega_errors"].items())
+    print(f"  (for information, fixed omega for every fold: {fixed})")
     if "kbann_seed_spread" in result:
         spread = result["kbann_seed_spread"]
         print(f"KBANN over seeds {spread['seeds']}: {spread['errors']}")
     final = result["final_net"]
     print(
-        f"final net: {final['nodes']} nodes, {final['links']} links, "
+        f"final net: omega {final['omega']} (inner-CV log-loss {final['omega_scores']}), "
+        f"{final['nodes']} nodes, {final['links']} links, "
         f"training errors {final['training_errors']}/{n}, saved to {final.get('saved')}"
     )
     print(f"wall time {result['wall_seconds']:.1f} s")
@@ -50,4 +54,13 @@ def main() -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument(
+        "--seeds", type=int, default=1, help="repeat the KBANN leave-one-out for this many seeds"
+    )
+    args = parser.parse_args()
+    if args.seeds < 1:
+        parser.error(f"--seeds must be at least 1, got {args.seeds}")
+    main(args.seeds)

@@ -9,10 +9,12 @@ leading axis and giving each its own per-example weights.
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.learning.network import LayeredNet, forward
+from core.learning.network import LayeredNet, forward_units
 
 
 class TrainConfig(BaseModel):
@@ -26,6 +28,9 @@ class TrainConfig(BaseModel):
     decay: float = Field(0.0, ge=0, allow_inf_nan=False)  # L2 pull towards initial weights
     seed: int = 0  # seeds the initial perturbation of the weights
     init_noise: float = Field(0.0, ge=0, allow_inf_nan=False)
+    # float32 halves memory traffic (the batched trainings are bandwidth-bound); float64 is
+    # the default so gradient checks and small nets keep full precision.
+    precision: Literal["float64", "float32"] = "float64"
 
 
 def _check(x: np.ndarray, y: np.ndarray, net: LayeredNet) -> tuple[np.ndarray, np.ndarray]:
@@ -62,37 +67,50 @@ def train_many(
     if ew.ndim != 2 or ew.shape[1] != x.shape[0] or not np.all(np.isfinite(ew)) or np.any(ew < 0):
         raise ValueError("example_weights must be finite, non-negative, shape (F, n_examples)")
     ew = ew / np.maximum(ew.sum(axis=1, keepdims=True), 1e-12)
+    dtype = np.float32 if config.precision == "float32" else np.float64
+    x, y, ew = x.astype(dtype), y.astype(dtype), ew.astype(dtype)
     n_sets = ew.shape[0]
     n_in = net.n_inputs
     groups = net.level_groups()
-    out_cols = np.array([n_in + o for o in net.outputs])
-    mask = net.mask.astype(float)
+    # Only the columns a level is linked from take part: most units have no input links.
+    sources = net.level_sources()
+    out_units = np.array(net.outputs)
+    mask = net.mask.astype(dtype)
     rng = np.random.default_rng(config.seed)
 
-    w0 = np.broadcast_to(net.weights, (n_sets, *net.weights.shape)).copy()
-    t0 = np.broadcast_to(net.theta, (n_sets, *net.theta.shape)).copy()
+    w0 = np.broadcast_to(net.weights.astype(dtype), (n_sets, *net.weights.shape)).copy()
+    t0 = np.broadcast_to(net.theta.astype(dtype), (n_sets, *net.theta.shape)).copy()
     if config.init_noise:
-        w0 += rng.normal(0.0, config.init_noise, w0.shape) * mask
+        w0 += (rng.normal(0.0, config.init_noise, w0.shape) * mask).astype(dtype)
     w, theta = w0.copy(), t0.copy()
     vw, vt = np.zeros_like(w), np.zeros_like(theta)
     lr, mom, decay = config.learning_rate, config.momentum, config.decay
     for _ in range(config.epochs):
-        a = forward(w, theta, x, n_in, groups)
-        d_a = np.zeros_like(a)
+        u = forward_units(w, theta, x, n_in, groups, sources)
+        # dL/da of the units only: inputs need no gradient.
+        d_u = np.zeros((n_sets, x.shape[0], len(net.units)), dtype=dtype)
         # Cross-entropy with a sigmoid output: dL/dz = a - y for the output units.
-        d_z_out = (a[:, :, out_cols] - y[None]) * ew[:, :, None]
+        d_z_out = (u[:, :, out_units] - y[None]) * ew[:, :, None]
         gw = np.zeros_like(w)
         gt = np.zeros_like(theta)
-        for idx in reversed(groups):
-            act = a[:, :, n_in + idx]
-            d_z = d_a[:, :, n_in + idx] * act * (1.0 - act)
-            hit = np.isin(out_cols, n_in + idx)
+        for k in reversed(range(len(groups))):
+            idx, cols = groups[k], sources[k]
+            act = u[:, :, idx]
+            d_z = d_u[:, :, idx] * act * (1.0 - act)
+            hit = np.isin(out_units, idx)
             if hit.any():
-                pos = np.searchsorted(n_in + idx, out_cols[hit])
+                pos = np.searchsorted(idx, out_units[hit])
                 d_z[:, :, pos] += d_z_out[:, :, hit]
-            gw[:, idx, :] = d_z.transpose(0, 2, 1) @ a
+            ins, units = cols[cols < n_in], cols[cols >= n_in]
+            d_zt = d_z.transpose(0, 2, 1)  # (F, k, B)
+            if len(ins):  # the inputs are shared: one large product
+                g_in = d_zt.reshape(n_sets * len(idx), -1) @ x[:, ins]
+                gw[:, idx[:, None], ins[None, :]] = g_in.reshape(n_sets, len(idx), len(ins))
+            if len(units):
+                gw[:, idx[:, None], units[None, :]] = d_zt @ u[:, :, units - n_in]
             gt[:, idx] = -d_z.sum(axis=1)
-            d_a += d_z @ w[:, idx, :]
+            if len(units):
+                d_u[:, :, units - n_in] += d_z @ w[:, idx[:, None], units[None, :]]
         gw = gw * mask + decay * (w - w0)
         gt = gt + decay * (theta - t0)
         vw = mom * vw - lr * gw

@@ -50,6 +50,10 @@ class LayeredNet:
         """Unit indices per level, lowest level first."""
         return [np.flatnonzero(self.levels == lv) for lv in range(1, self.depth + 1)]
 
+    def level_sources(self) -> list[np.ndarray]:
+        """Per level, the source columns any of its units has a link from (lowest level first)."""
+        return [np.flatnonzero(self.mask[idx].any(axis=0)) for idx in self.level_groups()]
+
     def unit_index(self, name: str) -> int:
         return self.units.index(name)
 
@@ -73,17 +77,64 @@ class LayeredNet:
 
 
 def forward(
-    weights: np.ndarray, theta: np.ndarray, x: np.ndarray, n_in: int, groups: list[np.ndarray]
+    weights: np.ndarray,
+    theta: np.ndarray,
+    x: np.ndarray,
+    n_in: int,
+    groups: list[np.ndarray],
+    sources: list[np.ndarray] | None = None,
 ) -> np.ndarray:
     """Batched over F parameter sets: weights (F, U, S), theta (F, U), x (B, n_in) or (F, B, n_in).
 
-    Returns activations (F, B, S).
+    ``sources[k]`` optionally lists the source columns that level k's units are linked from
+    (see :meth:`LayeredNet.level_sources`); other columns must have zero weight. Returns
+    activations (F, B, S) in the weights' dtype: the inputs, then the units.
     """
-    n_sets, n_units, n_src = weights.shape
-    batch = x.shape[-2]
-    a = np.zeros((n_sets, batch, n_src))
+    if sources is None:
+        sources = [np.arange(weights.shape[2]) for _ in groups]
+    u = forward_units(weights, theta, x, n_in, groups, sources)
+    a = np.empty((*u.shape[:2], weights.shape[2]), dtype=weights.dtype)
     a[:, :, :n_in] = x
-    for idx in groups:
-        z = a @ weights[:, idx, :].transpose(0, 2, 1) - theta[:, None, idx]
-        a[:, :, n_in + idx] = sigmoid(z)
+    a[:, :, n_in:] = u
     return a
+
+
+def forward_units(
+    weights: np.ndarray,
+    theta: np.ndarray,
+    x: np.ndarray,
+    n_in: int,
+    groups: list[np.ndarray],
+    sources: list[np.ndarray],
+) -> np.ndarray:
+    """The units' activations only (F, B, U); see :func:`forward`."""
+    n_sets = weights.shape[0]
+    u = np.zeros((n_sets, x.shape[-2], weights.shape[1]), dtype=weights.dtype)
+    for idx, cols in zip(groups, sources, strict=True):
+        z = level_input(weights, x, u, n_in, idx, cols)
+        u[:, :, idx] = sigmoid(z - theta[:, None, idx])
+    return u
+
+
+def level_input(
+    weights: np.ndarray, x: np.ndarray, u: np.ndarray, n_in: int, idx: np.ndarray, cols: np.ndarray
+) -> np.ndarray:
+    """Net input (F, B, len(idx)) of units ``idx`` from source columns ``cols``.
+
+    ``u`` holds the units' activations (F, B, U). Inputs shared by all F parameter sets
+    (x of shape (B, n_in)) go through one large matrix product instead of F small ones.
+    """
+    n_sets, batch = u.shape[0], u.shape[1]
+    ins, units = cols[cols < n_in], cols[cols >= n_in]
+    z = np.zeros((n_sets, batch, len(idx)), dtype=u.dtype)
+    if len(ins):
+        w_in = weights[:, idx[:, None], ins[None, :]]  # (F, k, c)
+        if x.ndim == 2:
+            flat = x[:, ins] @ w_in.reshape(n_sets * len(idx), len(ins)).T  # (B, F*k)
+            z += flat.reshape(batch, n_sets, len(idx)).transpose(1, 0, 2)
+        else:
+            z += x[:, :, ins] @ w_in.transpose(0, 2, 1)
+    if len(units):
+        w_u = weights[:, idx[:, None], units[None, :]]
+        z += u[:, :, units - n_in] @ w_u.transpose(0, 2, 1)
+    return z

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from core.learning.backprop import TrainConfig, cross_entropy, train, train_many
 from core.learning.kbann import extend, perceptron_net, translate
+from core.learning.network import LayeredNet, forward
 from core.learning.theory import parse_theory
 from tests.learning.helpers import all_assignments
 
@@ -104,3 +108,51 @@ def test_shape_errors() -> None:
         train(net, np.zeros((4, net.n_inputs)), np.full(4, 2.0), TrainConfig())
     with pytest.raises(ValueError):
         TrainConfig(learning_rate=float("nan"))
+
+
+def _skip_net(rng: np.random.Generator) -> LayeredNet:
+    """A net with links from the inputs into every level (not only the first)."""
+    net = _small_net()
+    src_levels = np.concatenate([np.zeros(net.n_inputs, dtype=int), net.levels])
+    add = (src_levels[None, :] < net.levels[:, None]) & ~net.mask
+    w = net.weights.copy()
+    w[add] = rng.normal(0.0, 0.7, int(add.sum()))
+    return replace(net, weights=w, mask=net.mask | add)
+
+
+def test_forward_over_linked_columns_equals_the_full_product() -> None:
+    rng = np.random.default_rng(8)
+    net = _skip_net(rng)
+    x = all_assignments(net.n_inputs)
+    w = np.stack([net.weights, net.weights * 0.5])
+    t = np.stack([net.theta, net.theta + 0.25])
+    groups = net.level_groups()
+    full = forward(w, t, x, net.n_inputs, groups)
+    fast = forward(w, t, x, net.n_inputs, groups, net.level_sources())
+    per_set_x = forward(w, t, np.stack([x, x]), net.n_inputs, groups, net.level_sources())
+    np.testing.assert_allclose(fast, full, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(per_set_x, full, rtol=0, atol=1e-12)
+    # Independent check of one unit: sigmoid of its weighted sum minus theta.
+    u = len(net.units) - 1
+    z = full[1, :, : net.n_inputs + u] @ w[1, u, : net.n_inputs + u] - t[1, u]
+    np.testing.assert_allclose(full[1, :, net.n_inputs + u], 1 / (1 + np.exp(-z)), atol=1e-12)
+
+
+def test_float32_training_follows_float64() -> None:
+    net = _skip_net(np.random.default_rng(2))
+    x = all_assignments(net.n_inputs)
+    y = np.array([(row[0] + row[2]) % 2 for row in x])
+    cfg = TrainConfig(epochs=30, learning_rate=0.5, momentum=0.9)
+    w64, t64 = train_many(net, x, y, np.ones((2, len(x))), cfg)
+    w32, t32 = train_many(
+        net, x, y, np.ones((2, len(x))), cfg.model_copy(update={"precision": "float32"})
+    )
+    assert w32.dtype == np.float32 and w64.dtype == np.float64
+    np.testing.assert_allclose(w32, w64, atol=1e-3)
+    np.testing.assert_allclose(t32, t64, atol=1e-3)
+    assert np.abs(w64 - net.weights).max() > 0.1  # it did train
+
+
+def test_precision_must_be_a_known_dtype() -> None:
+    with pytest.raises(ValidationError, match="precision"):
+        TrainConfig(precision="float16")  # type: ignore[arg-type]
