@@ -135,6 +135,9 @@ class WorldScene:
                         del self._objects[key]
                     continue
                 wx = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)).astype(np.float32)
+                # Per-instance opacities make viser draw the whole group in the transparent
+                # pass (blended, depth-sorted every frame): only send them when one is faint.
+                opac = g.opacities if bool(np.any(g.opacities < 1.0)) else None
                 if h is None:
                     v, f = polygon(*g.shape)
                     h = self.scene.add_batched_meshes_simple(
@@ -145,7 +148,7 @@ class WorldScene:
                         batched_positions=g.positions,
                         batched_scales=g.scales,
                         batched_colors=g.colours,
-                        batched_opacities=g.opacities,
+                        batched_opacities=opac,
                         **_MESH_KW,
                     )
                     self._objects[key] = h
@@ -155,7 +158,7 @@ class WorldScene:
                     h.batched_positions = g.positions
                     h.batched_scales = g.scales
                     h.batched_colors = g.colours
-                    h.batched_opacities = g.opacities
+                    h.batched_opacities = opac
             for key in list(self._objects):
                 if key not in seen:
                     self._objects.pop(key).remove()
@@ -186,7 +189,7 @@ class WorldScene:
         self._agent_ids = fr.ids
         n, nb = len(fr.ids), len(fr.bar_positions)
         r = self.ctl.session.world.config.agent_radius
-        ident = np.tile([1.0, 0.0, 0.0, 0.0], (nb, 1)).astype(np.float32)
+        ident = np.tile([1.0, 0.0, 0.0, 0.0], (2 * nb, 1)).astype(np.float32)
         back_scale = np.c_[np.ones(nb), fr.bar_scales[:, 1:]].astype(np.float32)
         with self.server.atomic():
             self._batch(
@@ -197,21 +200,15 @@ class WorldScene:
                 batched_scales=np.full(n, r, np.float32),
                 batched_colors=fr.colours,
             )
+            # Backgrounds and fills are one batch (backgrounds first, fills just above
+            # them): one draw call fewer on every re-render.
             self._batch(
-                "bars/back",
+                "bars",
                 bar_mesh(),
                 batched_wxyzs=ident,
-                batched_positions=fr.back_positions,
-                batched_scales=back_scale,
-                batched_colors=np.full((nb, 3), 40, np.uint8),
-            )
-            self._batch(
-                "bars/fill",
-                bar_mesh(),
-                batched_wxyzs=ident,
-                batched_positions=fr.bar_positions,
-                batched_scales=fr.bar_scales,
-                batched_colors=fr.bar_colours,
+                batched_positions=np.r_[fr.back_positions, fr.bar_positions],
+                batched_scales=np.r_[back_scale, fr.bar_scales],
+                batched_colors=np.r_[np.full((nb, 3), 40, np.uint8), fr.bar_colours],
             )
             self.clock.text = f"tick {fr.tick}"
 

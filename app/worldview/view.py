@@ -16,8 +16,11 @@ from core.world import World
 
 ORIGIN = np.array([-1000.0, 0.0])
 # Object shapes by Gestalt (first seen, first served): corners and rotation of a flat polygon.
+# Software WebGL (SwiftShader) pays per triangle on every re-render, and most objects are a
+# few pixels wide, so the disc is a 12-gon and the agent body too (round at any zoom used).
+DISC_CORNERS = 12
 GESTALT_SHAPES: tuple[tuple[int, float], ...] = (
-    (24, 0.0),  # disc
+    (DISC_CORNERS, 0.0),  # disc
     (3, np.pi / 2),  # triangle
     (4, np.pi / 4),  # square
     (4, 0.0),  # diamond
@@ -60,7 +63,7 @@ def polygon(corners: int, rot: float) -> tuple[np.ndarray, np.ndarray]:
 
 def agent_mesh() -> tuple[np.ndarray, np.ndarray]:
     """A unit disc with a pointed nose along +x (heading 0 = east)."""
-    v, f = polygon(20, 0.0)
+    v, f = polygon(DISC_CORNERS, 0.0)
     nose = np.array([[1.7, 0.0, 0.001], [0.5, 0.6, 0.001], [0.5, -0.6, 0.001]], np.float32)
     n = len(v)
     return np.r_[v, nose], np.r_[f, [[n, n + 1, n + 2]]].astype(np.uint32)
