@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -345,6 +346,38 @@ class RenameNodespace(Command):
 
     def undo(self, net: Nodenet) -> None:
         net.rename_nodespace(self.uid, self._old)
+
+
+@dataclass
+class MoveNodespaces(Command):
+    """Move node spaces (their squares in the parent's view); their contents keep their
+    own coordinates. Every uid and position is checked before anything moves."""
+
+    uids: list[str]
+    positions: list[tuple[float, float]]
+    _old: list[tuple[float, float]] = field(default_factory=list)
+    label = "move node spaces"
+
+    def do(self, net: Nodenet) -> None:
+        if len(self.uids) != len(self.positions):
+            raise NodenetError(f"{len(self.uids)} node spaces but {len(self.positions)} positions")
+        new: list[tuple[float, float]] = []
+        for p in self.positions:
+            try:
+                x, y = (float(v) for v in p)
+            except (TypeError, ValueError):
+                raise NodenetError(f"a position must be an (x, y) pair, got {p!r}") from None
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise NodenetError(f"a position must be finite, got {p!r}")
+            new.append((x, y))
+        old = [net.nodespace(u).position for u in self.uids]  # raises for unknown uids
+        for u, p in zip(self.uids, new, strict=True):
+            net.move_nodespace(u, p)
+        self._old = old
+
+    def undo(self, net: Nodenet) -> None:
+        for u, p in zip(self.uids, self._old, strict=True):
+            net.move_nodespace(u, p)
 
 
 @dataclass

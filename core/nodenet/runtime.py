@@ -202,6 +202,14 @@ class Runner:
                 self.monitors.truncate(self._net.step_count)
         return done
 
+    def clear_step_history(self) -> int:
+        """Forget the step-back history (e.g. after a reset, so Step back cannot return to
+        the steps before it); edits' undo history is kept. Returns the snapshots dropped."""
+        with self.lock:
+            n = len(self._snapshots)
+            self._snapshots.clear()
+        return n
+
     @property
     def can_step_back(self) -> int:
         """How many steps back the history reaches."""

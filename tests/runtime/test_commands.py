@@ -42,6 +42,7 @@ CASES = {
     "delete nodes": lambda n, u: c.DeleteNodes([u["b"], u["r"]]),
     "rename": lambda n, u: c.RenameNode(u["a"], "renamed"),
     "move": lambda n, u: c.MoveNodes([u["a"], u["b"]], [(9, 9), (8, 8)]),
+    "move nodespaces": lambda n, u: c.MoveNodespaces([u["ns"]], [(-4, 7.5)]),
     "params": lambda n, u: c.SetParams(n.create_node("sensor"), {"datasource": "x"}),
     "gate params": lambda n, u: c.SetGateParams(u["b"], "por", {"theta": 0.4, "fact": "tanh"}),
     "create link": lambda n, u: c.create_link(u["a"], "por", u["r"], "gen", 0.3),
@@ -97,3 +98,24 @@ def test_history_is_bounded_and_new_edit_clears_redo() -> None:
     assert net.node_count == 2
     run.edit(c.CreateNode("register"))
     assert run.redo() is None
+
+
+def test_move_nodespaces_moves_undoes_and_refuses_bad_input() -> None:
+    run, u = base()
+    net = run.net
+    inner = net.nodespace(u["ns"]).position
+    run.edit(c.MoveNodespaces([u["ns"]], [(3.0, -2.0)]))
+    assert net.nodespace(u["ns"]).position == (3.0, -2.0)
+    assert net.node(u["b"]).position == (1.0, 1.0)  # contents keep their own coordinates
+    run.undo()
+    assert net.nodespace(u["ns"]).position == inner
+    before = fingerprint(net)
+    for bad in (
+        c.MoveNodespaces([u["ns"], "nope"], [(1, 1), (2, 2)]),  # unknown uid: nothing moves
+        c.MoveNodespaces([u["ns"]], [(float("nan"), 0.0)]),
+        c.MoveNodespaces([u["ns"]], [("a", 1)]),
+        c.MoveNodespaces([u["ns"]], [(1, 1), (2, 2)]),
+    ):
+        with pytest.raises(NodenetError):
+            run.edit(bad)
+        assert fingerprint(net) == before

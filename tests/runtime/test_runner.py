@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from core.nodenet import Nodenet, NodenetError
+from core.nodenet import commands as c
 from core.nodenet.runtime import AtStep, MonitorCrosses, NodeInState, Predicate, Runner
 
 
@@ -109,6 +110,20 @@ def test_step_back_restores_exact_state() -> None:
     assert run.monitors.series(mid)[0].tolist() == [1, 2]
     run.step(10)
     assert run.step_back(100) == 5  # bounded history
+
+
+def test_clear_step_history_forgets_snapshots_but_keeps_undo() -> None:
+    net, r = doubling_net()
+    run = Runner(net, history=5)
+    run.step(3)
+    run.edit(c.RenameNode(r, "renamed"))
+    assert run.clear_step_history() == 3
+    assert run.can_step_back == 0
+    assert run.step_back(1) == 0 and net.step_count == 3  # nothing to return to
+    assert run.history.can_undo  # edits' undo history is kept
+    run.step(2)
+    assert run.can_step_back == 2 and run.step_back(5) == 2 and net.step_count == 3
+    assert run.clear_step_history() == 0
 
 
 def test_stop_at_monitor_with_random_native_is_reproducible_after_step_back() -> None:
