@@ -381,8 +381,10 @@ class Controller:
                 cs.port.show_layout(lay)
                 cs.shown_step = -1
                 cs.shown_sel = None
-                if cs.drag is not None and "pos" in cs.drag:
-                    cs.port.show_positions(lay, cs.drag["pos"])
+                d = cs.drag
+                if d is not None and "pos" in d and len(d["pos"]) == len(lay.pos):
+                    moved = d["ns_idx"] and len(d["ns_pos"]) == len(lay.ns_pos)
+                    cs.port.show_positions(lay.with_spaces(d["ns_pos"]) if moved else lay, d["pos"])
             if cs.shown_step != step and (activity_due or fresh):
                 act = self._colours(lay)
                 cs.port.show_activity(lay, act)
@@ -576,6 +578,8 @@ class Controller:
         with self.runner.lock:
             self.net.reset()
             self.runner.monitors.clear_values()
+            # Step back after a reset must not return to the steps before it.
+            self.runner.clear_step_history()
         self._prime()
 
     def do_set_condition(self, cs: ClientState | None, **kw: Any) -> None:
@@ -749,35 +753,67 @@ class Controller:
         self.net.link_info(lid)
         cs.selection, cs.ns_selection, cs.link = [], [], lid
 
-    def do_drag(self, cs: ClientState, phase: str, uid: str | None, x: float, y: float) -> None:
-        """Drag the grabbed node and the rest of the selection with it; one undo step at the end."""
+    def do_drag(
+        self,
+        cs: ClientState,
+        phase: str,
+        uid: str | None,
+        x: float,
+        y: float,
+        kind: str = "node",
+    ) -> None:
+        """Drag the grabbed node or node space (``kind``) and the rest of the selection
+        (nodes and node spaces) with it; one undo step at the end."""
         lay = self._layout(cs.nodespace)
         if phase == "start":
-            ix = lay.index
-            if uid is None or uid not in ix:
+            grabbed = lay.ns_uids if kind == "nodespace" else lay.uids
+            if uid is None or uid not in grabbed:
                 cs.drag = None
                 return
-            if uid not in cs.selection:
+            if kind == "nodespace" and uid not in cs.ns_selection:
+                cs.selection, cs.ns_selection, cs.link = [], [uid], None
+            elif kind != "nodespace" and uid not in cs.selection:
                 cs.selection, cs.ns_selection, cs.link = [uid], [], None
-            idx = [ix[u] for u in cs.selection if u in ix]
-            cs.drag = {"grab": np.array([x, y]), "idx": idx, "pos": lay.pos.copy()}
+            ix = lay.index
+            cs.drag = {
+                "grab": np.array([x, y]),
+                "idx": [ix[u] for u in cs.selection if u in ix],
+                "ns_idx": [lay.ns_uids.index(u) for u in cs.ns_selection if u in lay.ns_uids],
+                "pos": lay.pos.copy(),
+                "ns_pos": lay.ns_pos.copy(),
+            }
             return
         if cs.drag is None:
             return
         d = cs.drag
-        pos = lay.pos.copy()
-        pos[d["idx"]] += np.array([x, y]) - d["grab"]
-        d["pos"] = pos
+        delta = np.array([x, y]) - d["grab"]
+        pos, ns_pos = lay.pos.copy(), lay.ns_pos.copy()
+        pos[d["idx"]] += delta
+        ns_pos[d["ns_idx"]] += delta
+        d["pos"], d["ns_pos"] = pos, ns_pos
         if phase == "update":
-            cs.port.show_positions(lay, pos)
+            cs.port.show_positions(lay.with_spaces(ns_pos) if d["ns_idx"] else lay, pos)
             return
         cs.drag = None  # phase "end"
-        moved = [lay.uids[i] for i in d["idx"]]
-        if not moved or np.allclose(pos[d["idx"]], lay.pos[d["idx"]]):
+        if not np.any(delta) or not (d["idx"] or d["ns_idx"]):
             cs.port.show_positions(lay, lay.pos)
             return
-        new = [(float(pos[i, 0]), float(pos[i, 1])) for i in d["idx"]]
-        self._edit(cmd.MoveNodes(moved, new))
+        parts: list[cmd.Command] = []
+        if d["idx"]:
+            parts.append(
+                cmd.MoveNodes(
+                    [lay.uids[i] for i in d["idx"]],
+                    [(float(pos[i, 0]), float(pos[i, 1])) for i in d["idx"]],
+                )
+            )
+        if d["ns_idx"]:
+            parts.append(
+                cmd.MoveNodespaces(
+                    [lay.ns_uids[i] for i in d["ns_idx"]],
+                    [(float(ns_pos[i, 0]), float(ns_pos[i, 1])) for i in d["ns_idx"]],
+                )
+            )
+        self._edit(parts[0] if len(parts) == 1 else cmd.Batch(parts, label="move"))
 
     def do_move(
         self, cs: ClientState | None, uids: list[str], positions: list[tuple[float, float]]

@@ -43,8 +43,10 @@ SELECTED_LABEL_LIMIT = 50
 STEP_TEXT_HZ = 4.0
 IDLE_FILL = (55, 60, 75)
 LINK_WIDTH = (0.05, 0.15)  # link width in node radii: base + per unit |weight|
+# toon3 rather than standard: under the ambient-only light both give the same colours, but
+# the toon fragment shader (no PBR) is cheaper for software-GL browsers on every frame.
 _MESH_KW: dict[str, Any] = dict(
-    lod="off", cast_shadow=False, receive_shadow=False, side="double", flat_shading=True
+    lod="off", cast_shadow=False, receive_shadow=False, side="double", material="toon3"
 )
 
 
@@ -191,7 +193,9 @@ class ClientUI:
         )
 
     def _bind_drag(self, h: Any, key: str) -> None:
+        """Drags of a node body batch (uids per shape) or of the node-space squares."""
         shape = key.split("/")[-1]
+        kind = "nodespace" if key == "spaces" else "node"
 
         @h.on_drag("left")
         async def _(e: viser.SceneNodeDragEvent) -> None:
@@ -199,7 +203,7 @@ class ClientUI:
             i = e.instance_index
             uid = uids[i] if i is not None and 0 <= i < len(uids) else None
             p = e.start_position if e.phase == "start" else e.end_position
-            self.ctl.post(self.cid, "drag", e.phase, uid, float(p[0]), float(p[1]))
+            self.ctl.post(self.cid, "drag", e.phase, uid, float(p[0]), float(p[1]), kind)
 
     def show_layout(self, lay: Layout) -> None:
         with self.client.atomic():
@@ -209,6 +213,7 @@ class ClientUI:
                 for s in SHAPES
             }
             self._shape_uids = {s: [lay.uids[i] for i in ix] for s, ix in self._shape_idx.items()}
+            self._shape_uids["spaces"] = list(lay.ns_uids)
             self._draw_positions(lay, lay.pos, full=True)
             self._sync_labels(lay, lay.pos)
         if self._fitted_ns != lay.nodespace:
@@ -295,7 +300,7 @@ class ClientUI:
             "act/slots", sp, self._kept_pc("act/slots", len(sp)), 1.3 * port, "circle", 0.008 * r
         )
         # node spaces: large squares; portals: smaller darker squares for other node spaces
-        self._batch("spaces", "square", lay.ns_pos, 1.35 * r, NODESPACE_COLOR, 0.0)
+        self._batch("spaces", "square", lay.ns_pos, 1.35 * r, NODESPACE_COLOR, 0.0, drag=True)
         self._batch("portals", "square", lay.portal_pos, PORTAL_SIZE * r, PORTAL_COLOR, 0.0)
         # Links (inside and border-crossing) with their arrowheads (bars for negative
         # weights) are plain meshes, one per link type (its colour), rebuilt when the layout
@@ -323,7 +328,7 @@ class ClientUI:
                     v,
                     f,
                     color=tuple(int(c) for c in type_colors([t])[0]),
-                    flat_shading=True,
+                    material="toon3",
                     side="double",
                     cast_shadow=False,
                     receive_shadow=False,

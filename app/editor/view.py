@@ -7,7 +7,7 @@ both look right.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -74,12 +74,27 @@ def style_for(net: Nodenet, type_name: str) -> tuple[str, tuple[int, int, int]]:
 
 
 def polygon(corners: int, rot: float) -> tuple[np.ndarray, np.ndarray]:
-    """A flat unit-radius polygon as vertices and faces (a fan from the first corner:
-    corners - 2 triangles; software-GL browsers pay for every triangle on every frame)."""
+    """A flat unit-radius polygon as vertices and faces (corners - 2 triangles).
+
+    Software-GL rasterisers (SwiftShader) pay per scanline of each triangle on every
+    frame, so of the fans and zigzag strips from each corner the one whose triangles span
+    the fewest rows in total is used (a 10-gon's fan spans 6.9 radii, its best strip 5.3).
+    """
     ang = rot + np.linspace(0, 2 * np.pi, corners, endpoint=False)
     v = np.c_[np.cos(ang), np.sin(ang), np.zeros(corners)]
-    f = np.array([[0, i, i + 1] for i in range(1, corners - 1)], np.uint32)
-    return v.astype(np.float32), f
+    best: tuple[float, list[list[int]]] | None = None
+    for c in range(corners):
+        fan = [[c, (c + i) % corners, (c + i + 1) % corners] for i in range(1, corners - 1)]
+        order = [c]
+        for k in range(1, corners // 2 + 1):  # c, c+1, c-1, c+2, c-2, ...
+            order += [j for j in ((c + k) % corners, (c - k) % corners) if j not in order]
+        strip = [order[i : i + 3] for i in range(corners - 2)]
+        for tris in (fan, strip):
+            rows = float(sum(np.ptp(v[t, 1]) for t in tris))
+            if best is None or rows < best[0] - 1e-9:
+                best = (rows, tris)
+    assert best is not None
+    return v.astype(np.float32), np.array(best[1], np.uint32).reshape(-1, 3)
 
 
 def activation_colors(a: np.ndarray) -> np.ndarray:
@@ -137,6 +152,7 @@ class Layout:
     x_port: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # gate/slot index
     x_end: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # the far end's point
     x_end_r: np.ndarray = field(default_factory=lambda: np.zeros(0))  # its half size
+    x_space: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # child or -1
     x_type: list[str] = field(default_factory=list)
     x_weight: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
@@ -176,6 +192,17 @@ class Layout:
         a = np.where(self.x_out[:, None], here, self.x_end)
         b = np.where(self.x_out[:, None], self.x_end, here)
         return np.stack([a, b], axis=1)
+
+    def with_spaces(self, ns_pos: np.ndarray) -> Layout:
+        """A copy with the child node spaces at ``ns_pos`` (a drag preview): their squares,
+        labels and the border-crossing links ending at them follow."""
+        ns_pos = np.asarray(ns_pos, float).reshape(-1, 2)
+        if ns_pos.shape != self.ns_pos.shape:
+            raise ValueError(f"expected {len(self.ns_pos)} node space positions")
+        x_end = self.x_end.copy()
+        m = self.x_space >= 0
+        x_end[m] = ns_pos[self.x_space[m]]
+        return replace(self, ns_pos=ns_pos, x_end=x_end)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         pts = np.r_[self.pos, self.ns_pos, self.portal_pos]
@@ -316,17 +343,20 @@ def _border_links(
     lay.x_ids = [row[0] for row in rows]
     lay.x_out = np.array([row[1] for row in rows], bool)
     lay.x_port = np.array([row[2] for row in rows], np.int64)
-    ends, sizes = [], []
+    ends, sizes, spaces = [], [], []
     for row in rows:
         kind, k = row[3]
         if kind == "space":
             ends.append(lay.ns_pos[k])
             sizes.append(1.35 * r)
+            spaces.append(k)
         else:
             ends.append(lay.portal_pos[k])
             sizes.append(PORTAL_SIZE * r)
+            spaces.append(-1)
     lay.x_end = np.asarray(ends, float).reshape(-1, 2)
     lay.x_end_r = np.asarray(sizes, float)
+    lay.x_space = np.asarray(spaces, np.int64)
     lay.x_type = [row[4] for row in rows]
     lay.x_weight = np.array([row[5] for row in rows], float)
 

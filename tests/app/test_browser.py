@@ -270,3 +270,39 @@ def test_python_monitor_and_links_into_node_spaces(page: Any, editor: Any, artif
     _shot(page, artifacts, "editor-10-link-from-portal.png")
     ctl.call(cid, "enter", "root")
     page.wait_for_function("() => !window.__viserSceneTree.getState()['/net/portals']")
+
+
+def _drag_world(page: Any, editor: Any, a: tuple[float, float], b: tuple[float, float]) -> None:
+    page.mouse.move(*_px(editor, a))
+    page.mouse.down()
+    page.mouse.move(*_px(editor, b), steps=15)
+    page.mouse.up()
+
+
+def test_drag_node_space_with_the_selection(page: Any, editor: Any, artifacts: Path) -> None:
+    """Dragging a node space moves it and the rest of the selection; one undo step."""
+    ctl = _ctl(editor)
+    net = _net_of(editor)
+    cs = next(iter(ctl.clients.values()))
+    mem = next(u for u in net.nodespaces("root") if net.nodespace(u).name == "mem")
+    c1 = _uid(editor, "c1")
+    ns0, c0 = net.nodespace(mem).position, net.node(c1).position
+    _click_world(page, editor, ns0)
+    wait_until(lambda: cs.ns_selection == [mem] and cs.selection == [], what="space selected")
+    page.keyboard.down("Shift")
+    _click_world(page, editor, c0)
+    page.keyboard.up("Shift")
+    wait_until(lambda: cs.selection == [c1] and cs.ns_selection == [mem], what="both selected")
+    _drag_world(page, editor, ns0, (ns0[0] + 3.0, ns0[1] - 2.0))
+    wait_until(lambda: net.nodespace(mem).position != ns0, what="node space moved")
+    x, y = net.nodespace(mem).position
+    assert abs(x - (ns0[0] + 3.0)) < 0.3 and abs(y - (ns0[1] - 2.0)) < 0.3
+    cx, cy = net.node(c1).position  # the selected node moved by the same amount
+    assert abs((cx - c0[0]) - (x - ns0[0])) < 1e-9 and abs((cy - c0[1]) - (y - ns0[1])) < 1e-9
+    wait_until(lambda: cs.layout is not None and cs.layout.ns_pos.tolist() == [[x, y]])
+    time.sleep(0.5)
+    _shot(page, artifacts, "editor-11-dragged-node-space.png")
+    page.mouse.move(*_px(editor, (0.0, 9.0)))
+    page.keyboard.press("Control+z")
+    wait_until(lambda: net.nodespace(mem).position == ns0, what="undo moves the space back")
+    assert net.node(c1).position == c0

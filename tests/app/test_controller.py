@@ -146,6 +146,59 @@ def test_drag_moves_selection_in_one_undo_step(ctl: Any) -> None:
     assert net.node(b).position == (12.0, 3.0)
 
 
+class PositionsPort(FakePort):
+    """Records the drag previews (layout, node positions) the controller sends."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.previews: list[tuple[Any, Any]] = []
+
+    def show_positions(self, lay: Any, pos: Any) -> None:
+        self.previews.append((lay, pos.copy()))
+
+
+def test_drag_moves_nodes_and_node_spaces_in_one_undo_step(tmp_path: Path) -> None:
+    net = _net()
+    a, b = net.find_nodes("a")[0], net.find_nodes("b")[0]
+    ns = net.create_nodespace(net.root, "inner", position=(5, 5))
+    inside = net.create_node("register", ns, name="in", position=(1, 1))
+    net.create_link(a, "gen", inside, "gen", 1.0)  # drawn from a to the node space's square
+    c = Controller(Session(net), tmp_path)
+    port = PositionsPort()
+    do(c, None, "connect", 1, port)
+    do(c, 1, "select", [a], [ns])
+    do(c, 1, "drag", "start", ns, 5.0, 5.0, "nodespace")
+    do(c, 1, "drag", "update", ns, 6.0, 7.0, "nodespace")
+    assert net.nodespace(ns).position == (5.0, 5.0)  # nothing is committed while dragging
+    lay, pos = port.previews[-1]
+    assert lay.ns_pos.tolist() == [[6.0, 7.0]]
+    assert lay.x_end.tolist() == [[6.0, 7.0]]  # the border-crossing link follows the square
+    assert pos[lay.uids.index(a)].tolist() == [1.0, 2.0]
+    do(c, 1, "drag", "end", ns, 7.0, 9.0, "nodespace")
+    assert net.nodespace(ns).position == (7.0, 9.0) and net.node(a).position == (2.0, 4.0)
+    assert net.node(b).position == (10.0, 0.0) and net.node(inside).position == (1.0, 1.0)
+    do(c, 1, "undo")  # one step for the whole selection
+    assert net.nodespace(ns).position == (5.0, 5.0) and net.node(a).position == (0.0, 0.0)
+    do(c, 1, "redo")
+    assert net.nodespace(ns).position == (7.0, 9.0) and net.node(a).position == (2.0, 4.0)
+
+
+def test_dragging_an_unselected_node_space_selects_it_alone(tmp_path: Path) -> None:
+    net = _net()
+    a = net.find_nodes("a")[0]
+    ns = net.create_nodespace(net.root, "inner", position=(5, 5))
+    c = Controller(Session(net), tmp_path)
+    do(c, None, "connect", 1, FakePort())
+    do(c, 1, "select", [a])
+    do(c, 1, "drag", "start", ns, 5.0, 5.0, "nodespace")
+    assert c.clients[1].selection == [] and c.clients[1].ns_selection == [ns]
+    do(c, 1, "drag", "end", ns, 5.0, 5.0, "nodespace")  # no movement: no edit
+    assert net.nodespace(ns).position == (5.0, 5.0) and not c.runner.history.can_undo
+    do(c, 1, "drag", "start", "nope", 5.0, 5.0, "nodespace")  # unknown: ignored
+    do(c, 1, "drag", "end", "nope", 9.0, 9.0, "nodespace")
+    assert net.nodespace(ns).position == (5.0, 5.0) and net.node(a).position == (0.0, 0.0)
+
+
 def test_delete_undo_restores_links_and_gate_parameters(ctl: Any) -> None:
     c, _ = ctl
     net = c.net
@@ -221,6 +274,23 @@ def test_step_back_monitors_and_csv(ctl: Any) -> None:
     assert c.runner.can_step_back == 1
     text = do(c, 1, "export_csv")
     assert text.splitlines()[0] == "step,a.gen" and port.downloads[-1][0] == "monitors.csv"
+
+
+def test_reset_clears_step_back_history(ctl: Any) -> None:
+    c, port = ctl
+    net = c.net
+    a = uid(c, "a")
+    net.set_gate_output(a, "gen", 1.0)
+    do(c, 1, "step", "4")
+    assert net.step_count == 4 and c.runner.can_step_back == 4
+    do(c, 1, "reset")
+    assert net.step_count == 0 and c.runner.can_step_back == 0
+    refused = do(c, 1, "step_back", 1)
+    assert str(refused) == "no earlier step is stored"
+    assert net.step_count == 0 and net.gate(a) == 0.0  # not back to the steps before Reset
+    assert port.notes[-1][1] == "no earlier step is stored"
+    do(c, 1, "step", "2")
+    assert do(c, 1, "step_back", 5) == 2 and net.step_count == 0
 
 
 def test_run_until_monitor_condition_stops(ctl: Any) -> None:
