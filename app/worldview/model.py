@@ -1,14 +1,13 @@
 """The world being shown and edited: a core World plus the nets of its agents (no viser).
 
-Only the world view's controller thread calls into a WorldSession. Edits core.world has no
-method for (moving an object, setting its amount, painting with a brush) are built here from
-the public World methods, so the core stays untouched; see docs/worldview.md.
+Only the world view's controller thread calls into a WorldSession. Every edit goes through
+core.world's public, validated methods (move_object, set_object_amount, set_object_kind,
+move_agent, paint_brush, ...); see docs/world.md.
 """
 
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -165,31 +164,11 @@ class WorldSession:
 
     # ---------------------------------------------------------------- terrain
     def paint(self, x: float, y: float, terrain: str, brush: int = 1) -> int:
-        """Paint the cells within ``brush`` cells (a square of side 2·brush−1) around (x, y).
-
-        Cells that would trap an agent are skipped; returns the number of cells changed.
-        Raises WorldError when nothing could be painted for that reason or the type is unknown.
-        """
-        t = self.world.terrain
-        code = t.code_of(terrain)  # unknown names raise WorldError
-        if not (0 <= x < t.width and 0 <= y < t.height):
-            raise WorldError(f"({x:.2f}, {y:.2f}) is off the map")
-        col, row = int(x // t.cell_size), int(y // t.cell_size)
-        changed, refused = 0, ""
-        r = max(1, int(brush)) - 1
-        for rr in range(max(0, row - r), min(t.rows, row + r + 1)):
-            for cc in range(max(0, col - r), min(t.cols, col + r + 1)):
-                if int(t.codes[rr, cc]) == code:
-                    continue
-                try:
-                    self.world.paint_terrain(rr, cc, terrain)
-                    changed += 1
-                except WorldError as exc:
-                    refused = str(exc)
+        """Paint the cells within ``brush`` cells (a square of side 2·brush−1) around (x, y)
+        with ``World.paint_brush``; returns the number of cells changed."""
+        changed = self.world.paint_brush(x, y, terrain, int(brush))
         if changed:
             self.terrain_version += 1
-        elif refused:
-            raise WorldError(refused)
         return changed
 
     # ---------------------------------------------------------------- objects
@@ -202,96 +181,29 @@ class WorldSession:
         self.world.remove_object(oid)
         self.objects_version += 1
 
-    def _subtree(self, oid: int) -> list[tuple[int, str, int | None, float, float, float]]:
-        ob = self.world.objects
-        if oid not in ob.row_of:
-            raise WorldError(f"unknown object {oid}")
-        rows = ob.subtree_rows(ob.row_of[oid])
-        out = []
-        for r in rows:
-            p = int(ob.parent[r])
-            out.append(
-                (
-                    int(ob.ids[r]),
-                    ob.kinds[int(ob.kind[r])].name,
-                    None if p < 0 else int(ob.ids[p]),
-                    float(ob.rel[r, 0]),
-                    float(ob.rel[r, 1]),
-                    float(ob.amount[r]),
-                )
-            )
-        return out
-
     def move_object(self, oid: int, x: float, y: float) -> None:
-        """Move an object (with its parts) so its centre is at absolute (x, y).
-
-        core.world has no move, so the subtree is removed and re-added with the same ids,
-        kinds, relative positions and amounts; a refused position puts it back unchanged.
-        """
-        if not (math.isfinite(x) and math.isfinite(y)):
-            raise WorldError(f"object position must be finite numbers, got ({x}, {y})")
-        w = self.world
-        with w.lock:
-            tree = self._subtree(oid)
-            ob = w.objects
-            row = ob.row_of[oid]
-            prow = int(ob.parent[row])
-            base = ob.pos[prow] if prow >= 0 else np.zeros(2)
-            new_rel = (float(x - base[0]), float(y - base[1]))
-            if not (0 <= x <= w.terrain.width and 0 <= y <= w.terrain.height):
-                raise WorldError(f"object position ({x:.2f}, {y:.2f}) is off the map")
-            w.remove_object(oid)
-            moved = [(new_rel if k == 0 else (t[3], t[4]), t) for k, t in enumerate(tree)]
-            try:
-                self._readd(moved)
-            except WorldError:  # a part would leave the map: put everything back
-                if oid in ob.row_of:
-                    w.remove_object(oid)
-                self._readd([((t[3], t[4]), t) for t in tree])
-                raise
+        """Move an object (with its parts) so its centre is at absolute (x, y)."""
+        self.world.move_object(oid, x, y)
         self.objects_version += 1
 
-    def _readd(self, items: list[tuple[tuple[float, float], tuple[Any, ...]]]) -> None:
-        for (rx, ry), (i, kind, parent, _x, _y, amount) in items:
-            self.world.add_object(
-                kind, rx, ry, parent=parent, amount=amount, with_parts=False, oid=i
-            )
-
     def set_object(self, oid: int, x: float, y: float, amount: float) -> None:
-        """Set an object's absolute position and uses left (checked like a world file)."""
+        """Set an object's absolute position and uses left; a refused value changes neither."""
         w = self.world
         with w.lock:
-            ob = w.objects
-            if oid not in ob.row_of:
-                raise WorldError(f"unknown object {oid}")
-            row = ob.row_of[oid]
-            cap = float(ob.k_capacity[ob.kind[row]])
-            if not (math.isfinite(amount) and 0 <= amount <= max(cap, 0.0)):
-                name = ob.kinds[int(ob.kind[row])].name
-                raise WorldError(f"amount {amount} of a {name} must be in [0, {cap}]")
-            if (x, y) != tuple(ob.pos[row]):
-                self.move_object(oid, x, y)
-                row = ob.row_of[oid]
-            # No setter in core.world: amounts are a plain column read every tick.
-            ob.amount[row] = float(amount)
+            old = self.object_info(oid)["amount"]
+            w.set_object_amount(oid, amount)
+            try:
+                if (x, y) != (self.object_info(oid)["x"], self.object_info(oid)["y"]):
+                    w.move_object(oid, x, y)
+            except WorldError:
+                w.set_object_amount(oid, old)
+                raise
         self.objects_version += 1
 
     def set_kind(self, oid: int, kind: str) -> None:
         """Turn an object into another kind in place (same id and position, the new kind's
-        parts and full amount); a refused kind or position puts the old object back."""
-        w = self.world
-        with w.lock:
-            w.objects.kind_code(kind)  # unknown kinds raise WorldError
-            tree = self._subtree(oid)
-            _i, _k, parent, rx, ry, _amount = tree[0]
-            w.remove_object(oid)
-            try:
-                w.add_object(kind, rx, ry, parent=parent, oid=oid)
-            except WorldError:
-                if oid in w.objects.row_of:
-                    w.remove_object(oid)
-                self._readd([((t[3], t[4]), t) for t in tree])
-                raise
+        parts and full amount); a refused kind or position changes nothing."""
+        self.world.set_object_kind(oid, kind)
         self.objects_version += 1
 
     def object_info(self, oid: int) -> dict[str, Any]:
@@ -331,28 +243,9 @@ class WorldSession:
         self.nets[aid] = AgentNet(net_name, net, ad)
 
     def move_agent(self, aid: int, x: float, y: float) -> None:
-        """Move a living agent to (x, y) (grid agents snap to the cell centre).
-
-        core.world has no move: the body is removed and re-added with the same id, name,
-        locomotion, heading and levels; a refused position puts it back where it was. A
-        running action is dropped; the agent's net and memory are untouched.
-        """
-        if not (math.isfinite(x) and math.isfinite(y)):
-            raise WorldError(f"agent position must be finite numbers, got ({x}, {y})")
-        w = self.world
-        with w.lock:
-            b = w.body(aid)
-            if not b.alive:
-                raise WorldError(f"agent {aid} is dead and cannot be moved")
-            w.remove_agent(aid)
-            kw = dict(locomotion=b.locomotion, heading=b.heading, name=b.name, aid=aid)
-            try:
-                w.add_agent(x, y, **kw)
-            except WorldError:
-                w.add_agent(b.x, b.y, **kw)
-                w.set_levels(aid, food=b.food, water=b.water, integrity=b.integrity)
-                raise
-            w.set_levels(aid, food=b.food, water=b.water, integrity=b.integrity)
+        """Move a living agent to (x, y) with ``World.move_agent`` (grid agents snap to the
+        cell centre); its running action is dropped, its net and memory are untouched."""
+        self.world.move_agent(aid, x, y)
         a = self.nets.get(aid)
         if a is not None and a.agent is not None:
             # The dropped action will never report back; recognise the new place afresh.

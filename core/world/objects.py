@@ -163,6 +163,13 @@ class Objects:
                 mask[r] = True
         return np.flatnonzero(mask)
 
+    def move_rows(self, row: int, rows: np.ndarray, delta: np.ndarray) -> None:
+        """Shift the object at ``row`` and its descendants ``rows`` by ``delta`` (caller
+        validated): only the moved object's own relative position changes."""
+        self._cache.clear()  # the k-d tree holds the old positions
+        self.pos[rows] += delta
+        self.rel[row] += delta
+
     def delete_rows(self, rows: np.ndarray) -> None:
         self._cache.clear()
         keep = np.ones(len(self), bool)

@@ -156,6 +156,92 @@ class World:
                 if f in gone:
                     self.agents.focus[i] = -1
 
+    def move_object(self, oid: int, x: float, y: float) -> None:
+        """Move an object with its parts so that its centre is at absolute (x, y).
+
+        Ids, kinds, amounts, table order and the parts' offsets are kept. Refused (WorldError,
+        nothing changed) for unknown ids, non-finite numbers, a part off the map, or a solid
+        object that would overlap a living agent.
+        """
+        with self.lock:
+            ob = self.objects
+            if oid not in ob.row_of:
+                raise WorldError(f"unknown object {oid}")
+            if not _finite(x, y):
+                raise WorldError(f"object position must be finite numbers, got ({x}, {y})")
+            row = ob.row_of[oid]
+            rows = ob.subtree_rows(row)
+            delta = np.array([x, y], float) - ob.pos[row]
+            new = ob.pos[rows] + delta
+            size = np.array([self.terrain.width, self.terrain.height])
+            off = np.flatnonzero(np.any((new < 0) | (new > size), axis=1))
+            if len(off):
+                what = "it" if rows[off[0]] == row else f"its part {int(ob.ids[rows[off[0]]])}"
+                raise WorldError(f"moving object {oid} to ({x}, {y}) would put {what} off the map")
+            solid = rows[ob.k_solid[ob.kind[rows]]]
+            ag = self.agents
+            for r, p in zip(solid, ob.pos[solid] + delta, strict=True):
+                d = np.hypot(ag.pos[:, 0] - p[0], ag.pos[:, 1] - p[1])
+                hit = np.flatnonzero(ag.alive & (d < ob.radius[r] + self.config.agent_radius))
+                if len(hit):
+                    k = ob.kinds[int(ob.kind[r])].name
+                    raise WorldError(
+                        f"a solid {k} at ({p[0]}, {p[1]}) would overlap agent {int(ag.ids[hit[0]])}"
+                    )
+            ob.move_rows(row, rows, delta)
+            for r in solid:
+                i = int(ob.ids[r])
+                self.physics.remove_object(i)
+                self.physics.add_object(i, ob.pos[r], float(ob.radius[r]))
+
+    def set_object_amount(self, oid: int, amount: float) -> None:
+        """Set the uses left of an object (in [0, its kind's capacity])."""
+        with self.lock:
+            ob = self.objects
+            if oid not in ob.row_of:
+                raise WorldError(f"unknown object {oid}")
+            row = ob.row_of[oid]
+            k = ob.kinds[int(ob.kind[row])]
+            if not _finite(amount) or not 0 <= amount <= max(k.capacity, 0.0):
+                raise WorldError(f"amount {amount} of a {k.name} must be in [0, {k.capacity}]")
+            ob.amount[row] = float(amount)
+
+    def set_object_kind(self, oid: int, kind: str) -> None:
+        """Turn an object into another kind in place: same id, parent and position, the new
+        kind's parts (fresh ids) and full amount. Agents focused on it lose their focus.
+        Refused (nothing changed) for unknown ids or kinds, or when the new kind could not
+        stand there (a part off the map, a solid kind over an agent)."""
+        with self.lock:
+            ob = self.objects
+            ob.kind_code(kind)  # unknown kinds raise
+            if oid not in ob.row_of:
+                raise WorldError(f"unknown object {oid}")
+            old = [
+                (
+                    int(ob.ids[r]),
+                    ob.kinds[int(ob.kind[r])].name,
+                    int(ob.ids[int(ob.parent[r])]) if ob.parent[r] >= 0 else None,
+                    float(ob.rel[r, 0]),
+                    float(ob.rel[r, 1]),
+                    float(ob.amount[r]),
+                )
+                for r in ob.subtree_rows(ob.row_of[oid])
+            ]
+            focus = list(self.agents.focus)
+            next_id = self.next_object_id
+            _i, _k, parent, rx, ry, _a = old[0]
+            self.remove_object(oid)
+            try:
+                self.add_object(kind, rx, ry, parent=parent, oid=oid)
+            except WorldError:
+                if oid in ob.row_of:
+                    self.remove_object(oid)
+                for i, k, par, x, y, amount in old:
+                    self.add_object(k, x, y, parent=par, amount=amount, with_parts=False, oid=i)
+                self.agents.focus[:] = focus
+                self.next_object_id = next_id
+                raise
+
     # ----------------------------------------------------------------- agents
     def add_agent(
         self,
@@ -203,6 +289,43 @@ class World:
             self.agents.delete(row)
             self.physics.reindex_rows()
             self._requests = [r for r in self._requests if r[0] != aid]
+
+    def move_agent(self, aid: int, x: float, y: float) -> None:
+        """Move a living agent to (x, y) (grid agents to the centre of that cell).
+
+        Id, name, heading, levels, focus and table order are kept; a running action, queued
+        requests, wheel commands and motion are dropped (the agent stands still). Refused
+        (WorldError, nothing changed) for unknown or dead agents, non-finite numbers, points
+        off the map and places where it could not stand (impassable, overlapping).
+        """
+        with self.lock:
+            row = self._row(aid)
+            if not _finite(x, y):
+                raise WorldError(f"agent position must be finite numbers, got ({x}, {y})")
+            ag = self.agents
+            if not ag.alive[row]:
+                raise WorldError(f"agent {aid} is dead and cannot be moved")
+            if not (0 <= x <= self.terrain.width and 0 <= y <= self.terrain.height):
+                raise WorldError(f"agent position ({x}, {y}) is off the map")
+            p = np.array([x, y], float)
+            if ag.mode[row] == GRID:
+                r, c, _ = self.terrain.cells(p)
+                p = np.array(self.terrain.cell_centre(int(r), int(c)), float)
+            problem = self._placement_problem(p, aid)
+            if problem:
+                raise WorldError(f"cannot move agent {aid} to ({p[0]}, {p[1]}): {problem}")
+            ag.pos[row] = p
+            ag.pending[row] = None
+            ag.probe[row] = None
+            ag.dest[row] = np.nan
+            ag.drive[row] = 0.0
+            ag.wheels[row] = 0.0
+            self._requests = [q for q in self._requests if q[0] != aid]
+            self.physics.place(aid, (float(p[0]), float(p[1])))
+            if ag.mode[row] == WHEELED:
+                self.physics.set_drive(aid, 0.0, 0.0, True)
+            else:
+                self.physics.set_velocity(aid, (0.0, 0.0))
 
     def _placement_problem(self, p: np.ndarray, ignore: int = -1) -> str:
         """Why an agent could not stand at p ('' if it can)."""
@@ -777,6 +900,56 @@ class World:
                         )
             if t.passable[old] != t.passable[code]:
                 self.physics.set_terrain(t)
+
+    def paint_brush(self, x: float, y: float, name: str, brush: int = 1) -> int:
+        """Paint the square of side 2·brush − 1 cells centred on the cell under world point
+        (x, y) (clipped at the map's edges); return the number of cells changed.
+
+        Cells whose change would trap an agent are skipped. Refused (WorldError, nothing
+        changed) for an unknown type, a point off the map, a brush that is not an integer
+        >= 1, or when every cell to change was skipped.
+        """
+        with self.lock:
+            t = self.terrain
+            code = t.code_of(name)  # unknown names raise
+            if not _finite(x, y):
+                raise WorldError(f"paint position must be finite numbers, got ({x}, {y})")
+            if not (0 <= x < t.width and 0 <= y < t.height):
+                raise WorldError(f"({x}, {y}) is off the map")
+            if isinstance(brush, bool) or not isinstance(brush, int | np.integer) or brush < 1:
+                raise WorldError(f"brush must be an integer >= 1, got {brush!r}")
+            col, row = int(x // t.cell_size), int(y // t.cell_size)
+            r = int(brush) - 1
+            changed, refused = 0, ""
+            passable_changed = False
+            for rr in range(max(0, row - r), min(t.rows, row + r + 1)):
+                for cc in range(max(0, col - r), min(t.cols, col + r + 1)):
+                    old = int(t.codes[rr, cc])
+                    if old == code:
+                        continue
+                    t.codes[rr, cc] = code
+                    if not t.passable[code]:
+                        trapped = self._trapped_agent()
+                        if trapped is not None:
+                            t.codes[rr, cc] = old
+                            refused = (
+                                f"painting {name!r} at ({rr}, {cc}) would trap agent {trapped}"
+                            )
+                            continue
+                    changed += 1
+                    passable_changed |= bool(t.passable[old] != t.passable[code])
+            if passable_changed:
+                self.physics.set_terrain(t)  # once for the whole stroke
+            if not changed and refused:
+                raise WorldError(refused)
+            return changed
+
+    def _trapped_agent(self) -> int | None:
+        """The id of a living agent that could not stand where it is, else None."""
+        for i in np.flatnonzero(self.agents.alive):
+            if self._placement_problem(self.agents.pos[i], int(self.agents.ids[i])):
+                return int(self.agents.ids[i])
+        return None
 
     def state_arrays(self) -> dict[str, Any]:
         """The numeric state, for comparing runs bit for bit."""
