@@ -28,8 +28,16 @@ from .view import (
 )
 
 ROOT = "/world"
+# toon3 shows the same colours as "standard" under the app's ambient-only lighting, but its
+# shader is much cheaper: with software WebGL (SwiftShader) 1,000 12-gons re-rendered in
+# 179 instead of 303 ms of GPU-process CPU per frame (docs/worldview.md).
 _MESH_KW: dict[str, Any] = dict(
-    lod="off", cast_shadow=False, receive_shadow=False, side="double", flat_shading=True
+    lod="off",
+    cast_shadow=False,
+    receive_shadow=False,
+    side="double",
+    flat_shading=True,
+    material="toon3",
 )
 FOV = float(np.deg2rad(40))
 # Panel bars of the selected agent: demands (every agent), then a motivated agent's urges and
