@@ -8,6 +8,7 @@ It does not import viser, so tests drive it with fakes.
 
 from __future__ import annotations
 
+import html
 import queue
 import threading
 import time
@@ -63,6 +64,15 @@ class Status:
     agents: int
     objects: int
     file: str
+
+    def html(self) -> str:
+        """The same text as ``markdown()`` as HTML (the panel shows it; see ui.py)."""
+        state = "running" if self.running else "paused"
+        return (
+            f"<p style='margin:0'><b>World clock: tick {self.tick}</b> · {state} at"
+            f" {self.rate:g}/s (achieved {self.achieved:.1f}/s)<br>"
+            f"{self.agents} agents · {self.objects} objects · {html.escape(self.file)}</p>"
+        )
 
     def markdown(self) -> str:
         state = "running" if self.running else "paused"

@@ -8,6 +8,8 @@ same world); the selection halo, camera and panels are per browser.
 
 from __future__ import annotations
 
+import html
+import re
 from typing import Any
 
 import numpy as np
@@ -63,6 +65,44 @@ TOOL_LABELS = {
     "object": "Place object",
     "agent": "Place agent",
 }
+
+
+_TABLE_STYLE = (
+    "<style>.wv-table{border-collapse:collapse;font-size:0.8em}"
+    ".wv-table th,.wv-table td{padding:1px 4px;border-bottom:1px solid #ddd;text-align:left}"
+    "</style>"
+)
+
+
+def _inline(text: str) -> str:
+    """Escape ``text`` and turn markdown **bold** and *italic* into HTML."""
+    t = html.escape(text)
+    t = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", t)
+    return re.sub(r"\*(.+?)\*", r"<i>\1</i>", t)
+
+
+def markdown_table_html(text: str) -> str:
+    """The agents table (a paragraph and a markdown table, as the controller writes it) as
+    HTML. The panel refreshes it 4 times per second: viser renders markdown through a full
+    parser on every change, raw HTML only by setting it, which costs the page far less."""
+    out, rows = [], []
+    for line in text.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if not all(set(c) <= {"-", ":"} for c in cells):
+                rows.append(cells)
+        elif line.strip():
+            out.append(f"<p style='margin:0 0 4px 0'>{_inline(line)}</p>")
+    if rows:
+        head = "".join(f"<th>{_inline(c)}</th>" for c in rows[0])
+        body = "".join(
+            "<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in rows[1:]
+        )
+        out.append(
+            f"{_TABLE_STYLE}<table class='wv-table'><thead><tr>{head}</tr></thead>"
+            f"<tbody>{body}</tbody></table>"
+        )
+    return "".join(out)
 
 
 class WorldScene:
@@ -263,7 +303,9 @@ class ClientUI:
             self._build(gui)
 
     def _build(self, gui: Any) -> None:
-        self.status = gui.add_markdown("World clock: tick 0")
+        # Status and agents table change 4 times per second while running: HTML, not
+        # markdown (see markdown_table_html).
+        self.status = gui.add_html("<b>World clock: tick 0</b>")
         run = gui.add_button_group("Run", ("Run", "Pause", "Step"))
 
         @run.on_click
@@ -374,7 +416,7 @@ class ClientUI:
             self._post("load", self.file.value)
 
         with gui.add_folder("Agents", expand_by_default=False):
-            self.table = gui.add_markdown("")
+            self.table = gui.add_html("")
 
     def _send_tool(self) -> None:
         tool = next(t for t, lab in TOOL_LABELS.items() if lab == self.tool.value)
@@ -388,7 +430,7 @@ class ClientUI:
 
     # ------------------------------------------------------------------ ClientPort
     def show_status(self, status: Status) -> None:
-        self.status.content = status.markdown()
+        self.status.content = status.html()
 
     def show_choices(self, worlds: list[str], nets: list[str], kinds: list[str]) -> None:
         self.files.options = ["-", *worlds]
@@ -435,7 +477,7 @@ class ClientUI:
         self.delete.visible = agent or obj
 
     def show_agents_table(self, text: str) -> None:
-        self.table.content = text
+        self.table.content = markdown_table_html(text)
 
     def show_selection(self, pos: np.ndarray | None, radius: float, label: str = "") -> None:
         """The per-browser halo and the one name label (labels are one scene node each, so
