@@ -9,6 +9,11 @@ of the next animation frame, i.e. when it is drawn). The step number rides in th
 itself: the benchmark sets the first node's colour to the step number (24
 bits), so each arrival names its step exactly. Delay = arrival - the step's time.
 
+The same browser also opens a near-empty viser page (one 1-instance mesh recoloured at
+20 Hz, nothing else) and measures the same delays there: the **floor** any scene has in this
+browser. Frames are counted as animation frames in which WebGL drew (cleared),
+and on Linux the CPU time of Chromium's GPU process (SwiftShader draws there) per render.
+
 Run with ``python -m bench.editor_bench [--fixed-dpr]``; writes bench/results/editor.json
 (editor-fixed-dpr.json with ``--fixed-dpr``).
 """
@@ -75,6 +80,122 @@ def _stats(prefix: str, xs: list[float]) -> dict[str, float]:
     }
 
 
+# Counts frames in which WebGL drew: three.js clears at the start of each render (autoClear);
+# clears in the same animation frame (same timeline time) count once.
+_COUNT_RENDERS = """(() => {
+  window.__renders = 0;
+  let last = null;
+  for (const C of [WebGLRenderingContext, WebGL2RenderingContext]) {
+    const clear = C.prototype.clear;
+    C.prototype.clear = function (m) {
+      const t = document.timeline.currentTime;
+      if (t !== last) { last = t; window.__renders++; }
+      return clear.call(this, m);
+    };
+  }
+})();"""
+
+
+def _gpu_cpu_s() -> float | None:
+    """CPU seconds used so far by Chromium GPU processes (Linux /proc; None elsewhere)."""
+    total, found = 0.0, False
+    try:
+        pids = [d for d in os.listdir("/proc") if d.isdigit()]
+    except OSError:
+        return None
+    tick = os.sysconf("SC_CLK_TCK")
+    for d in pids:
+        try:
+            with open(f"/proc/{d}/cmdline", "rb") as f:
+                cmd = f.read()
+            if b"--type=gpu-process" not in cmd:
+                continue
+            with open(f"/proc/{d}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        total += (int(fields[11]) + int(fields[12])) / tick
+        found = True
+    return total if found else None
+
+
+def _per_render(gpu0: float | None, gpu1: float | None, renders: int) -> float:
+    if gpu0 is None or gpu1 is None or renders <= 0:
+        return float("nan")
+    return 1000 * (gpu1 - gpu0) / renders
+
+
+def floor(browser: Any, seconds: float = 6.0, fixed_dpr: bool = False) -> dict[str, Any]:
+    """The same open time and step -> colour delays for a near-empty viser page: one
+    1-instance batched mesh recoloured at 20 Hz (what any scene costs in this browser)."""
+    import threading
+
+    import numpy as np
+    import viser
+
+    srv = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        v = np.array([[1, 0, 0], [-0.5, 0.87, 0], [-0.5, -0.87, 0]], np.float32)
+        h = srv.scene.add_batched_meshes_simple(
+            "/floor",
+            v,
+            np.array([[0, 1, 2]], np.uint32),
+            batched_wxyzs=np.array([[1.0, 0, 0, 0]], np.float32),
+            batched_positions=np.zeros((1, 3), np.float32),
+            batched_colors=np.zeros((1, 3), np.uint8),
+            lod="off",
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+        page = browser.new_page(viewport={"width": 1280, "height": 720})
+        page.add_init_script(_COUNT_RENDERS)
+        t0 = time.perf_counter()
+        page.goto(f"http://127.0.0.1:{srv.get_port()}/" + ("?fixedDpr=1" if fixed_dpr else ""))
+        page.wait_for_function(
+            "() => !!window.__viserSceneTree?.getState()['/floor']", timeout=60000, polling=10
+        )
+        page.evaluate(
+            "() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))"
+        )
+        out: dict[str, Any] = {"floor_open_s": time.perf_counter() - t0}
+        time.sleep(2.0)
+        page.evaluate(_WATCH.replace("props.colors", "props.batched_colors"), "/floor")
+        stepped: dict[int, float] = {}
+        stop = threading.Event()
+
+        def loop() -> None:
+            k = 0
+            nxt = time.perf_counter()
+            while not stop.is_set():
+                k += 1
+                stepped[k] = time.time()
+                h.batched_colors = np.array([[k & 255, (k >> 8) & 255, 0]], np.uint8)
+                nxt += 0.05
+                time.sleep(max(0.0, nxt - time.perf_counter()))
+
+        r0, g0 = page.evaluate("() => window.__renders"), _gpu_cpu_s()
+        th = threading.Thread(target=loop, daemon=True)
+        t1 = time.perf_counter()
+        th.start()
+        time.sleep(seconds)
+        stop.set()
+        th.join()
+        renders = page.evaluate("() => window.__renders") - r0
+        g1, dt = _gpu_cpu_s(), time.perf_counter() - t1
+        out["floor_renders_per_s"] = renders / dt
+        out["floor_gpu_cpu_ms_per_render"] = _per_render(g0, g1, renders)
+        time.sleep(0.5)
+        arrivals = page.evaluate("() => window.__arrivals")
+        page.close()
+    finally:
+        srv.stop()
+    applied = [a - stepped[int(k)] for k, a, _ in arrivals if int(k) in stepped]
+    drawn = [d - stepped[int(k)] for k, _, d in arrivals if int(k) in stepped and d]
+    out.update(_stats("floor_applied", applied))
+    out.update(_stats("floor_drawn", drawn))
+    return out
+
+
 def _rate(ctl: Any, rate: float | None, seconds: float = 3.0) -> float:
     """Steps per second the runner reaches at ``rate`` (None: as fast as it can)."""
     n0 = ctl.net.step_count
@@ -114,6 +235,16 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
             page = browser.new_page(viewport={"width": 1280, "height": 720})
+            page.add_init_script(_COUNT_RENDERS)
+            # viser logs its adaptive resolution changes ("[Performance] Setting DPR to ...")
+            dpr_log: list[tuple[float, str]] = []
+            page.on(
+                "console",
+                lambda m: (
+                    "Setting DPR" in m.text
+                    and dpr_log.append((time.perf_counter(), m.text.split(";")[0].split()[-1]))
+                ),
+            )
             t0 = time.perf_counter()
             # By default the page adapts its resolution to its frame rate, as it does for users;
             # --fixed-dpr draws every frame at full resolution (the slowest case).
@@ -150,10 +281,17 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
             ctl.step_hooks.append(lambda k: stepped.__setitem__(k, time.time()))
             page.evaluate(_WATCH, WATCHED)
             n0 = net.step_count
+            r0, g0 = page.evaluate("() => window.__renders"), _gpu_cpu_s()
             t1 = time.perf_counter()
             ctl.call(None, "run", 20)
             time.sleep(seconds)
             ctl.call(None, "pause")
+            renders = page.evaluate("() => window.__renders") - r0
+            g1, dt = _gpu_cpu_s(), time.perf_counter() - t1
+            # (seconds after the run started, new device-pixel ratio)
+            out["dpr_changes"] = [(round(t - t1, 1), float(d)) for t, d in dpr_log]
+            out["renders_per_s_while_running"] = renders / dt
+            out["gpu_cpu_ms_per_render"] = _per_render(g0, g1, renders)
             out["steps_per_s_at_20_with_browser"] = (net.step_count - n0) / (
                 time.perf_counter() - t1
             )
@@ -170,6 +308,8 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
             )
             out["steps_per_s_max_with_browser"] = _rate(ctl, None)
             page.screenshot(path=str(Path("test-artifacts") / "bench-1000.png"))
+            page.close()
+            floor_out = floor(browser, fixed_dpr=fixed_dpr)
             browser.close()
         applied, drawn = [], []
         for k, t_arr, t_draw in arrivals:
@@ -184,6 +324,7 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
         out["colour_updates_matched"] = len(applied)
         out.update(_stats("applied", applied))
         out.update(_stats("drawn", drawn))
+        out.update(floor_out)
         out["load_after"] = os.getloadavg()
     finally:
         server.stop()
@@ -213,6 +354,17 @@ def _report(r: dict[str, Any]) -> None:
             "colour updates matched / sent",
             f"{r['colour_updates_matched']} / {r['colour_updates_sent']}",
             "at 20 steps/s (the browser shows the newest per frame)",
+        ),
+        (
+            "floor (near-empty page): open; drawn median / p95",
+            f"{r['floor_open_s']:.2f} s; "
+            f"{r['floor_drawn_median_ms']:.0f} / {r['floor_drawn_p95_ms']:.0f} ms",
+            "one recoloured mesh, nothing else",
+        ),
+        (
+            "renders/s while running; GPU-process CPU per render",
+            f"{r['renders_per_s_while_running']:.1f}; {r['gpu_cpu_ms_per_render']:.0f} ms",
+            f"floor {r['floor_renders_per_s']:.1f}; {r['floor_gpu_cpu_ms_per_render']:.0f} ms",
         ),
         (
             "browser frames/s while running / idle",

@@ -43,10 +43,8 @@ SELECTED_LABEL_LIMIT = 50
 STEP_TEXT_HZ = 4.0
 IDLE_FILL = (55, 60, 75)
 LINK_WIDTH = (0.05, 0.15)  # link width in node radii: base + per unit |weight|
-# toon3 rather than standard: under the ambient-only light both give the same colours, but
-# the toon fragment shader (no PBR) is cheaper for software-GL browsers on every frame.
 _MESH_KW: dict[str, Any] = dict(
-    lod="off", cast_shadow=False, receive_shadow=False, side="double", material="toon3"
+    lod="off", cast_shadow=False, receive_shadow=False, side="double", flat_shading=True
 )
 
 
@@ -328,7 +326,7 @@ class ClientUI:
                     v,
                     f,
                     color=tuple(int(c) for c in type_colors([t])[0]),
-                    material="toon3",
+                    flat_shading=True,
                     side="double",
                     cast_shadow=False,
                     receive_shadow=False,
