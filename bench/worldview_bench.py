@@ -8,9 +8,10 @@ CPU from both the simulation and the software-rendering browser, and records the
 1. Without a browser: the cost of one tick by phase (reflex senses, motivated agents' whole
    tick, reflex net steps, acts, world step) and of building one frame; then the app server
    running the world with no browser connected.
-2. With headless Chromium on the app's server (free loopback port): the world runs at 20
-   ticks/s with frames at up to 20/s; the page records when each frame (the world clock
-   label) arrives. Reports achieved ticks/s, late ticks, frames deferred so a tick could run,
+2. With headless Chromium on the app's server (free loopback port): after what a user does
+   once (close viser's software-WebGL notice, *Look at world*), the world runs at 20 ticks/s
+   with frames at up to 20/s; the page records when each frame (the world clock label)
+   arrives, and Chromium's CPU time per process type is read from /proc. Reports achieved ticks/s, late ticks, frames deferred so a tick could run,
    frames the browser applied per second, its animation frames per second, frame delay
    (server send to browser receipt, same machine clock) and whether the simulation or the view
    fell behind.
@@ -169,6 +170,50 @@ def run_server_only(seconds: float = 6.0) -> dict[str, Any]:
     }
 
 
+def _user_setup(page: Any, panel: Any) -> None:
+    """What a user does once after opening the page: close viser's "Software WebGL rendering
+    detected" notice (it sits over the canvas and is re-composited with every frame) and
+    press *Look at world*, so the whole map is in view whatever the connection order."""
+    note = page.locator(".mantine-Notification-root", has_text="Software WebGL rendering detected")
+    try:
+        note.wait_for(timeout=5000)
+        note.locator("button").click()
+    except Exception:  # noqa: BLE001 - no notice (hardware WebGL): nothing to close
+        pass
+    for cid in list(panel.uis):
+        panel.controller.call(cid, "look_world")
+
+
+def _chromium_cpu() -> dict[str, float]:
+    """CPU seconds used so far by this process's Chromium descendants, by process type."""
+    tick = os.sysconf("SC_CLK_TCK")
+    children: dict[int, list[int]] = {}
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{d}/stat").read_text()
+        except OSError:
+            continue
+        children.setdefault(int(stat[stat.rfind(")") + 2 :].split()[1]), []).append(int(d))
+    out: dict[str, float] = {}
+    todo = [os.getpid()]
+    while todo:
+        for pid in children.get(todo.pop(), []):
+            todo.append(pid)
+            try:
+                cmd = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
+                stat = Path(f"/proc/{pid}/stat").read_text()
+            except OSError:
+                continue
+            if "chrom" not in cmd:
+                continue
+            kind = next((t for t in ("gpu-process", "renderer") if f"--type={t}" in cmd), "other")
+            f = stat[stat.rfind(")") + 2 :].split()
+            out[kind] = out.get(kind, 0.0) + (int(f[11]) + int(f[12])) / tick
+    return out
+
+
 def run_browser(nice: int = 0) -> dict[str, Any]:
     """One browser run: the world at RATE ticks/s for SECONDS with Chromium watching.
 
@@ -202,6 +247,7 @@ def run_browser(nice: int = 0) -> dict[str, Any]:
             page.wait_for_function(
                 "() => !!window.__viserSceneTree?.getState()['/world/agents']", timeout=60000
             )
+            _user_setup(page, panel)
             time.sleep(2.0)  # shader compile, first frames
             page.evaluate(RECORDER)
             ctl.frame_log.clear()
@@ -210,11 +256,13 @@ def run_browser(nice: int = 0) -> dict[str, Any]:
             ctl.frame_cost.clear()
             load0 = [round(x, 2) for x in os.getloadavg()]
             tick0, t0, cpu0 = session.world.tick, time.perf_counter(), time.process_time()
+            chrome0 = _chromium_cpu()
             ctl.call(None, "run")
             time.sleep(SECONDS)
             ctl.call(None, "pause")
             wall = time.perf_counter() - t0
             cpu = time.process_time() - cpu0
+            chrome = {k: v - chrome0.get(k, 0.0) for k, v in _chromium_cpu().items()}
             ticks = session.world.tick - tick0
             time.sleep(0.5)  # let the last frames arrive
             frames = page.evaluate("window.__frames")
@@ -246,6 +294,12 @@ def run_browser(nice: int = 0) -> dict[str, Any]:
         "frames_sent": len(sent),
         "frames_seen_in_browser": len(got),
         "browser_frames_applied_per_s": round(fps, 2),
+        # CPU seconds per second of wall time of Chromium's processes (software WebGL runs
+        # in the GPU process), and milliseconds of it per applied frame.
+        "chromium_cpu_per_s": {k: round(v / wall, 2) for k, v in chrome.items()},
+        "chromium_gpu_process_cpu_ms_per_frame": round(
+            1000 * chrome.get("gpu-process", 0.0) / max(len(got), 1), 1
+        ),
         "browser_animation_frames_per_s": round(raf / (wall + 0.5), 1),
         "frame_delay_ms": _stats(delays),
         "frame_delay_ms_first_third": early,
