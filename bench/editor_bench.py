@@ -288,7 +288,8 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
             ctl.call(None, "pause")
             renders = page.evaluate("() => window.__renders") - r0
             g1, dt = _gpu_cpu_s(), time.perf_counter() - t1
-            # (seconds after the run started, new device-pixel ratio)
+            # (seconds after the run started when the benchmark received the console message,
+            # which can be later than the change; the new device-pixel ratio)
             out["dpr_changes"] = [(round(t - t1, 1), float(d)) for t, d in dpr_log]
             out["renders_per_s_while_running"] = renders / dt
             out["gpu_cpu_ms_per_render"] = _per_render(g0, g1, renders)
