@@ -69,7 +69,7 @@ class Status:
         """The same text as ``markdown()`` as HTML (the panel shows it; see ui.py)."""
         state = "running" if self.running else "paused"
         return (
-            f"<p style='margin:0'><b>World clock: tick {self.tick}</b> · {state} at"
+            f"<p style='margin:0;padding:0 10px;font-size:0.875rem'><b>World clock: tick {self.tick}</b> · {state} at"
             f" {self.rate:g}/s (achieved {self.achieved:.1f}/s)<br>"
             f"{self.agents} agents · {self.objects} objects · {html.escape(self.file)}</p>"
         )

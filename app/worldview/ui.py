@@ -102,7 +102,8 @@ def markdown_table_html(text: str) -> str:
             f"{_TABLE_STYLE}<table class='wv-table'><thead><tr>{head}</tr></thead>"
             f"<tbody>{body}</tbody></table>"
         )
-    return "".join(out)
+    # Inset and sized like viser's markdown blocks, so the panel looks as before.
+    return f"<div style='padding:0 10px;font-size:0.875rem'>{''.join(out)}</div>"
 
 
 class WorldScene:
