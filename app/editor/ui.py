@@ -43,8 +43,11 @@ SELECTED_LABEL_LIMIT = 50
 STEP_TEXT_HZ = 4.0
 IDLE_FILL = (55, 60, 75)
 LINK_WIDTH = (0.05, 0.15)  # link width in node radii: base + per unit |weight|
+# toon3 rather than standard: the same colours under the app's ambient-only light, and a
+# cheaper fragment shader for software-GL browsers (1,000 merged 10-gons: 87-92 instead of
+# 105-111 ms of GPU-process CPU per frame, two interleaved pairs).
 _MESH_KW: dict[str, Any] = dict(
-    lod="off", cast_shadow=False, receive_shadow=False, side="double", flat_shading=True
+    lod="off", cast_shadow=False, receive_shadow=False, side="double", material="toon3"
 )
 
 
@@ -326,7 +329,7 @@ class ClientUI:
                     v,
                     f,
                     color=tuple(int(c) for c in type_colors([t])[0]),
-                    flat_shading=True,
+                    material="toon3",
                     side="double",
                     cast_shadow=False,
                     receive_shadow=False,
