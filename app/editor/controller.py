@@ -13,7 +13,6 @@ a fake port.
 from __future__ import annotations
 
 import json
-import queue
 import threading
 import time
 import traceback
@@ -25,7 +24,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from app.dispatch import apply_request
+from app.dispatch import RequestQueue
 from core.nodenet import RECIPROCAL, ROOT, Nodenet, NodenetError
 from core.nodenet import commands as cmd
 from core.nodenet.persist import MonitorModel, save_net
@@ -158,8 +157,11 @@ class ClientState:
     shown_monitors: Any = None
 
 
-class Controller:
+class Controller(RequestQueue):
     """Applies requests from all clients one at a time; the runner steps the net."""
+
+    thread_name = "editor-controller"
+    refused = REFUSED
 
     def __init__(
         self,
@@ -177,11 +179,7 @@ class Controller:
         self.clients: dict[int, ClientState] = {}
         self.rate = 20.0
         self.condition: ConditionForm = ConditionForm(kind="none")
-        self._q: queue.Queue[tuple[int | None, str, tuple[Any, ...], Future[Any] | None]] = (
-            queue.Queue()
-        )
-        self._thread: threading.Thread | None = None
-        self._stop = threading.Event()
+        self._init_queue()
         self._layouts: dict[str, Layout] = {}
         self._activity: dict[str, Activity] = {}
         self._last_activity = 0.0
@@ -231,26 +229,9 @@ class Controller:
         self._install(self.session)
 
     # ------------------------------------------------------------------ threading
-    def start(self) -> None:
-        self._thread = threading.Thread(target=self._loop, name="editor-controller", daemon=True)
-        self._thread.start()
-
     def stop(self) -> None:
         self.runner.pause()
-        self._stop.set()
-        self._q.put((None, "noop", (), None))
-        if self._thread is not None:
-            self._thread.join(timeout=5)
-
-    def post(self, client_id: int | None, action: str, *args: Any) -> Future[Any]:
-        """Queue ``action`` (a ``do_<action>`` method) for the controller thread."""
-        fut: Future[Any] = Future()
-        self._q.put((client_id, action, args, fut))
-        return fut
-
-    def call(self, client_id: int | None, action: str, *args: Any, timeout: float = 30) -> Any:
-        """Post and wait for the result (used by tests and the benchmark)."""
-        return self.post(client_id, action, *args).result(timeout=timeout)
+        super().stop()
 
     def _after_step(self, net: Nodenet) -> None:
         """Runner step hook (runner thread, net lock held): environment, then wake publishing."""
@@ -261,7 +242,7 @@ class Controller:
             hook(net.step_count)
         if not self._stepped.is_set():
             self._stepped.set()
-            self._q.put((None, "noop", (), None))
+            self.wake()
 
     def _loop(self) -> None:
         try:
@@ -273,29 +254,9 @@ class Controller:
             if self._stepped.is_set():  # colours are waiting: come back when they are due
                 due = self._last_activity + self.publish_interval
                 timeout = max(0.0, due - time.monotonic())
-            try:
-                item = self._q.get(timeout=timeout)
-                self.handle(*item)
-                for _ in range(100):  # take what else is waiting before drawing
-                    try:
-                        self.handle(*self._q.get_nowait())
-                    except queue.Empty:
-                        break
-            except queue.Empty:
-                pass
+            self._drain(timeout)
             self._check_run_end()
             self.publish()
-
-    def handle(
-        self, client_id: int | None, action: str, args: tuple[Any, ...], fut: Future[Any] | None
-    ) -> None:
-        """Apply one request; refused input is reported to its client and changes nothing."""
-        if action == "noop":
-            if fut is not None:
-                fut.set_result(None)
-            return
-        cs = self.clients.get(client_id) if client_id is not None else None
-        apply_request(self, cs, action, args, fut, REFUSED)
 
     def _check_run_end(self) -> None:
         """Tell everyone why a background run ended by itself (condition met, error)."""

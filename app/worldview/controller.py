@@ -9,20 +9,17 @@ It does not import viser, so tests drive it with fakes.
 from __future__ import annotations
 
 import html
-import queue
-import threading
 import time
 import traceback
 from collections import deque
 from collections.abc import Callable
-from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
-from app.dispatch import apply_request
+from app.dispatch import RequestQueue
 from core.world import WorldError, WorldFileError
 
 from . import forms
@@ -66,20 +63,13 @@ class Status:
     file: str
 
     def html(self) -> str:
-        """The same text as ``markdown()`` as HTML (the panel shows it; see ui.py)."""
+        """The status line as HTML: it changes 4 times per second while running, and viser
+        runs markdown through a full parser on every change but sets raw HTML directly."""
         state = "running" if self.running else "paused"
         return (
             f"<p style='margin:0;padding:0 10px;font-size:0.875rem'><b>World clock: tick {self.tick}</b> · {state} at"
             f" {self.rate:g}/s (achieved {self.achieved:.1f}/s)<br>"
             f"{self.agents} agents · {self.objects} objects · {html.escape(self.file)}</p>"
-        )
-
-    def markdown(self) -> str:
-        state = "running" if self.running else "paused"
-        return (
-            f"**World clock: tick {self.tick}** · {state} at {self.rate:g}/s"
-            f" (achieved {self.achieved:.1f}/s)  \n"
-            f"{self.agents} agents · {self.objects} objects · {self.file}"
         )
 
 
@@ -140,8 +130,11 @@ class ClientState:
     shown_choices: Any = None
 
 
-class WorldController:
+class WorldController(RequestQueue):
     """Applies requests from all clients one at a time, and runs the world with its nets."""
+
+    thread_name = "world-controller"
+    refused = REFUSED
 
     def __init__(self, session: WorldSession, worlds_dir: Path) -> None:
         self.session = session
@@ -159,11 +152,7 @@ class WorldController:
         self.frames_deferred = 0  # frames put off because a tick was due (sim first)
         self.tick_cost: deque[float] = deque(maxlen=2000)  # seconds per tick (CPU of the loop)
         self.frame_cost: deque[float] = deque(maxlen=2000)  # seconds to build and send a frame
-        self._q: queue.Queue[tuple[int | None, str, tuple[Any, ...], Future[Any] | None]] = (
-            queue.Queue()
-        )
-        self._thread: threading.Thread | None = None
-        self._stop = threading.Event()
+        self._init_queue()
         self._next_tick_at = 0.0
         self._last_frame = 0.0
         self._last_panels = 0.0
@@ -174,38 +163,10 @@ class WorldController:
         self._dirty = True
 
     # ------------------------------------------------------------------ threading
-    def start(self) -> None:
-        self._thread = threading.Thread(target=self._loop, name="world-controller", daemon=True)
-        self._thread.start()
-
-    def stop(self) -> None:
-        self._stop.set()
-        self._q.put((None, "noop", (), None))
-        if self._thread is not None:
-            self._thread.join(timeout=5)
-
-    def post(self, client_id: int | None, action: str, *args: Any) -> Future[Any]:
-        """Queue ``action`` (a ``do_<action>`` method) for the controller thread."""
-        fut: Future[Any] = Future()
-        self._q.put((client_id, action, args, fut))
-        return fut
-
-    def call(self, client_id: int | None, action: str, *args: Any, timeout: float = 30) -> Any:
-        """Post and wait for the result (tests, the benchmark)."""
-        return self.post(client_id, action, *args).result(timeout=timeout)
-
     def _loop(self) -> None:
         while not self._stop.is_set():
             timeout = max(0.0, self._next_tick_at - time.monotonic()) if self.running else 0.5
-            try:
-                self.handle(*self._q.get(timeout=timeout))
-                for _ in range(100):  # take what else is waiting before drawing
-                    try:
-                        self.handle(*self._q.get_nowait())
-                    except queue.Empty:
-                        break
-            except queue.Empty:
-                pass
+            self._drain(timeout)
             now = time.monotonic()
             if self.running and now >= self._next_tick_at:
                 period = 1.0 / self.rate
@@ -225,18 +186,7 @@ class WorldController:
                 continue
             self.publish()
 
-    def handle(
-        self, client_id: int | None, action: str, args: tuple[Any, ...], fut: Future[Any] | None
-    ) -> None:
-        """Apply one request; refused input is reported to its client and changes nothing."""
-        if action == "noop":
-            if fut is not None:
-                fut.set_result(None)
-            return
-        cs = self.clients.get(client_id) if client_id is not None else None
-        apply_request(self, cs, action, args, fut, REFUSED, after=self._mark_dirty)
-
-    def _mark_dirty(self) -> None:
+    def _after_request(self) -> None:
         self._dirty = True
 
     # ------------------------------------------------------------------ running
