@@ -190,13 +190,13 @@ class WorldSession:
         """Set an object's absolute position and uses left; a refused value changes neither."""
         w = self.world
         with w.lock:
-            old = self.object_info(oid)["amount"]
+            info = self.object_info(oid)
             w.set_object_amount(oid, amount)
             try:
-                if (x, y) != (self.object_info(oid)["x"], self.object_info(oid)["y"]):
+                if (x, y) != (info["x"], info["y"]):
                     w.move_object(oid, x, y)
             except WorldError:
-                w.set_object_amount(oid, old)
+                w.set_object_amount(oid, info["amount"])
                 raise
         self.objects_version += 1
 
