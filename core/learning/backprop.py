@@ -108,9 +108,8 @@ def train_many(
                 gw[:, idx[:, None], ins[None, :]] = g_in.reshape(n_sets, len(idx), len(ins))
             if len(units):
                 gw[:, idx[:, None], units[None, :]] = d_zt @ u[:, :, units - n_in]
-            gt[:, idx] = -d_z.sum(axis=1)
-            if len(units):
                 d_u[:, :, units - n_in] += d_z @ w[:, idx[:, None], units[None, :]]
+            gt[:, idx] = -d_z.sum(axis=1)
         gw = gw * mask + decay * (w - w0)
         gt = gt + decay * (theta - t0)
         vw = mom * vw - lr * gw

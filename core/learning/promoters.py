@@ -159,7 +159,7 @@ def choose_omega(data: Dataset, config: PromoterConfig) -> tuple[float, list[flo
 
 def untrained_errors(net: LayeredNet, data: Dataset) -> int:
     """Errors of the untrained theory (no training, so leave-one-out is plain evaluation)."""
-    return int(((net.predict(data.x)[:, 0] > 0.5) != (data.y > 0.5)).sum())
+    return errors(net.predict(data.x)[:, 0], data.y)
 
 
 def run_benchmark(
