@@ -30,18 +30,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from bench.chromium import ARGS, CHROMIUM, chromium_cpu
+
 RESULTS = Path(__file__).resolve().parent / "results" / "editor.json"
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 WATCHED = "/net/act/nodes"
 SCENE_DONE = ["/net/act/nodes", "/net/links/gen", "/net/gates/outer", "/net/body/disc"]
 
@@ -97,26 +88,8 @@ _COUNT_RENDERS = """(() => {
 
 
 def _gpu_cpu_s() -> float | None:
-    """CPU seconds used so far by Chromium GPU processes (Linux /proc; None elsewhere)."""
-    total, found = 0.0, False
-    try:
-        pids = [d for d in os.listdir("/proc") if d.isdigit()]
-    except OSError:
-        return None
-    tick = os.sysconf("SC_CLK_TCK")
-    for d in pids:
-        try:
-            with open(f"/proc/{d}/cmdline", "rb") as f:
-                cmd = f.read()
-            if b"--type=gpu-process" not in cmd:
-                continue
-            with open(f"/proc/{d}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        total += (int(fields[11]) + int(fields[12])) / tick
-        found = True
-    return total if found else None
+    """CPU seconds used so far by this benchmark's Chromium GPU process (None if not found)."""
+    return chromium_cpu().get("gpu-process")
 
 
 def _per_render(gpu0: float | None, gpu1: float | None, renders: int) -> float:

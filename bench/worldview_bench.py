@@ -32,18 +32,9 @@ from typing import Any
 
 import numpy as np
 
+from bench.chromium import ARGS, CHROMIUM, chromium_cpu
+
 RESULTS = Path(__file__).parent / "results" / "worldview.json"
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 AGENTS, MOTIVATED, OBJECTS, RATE, SECONDS = 100, 10, 1000, 20.0, 12.0
 QUIET_LOAD, WAIT_QUIET = 1.5, 120.0
 
@@ -184,36 +175,6 @@ def _user_setup(page: Any, panel: Any) -> None:
         panel.controller.call(cid, "look_world")
 
 
-def _chromium_cpu() -> dict[str, float]:
-    """CPU seconds used so far by this process's Chromium descendants, by process type."""
-    tick = os.sysconf("SC_CLK_TCK")
-    children: dict[int, list[int]] = {}
-    for d in os.listdir("/proc"):
-        if not d.isdigit():
-            continue
-        try:
-            stat = Path(f"/proc/{d}/stat").read_text()
-        except OSError:
-            continue
-        children.setdefault(int(stat[stat.rfind(")") + 2 :].split()[1]), []).append(int(d))
-    out: dict[str, float] = {}
-    todo = [os.getpid()]
-    while todo:
-        for pid in children.get(todo.pop(), []):
-            todo.append(pid)
-            try:
-                cmd = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
-                stat = Path(f"/proc/{pid}/stat").read_text()
-            except OSError:
-                continue
-            if "chrom" not in cmd:
-                continue
-            kind = next((t for t in ("gpu-process", "renderer") if f"--type={t}" in cmd), "other")
-            f = stat[stat.rfind(")") + 2 :].split()
-            out[kind] = out.get(kind, 0.0) + (int(f[11]) + int(f[12])) / tick
-    return out
-
-
 def run_browser(nice: int = 0) -> dict[str, Any]:
     """One browser run: the world at RATE ticks/s for SECONDS with Chromium watching.
 
@@ -256,13 +217,13 @@ def run_browser(nice: int = 0) -> dict[str, Any]:
             ctl.frame_cost.clear()
             load0 = [round(x, 2) for x in os.getloadavg()]
             tick0, t0, cpu0 = session.world.tick, time.perf_counter(), time.process_time()
-            chrome0 = _chromium_cpu()
+            chrome0 = chromium_cpu()
             ctl.call(None, "run")
             time.sleep(SECONDS)
             ctl.call(None, "pause")
             wall = time.perf_counter() - t0
             cpu = time.process_time() - cpu0
-            chrome = {k: v - chrome0.get(k, 0.0) for k, v in _chromium_cpu().items()}
+            chrome = {k: v - chrome0.get(k, 0.0) for k, v in chromium_cpu().items()}
             ticks = session.world.tick - tick0
             time.sleep(0.5)  # let the last frames arrive
             frames = page.evaluate("window.__frames")
