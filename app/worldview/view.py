@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.editor.view import ground_point as scene_ground_point
+from app.editor.view import polygon
 from core.world import World
 
 ORIGIN = np.array([-1000.0, 0.0])
@@ -51,14 +52,6 @@ AGENT_COLOURS = {
     "dead": (90, 90, 90),
 }
 Z_TERRAIN, Z_OBJECT, Z_AGENT, Z_BAR = 0.0, 0.02, 0.08, 0.1
-
-
-def polygon(corners: int, rot: float) -> tuple[np.ndarray, np.ndarray]:
-    """A flat unit-radius polygon (a fan around the centre) as vertices and faces."""
-    ang = rot + np.linspace(0, 2 * np.pi, corners, endpoint=False)
-    v = np.r_[[[0.0, 0.0, 0.0]], np.c_[np.cos(ang), np.sin(ang), np.zeros(corners)]]
-    f = np.array([[0, 1 + i, 1 + (i + 1) % corners] for i in range(corners)], np.uint32)
-    return v.astype(np.float32), f
 
 
 def agent_mesh() -> tuple[np.ndarray, np.ndarray]:
