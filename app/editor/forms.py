@@ -56,17 +56,23 @@ class LinkForm(_Form):
         return tuple(_finite(p) for p in parts)
 
 
+def _stripped_line(v: Any, refusal: str) -> Any:
+    """A string stripped of surrounding blanks, refused (``refusal``) with control characters
+    inside; other values pass to the field's own validation."""
+    if isinstance(v, str):
+        v = v.strip()
+        if any(ord(c) < 32 for c in v):
+            raise ValueError(refusal)
+    return v
+
+
 class NameForm(_Form):
     name: str = Field(min_length=1, max_length=200)
 
     @field_validator("name", mode="before")
     @classmethod
     def _strip(cls, v: Any) -> Any:
-        if isinstance(v, str):
-            v = v.strip()
-            if any(ord(c) < 32 for c in v):
-                raise ValueError("control characters are not allowed")
-        return v
+        return _stripped_line(v, "control characters are not allowed")
 
 
 class StepsForm(_Form):
@@ -149,11 +155,7 @@ class ExpressionForm(_Form):
     @field_validator("expression", "name", mode="before")
     @classmethod
     def _line(cls, v: Any) -> Any:
-        if isinstance(v, str):
-            v = v.strip()
-            if any(ord(c) < 32 for c in v):
-                raise ValueError("one line, without control characters")
-        return v
+        return _stripped_line(v, "one line, without control characters")
 
 
 class FileNameForm(_Form):
