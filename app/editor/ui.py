@@ -739,9 +739,7 @@ class ClientUI:
         for w in (self.f_name, self.b_name):
             w.visible = node or space
         self.b_enter.visible = space
-        for w in (
-            self.f_params,
-            self.b_params,
+        gate_widgets = (
             self.f_gate,
             self.f_theta,
             self.f_min,
@@ -750,9 +748,8 @@ class ClientUI:
             self.f_fact,
             self.b_gate,
             self.b_mgate,
-            self.f_slot,
-            self.b_mslot,
-        ):
+        )
+        for w in (self.f_params, self.b_params, *gate_widgets, self.f_slot, self.b_mslot):
             w.visible = node
         for w in (self.f_weight, self.f_st, self.b_link, self.b_mlink):
             w.visible = link
@@ -766,16 +763,7 @@ class ClientUI:
                 self.f_gate.value = insp.gates[0]
             self.f_slot.options = tuple(insp.slots) or ("(none)",)
             self._fill_gate()
-            for w in (
-                self.f_gate,
-                self.f_theta,
-                self.f_min,
-                self.f_max,
-                self.f_amp,
-                self.f_fact,
-                self.b_gate,
-                self.b_mgate,
-            ):
+            for w in gate_widgets:
                 w.disabled = not insp.gates
             self.b_mslot.disabled = not insp.slots
         if link:
