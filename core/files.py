@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
@@ -38,3 +40,8 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
         os.fsync(dfd)
     finally:
         os.close(dfd)
+
+
+def json_path(loc: Sequence[Any]) -> str:
+    """A pydantic error location as a JSON path: ``("links", 0, "weight")`` -> ``$.links[0].weight``."""
+    return "$" + "".join(f"[{part}]" if isinstance(part, int) else f".{part}" for part in loc)

@@ -20,6 +20,7 @@ from typing import Any, Literal, TextIO
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from core.files import json_path
 from core.world.config import WorldConfig
 
 Scalar = bool | int | float | str
@@ -114,7 +115,7 @@ def load_spec(path: str | Path) -> SweepSpec:
         return SweepSpec.model_validate(data)
     except ValidationError as exc:
         e = exc.errors()[0]
-        where = "$" + "".join(f"[{x}]" if isinstance(x, int) else f".{x}" for x in e["loc"])
+        where = json_path(e["loc"])
         raise ValueError(f"{p}: {where}: {e['msg']}") from None
 
 

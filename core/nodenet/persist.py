@@ -10,7 +10,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from ..files import atomic_write_text
+from ..files import atomic_write_text, json_path
 from .errors import NetFileError, NodenetError
 from .net import ROOT, Nodenet
 from .types import ACTIVATION_FUNCTIONS
@@ -212,13 +212,6 @@ def save_net(
 
 
 # ---------------------------------------------------------------------- model -> net
-def _where(loc: Sequence[Any]) -> str:
-    out = "$"
-    for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else f".{part}"
-    return out
-
-
 def parse_net_text(text: str, path: str = "<text>") -> NetFile:
     """Validate the text of a net file; raises :class:`NetFileError` with the JSON path."""
 
@@ -241,7 +234,7 @@ def parse_net_text(text: str, path: str = "<text>") -> NetFile:
         return NetFile.model_validate(raw)
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise NetFileError(path, _where(err["loc"]), err["msg"]) from None
+        raise NetFileError(path, json_path(err["loc"]), err["msg"]) from None
 
 
 def model_to_net(

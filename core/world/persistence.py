@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from pydantic import ValidationError
 
-from core.files import atomic_write_text
+from core.files import atomic_write_text, json_path
 
 from .actions import ACTIONS, GRID_MOVES, WHEELS, ActionResult, PendingAction
 from .agents import GRID, LOCOMOTION_NAMES, Probe
@@ -272,13 +271,6 @@ def dumps(world: World) -> str:
     return json.dumps(world_to_model(world).model_dump(mode="json"), indent=1) + "\n"
 
 
-def _where(loc: Sequence[Any]) -> str:
-    out = "$"
-    for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else f".{part}"
-    return out
-
-
 def parse_world_text(text: str, path: str = "<text>") -> WorldFileModel:
     """Validate world-file text; WorldFileError names the JSON path of the first problem."""
 
@@ -306,7 +298,7 @@ def parse_world_text(text: str, path: str = "<text>") -> WorldFileModel:
         return WorldFileModel.model_validate(raw)
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise WorldFileError(path, _where(err["loc"]), err["msg"]) from None
+        raise WorldFileError(path, json_path(err["loc"]), err["msg"]) from None
 
 
 def load_world(path: str | os.PathLike[str]) -> World:
