@@ -210,9 +210,7 @@ class WorldSession:
         w = self.world
         with w.lock:
             ob = w.objects
-            if oid not in ob.row_of:
-                raise WorldError(f"unknown object {oid}")
-            r = ob.row_of[oid]
+            r = w.object_row(oid)
             k = ob.kinds[int(ob.kind[r])]
             p = int(ob.parent[r])
             return {

@@ -142,12 +142,17 @@ class World:
                     self.add_object(part.kind, part.dx, part.dy, parent=oid)
             return oid
 
+    def object_row(self, oid: int) -> int:
+        """The table row of object ``oid`` in ``objects``; WorldError when there is none."""
+        try:
+            return self.objects.row_of[oid]
+        except KeyError:
+            raise WorldError(f"unknown object {oid}") from None
+
     def remove_object(self, oid: int) -> None:
         """Remove an object with all its parts."""
         with self.lock:
-            if oid not in self.objects.row_of:
-                raise WorldError(f"unknown object {oid}")
-            rows = self.objects.subtree_rows(self.objects.row_of[oid])
+            rows = self.objects.subtree_rows(self.object_row(oid))
             for r in rows:
                 self.physics.remove_object(int(self.objects.ids[r]))
             gone = {int(self.objects.ids[r]) for r in rows}
@@ -165,11 +170,9 @@ class World:
         """
         with self.lock:
             ob = self.objects
-            if oid not in ob.row_of:
-                raise WorldError(f"unknown object {oid}")
+            row = self.object_row(oid)
             if not _finite(x, y):
                 raise WorldError(f"object position must be finite numbers, got ({x}, {y})")
-            row = ob.row_of[oid]
             rows = ob.subtree_rows(row)
             delta = np.array([x, y], float) - ob.pos[row]
             new = ob.pos[rows] + delta
@@ -198,9 +201,7 @@ class World:
         """Set the uses left of an object (in [0, its kind's capacity])."""
         with self.lock:
             ob = self.objects
-            if oid not in ob.row_of:
-                raise WorldError(f"unknown object {oid}")
-            row = ob.row_of[oid]
+            row = self.object_row(oid)
             k = ob.kinds[int(ob.kind[row])]
             if not _finite(amount) or not 0 <= amount <= max(k.capacity, 0.0):
                 raise WorldError(f"amount {amount} of a {k.name} must be in [0, {k.capacity}]")
@@ -214,8 +215,7 @@ class World:
         with self.lock:
             ob = self.objects
             ob.kind_code(kind)  # unknown kinds raise
-            if oid not in ob.row_of:
-                raise WorldError(f"unknown object {oid}")
+            row = self.object_row(oid)
             old = [
                 (
                     int(ob.ids[r]),
@@ -225,7 +225,7 @@ class World:
                     float(ob.rel[r, 1]),
                     float(ob.amount[r]),
                 )
-                for r in ob.subtree_rows(ob.row_of[oid])
+                for r in ob.subtree_rows(row)
             ]
             focus = list(self.agents.focus)
             next_id = self.next_object_id
