@@ -1,4 +1,4 @@
-"""Locate and load the shared data sets (promoter sequences and domain theory)."""
+"""Locate and load the vendored data sets (promoter sequences and domain theory)."""
 
 from __future__ import annotations
 
@@ -23,12 +23,11 @@ class DataError(ValueError):
 
 
 def data_dir() -> Path:
-    """The shared data directory: ``$MICROPSI_DATA_DIR`` or ``<repo>/../shared/data``."""
+    """The data directory: ``$MICROPSI_DATA_DIR`` or the package's own ``datasets/`` folder."""
     override = os.environ.get(DATA_ENV)
     if override:
         return Path(override)
-    repo_root = Path(__file__).resolve().parents[2]
-    return repo_root.parent / "shared" / "data"
+    return Path(__file__).resolve().parent / "datasets"
 
 
 class Dataset(BaseModel):
