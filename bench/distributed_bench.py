@@ -13,8 +13,8 @@ from pathlib import Path
 from typing import Any
 
 from core.distributed.demo import demo_world, seeker_net
+from core.distributed.sweep import run_one
 from core.nodenet.persist import save_net
-from core.sweep import run_one
 
 RESULTS = Path(__file__).resolve().parent / "results" / "distributed.json"
 WORKERS = (1, 2, 4)

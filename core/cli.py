@@ -6,69 +6,36 @@ import argparse
 import collections
 import csv
 import json
+import math
 import sys
 from pathlib import Path
 from typing import TextIO
 
+import numpy as np
+
+from .console import CliError, OneLineParser, progress_bar
+from .distributed.sweep import add_sweep_parser
+from .inputs import parse_assignments, read_schedule, unread
 from .nodenet import NodenetError
-from .nodenet.monitors import Monitors
+from .nodenet.monitors import Monitors, parse_monitor
 from .nodenet.native import NativeModules
 from .nodenet.net import Nodenet
 from .nodenet.persist import MonitorModel, load_net_file, parse_net_text, schema_text
 
 
-class CliError(Exception):
-    """A user error: printed as one line, exit status 2."""
+def _monitor(net: Nodenet, spec: str) -> MonitorModel:
+    try:
+        return parse_monitor(net, spec)
+    except NodenetError as exc:  # "monitor 'SPEC': ..." -> "--monitor 'SPEC': ..."
+        raise CliError(f"--{exc}") from None
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, no usage dump
-        raise CliError(message)
-
-
-def parse_monitor(net: Nodenet, spec: str) -> MonitorModel:
-    """``gate:NODE[:GATE]``, ``slot:NODE[:SLOT]``, ``link:SRC:GATE:DST:SLOT``,
-    ``activator:NODESPACE:GATETYPE`` or ``datasource:NAME``; NODE is a uid or a unique name."""
-    parts = spec.split(":")
-    kind = parts[0]
-
-    def node(ref: str) -> str:
-        if net.has_node(ref):
-            return ref
-        found = net.find_nodes(ref)
-        if len(found) == 1:
-            return found[0]
-        if not found:
-            raise CliError(f"--monitor {spec!r}: no node with uid or name {ref!r}")
-        raise CliError(f"--monitor {spec!r}: name {ref!r} is not unique; use a uid")
-
-    if kind in ("gate", "slot") and len(parts) in (2, 3):
-        which = parts[2] if len(parts) == 3 else "gen"
-        if kind == "gate":
-            return MonitorModel(kind="gate", node=node(parts[1]), gate=which)
-        return MonitorModel(kind="slot", node=node(parts[1]), slot=which)
-    if kind == "link" and len(parts) == 5:
-        return MonitorModel(
-            kind="link", node=node(parts[1]), gate=parts[2], target=node(parts[3]), slot=parts[4]
-        )
-    if kind == "activator" and len(parts) == 3:
-        return MonitorModel(kind="activator", nodespace=parts[1], gate_type=parts[2])
-    if kind == "datasource" and len(parts) == 2:
-        return MonitorModel(kind="datasource", datasource=parts[1])
-    raise CliError(
-        f"--monitor {spec!r}: expected gate:NODE[:GATE], slot:NODE[:SLOT], "
-        "link:SRC:GATE:DST:SLOT, activator:NODESPACE:TYPE or datasource:NAME"
-    )
-
-
-def _progress(out: TextIO, done: int, total: int) -> None:
-    width = 30
-    filled = width * done // max(total, 1)
-    out.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} steps")
-    out.flush()
+def _json_value(v: float) -> float | None:
+    return None if math.isnan(v) else v  # NaN is not JSON: a monitor whose target is gone
 
 
 def cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    """``run NET --steps N``: step a saved net, print the monitors' last values, write a trace."""
     if args.steps < 0:
         raise CliError("--steps must be >= 0")
     natives = NativeModules(args.native_modules)
@@ -78,12 +45,18 @@ def cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     net, saved_monitors = load_net_file(args.net, prepare=natives.install)
     if args.seed is not None:
         net.seed = args.seed
-        net.rng = __import__("numpy").random.default_rng(args.seed)
+        net.rng = np.random.default_rng(args.seed)
     monitors = Monitors(allow_python=True)
     for m in saved_monitors:
         monitors.add(net, m)
     for spec in args.monitor:
-        monitors.add(net, parse_monitor(net, spec))
+        monitors.add(net, _monitor(net, spec))
+    # Every input is checked before the first value is written or the trace is opened.
+    inputs = [parse_assignments(net, args.set)]
+    if args.set_file:
+        inputs.append(read_schedule(net, args.set_file))
+    for address in unread(net, inputs):
+        err.write(f"warning: no sensor reads DataSource {address!r} (its value is written)\n")
     trace_fh = None
     writer = None
     items = list(monitors)
@@ -96,26 +69,26 @@ def cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             writer.writerow(["step", *(m.name for m in items)])
     show = err.isatty() and not args.quiet
     try:
-        for k in range(args.steps):
-            net.step()
-            monitors.record(net)
-            if trace_fh is not None:
-                values = [m.values[-1] for m in items]
-                if writer is not None:
-                    writer.writerow([net.step_count, *(repr(v) for v in values)])
-                else:
-                    row = {
-                        "step": net.step_count,
-                        **{m.name: v for m, v in zip(items, values, strict=True)},
-                    }
-                    trace_fh.write(json.dumps(row) + "\n")
-            if show and (k % 100 == 0 or k == args.steps - 1):
-                _progress(err, k + 1, args.steps)
+        with progress_bar(args.steps, "steps", err, show) as bar:
+            for _ in range(args.steps):
+                for schedule in inputs:
+                    schedule.apply(net)
+                net.step()
+                monitors.record(net)
+                if trace_fh is not None:
+                    values = [m.values[-1] for m in items]
+                    if writer is not None:
+                        writer.writerow([net.step_count, *(repr(v) for v in values)])
+                    else:
+                        row = {
+                            "step": net.step_count,
+                            **{m.name: _json_value(v) for m, v in zip(items, values, strict=True)},
+                        }
+                        trace_fh.write(json.dumps(row) + "\n")
+                bar.update()
     finally:
         if trace_fh is not None:
             trace_fh.close()
-        if show:
-            err.write("\n")
     out.write(f"ran {args.steps} steps of {net.name!r}: now at step {net.step_count}\n")
     for m in items:
         last = m.values[-1] if m.values else float("nan")
@@ -163,14 +136,29 @@ def cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m core", description="Run and inspect MicroPsi node nets headless.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+def build_parser(prog: str = "python -m core") -> argparse.ArgumentParser:
+    """The CLI's argument parser (``prog`` is the name shown in usage lines)."""
+    p = OneLineParser(prog=prog, description="Run and inspect MicroPsi node nets headless.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     r = sub.add_parser("run", help="step a saved net")
     r.add_argument("net")
     r.add_argument("--steps", type=int, required=True)
     r.add_argument("--seed", type=int)
     r.add_argument("--monitor", action="append", default=[], metavar="SPEC")
+    r.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="[SPACE/]NAME=VALUE",
+        help="a DataSource value before the first step (repeatable); SPACE: a node space "
+        "with its own DataSources",
+    )
+    r.add_argument(
+        "--set-file",
+        metavar="FILE",
+        help="DataSource values per step, .csv (header of [SPACE/]NAME, optional step column) "
+        "or .jsonl; after the last row the values stay",
+    )
     r.add_argument("--trace", metavar="FILE", help="per-step monitor values, .csv or .jsonl")
     r.add_argument("--native-modules", default="native_modules")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -181,22 +169,22 @@ def build_parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="counts by node type, node spaces")
     i.add_argument("net")
     i.add_argument("--native-modules", default="native_modules")
-    try:
-        from .sweep import add_sweep_parser  # optional: experiment sweeps
-    except ImportError:
-        pass
-    else:
-        add_sweep_parser(sub)
+    add_sweep_parser(sub)
     return p
 
 
 COMMANDS = {"run": cmd_run, "validate": cmd_validate, "schema": cmd_schema, "info": cmd_info}
 
 
-def main(argv: list[str] | None = None, out: TextIO = sys.stdout, err: TextIO = sys.stderr) -> int:
+def main(
+    argv: list[str] | None = None,
+    out: TextIO = sys.stdout,
+    err: TextIO = sys.stderr,
+    prog: str = "python -m core",
+) -> int:
     """Entry point; returns the exit status (0 ok, 2 bad input)."""
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser(prog).parse_args(argv)
         fn = COMMANDS.get(args.command) or getattr(args, "func", None)
         return fn(args, out, err)
     except (CliError, NodenetError, OSError) as exc:
@@ -209,4 +197,9 @@ def main(argv: list[str] | None = None, out: TextIO = sys.stdout, err: TextIO = 
         return 130
 
 
-__all__ = ["main", "parse_monitor", "parse_net_text"]
+def console_main() -> int:
+    """The ``micropsi`` console script (the same CLI as ``python -m core``)."""
+    return main(prog="micropsi")
+
+
+__all__ = ["CliError", "console_main", "main", "parse_monitor", "parse_net_text"]

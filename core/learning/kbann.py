@@ -16,17 +16,24 @@ import numpy as np
 from core.learning.network import LayeredNet
 from core.learning.theory import Clause, Theory, TheoryError
 
-DEFAULT_OMEGA = 4.0
+DEFAULT_OMEGA = 4.0  # Towell and Shavlik's value; the start of sufficient_omega's search
 
 
 def translate(
-    theory: Theory, features: Sequence[str] | None = None, omega: float = DEFAULT_OMEGA
+    theory: Theory, features: Sequence[str] | None = None, omega: float | None = None
 ) -> LayeredNet:
     """Translate a theory; ``features`` fixes the input order (default: the theory's inputs).
+
+    ``omega`` is the link weight. By default it is ``sufficient_omega(theory)``: the
+    conventional 4 where that provably reproduces every clause, else the first of 8, 16, ...
+    that does (deep theories lose margin level by level, so ω = 4 can read a true head as
+    false). Pass a number to fix it (e.g. ``omega=4.0`` for the published setting).
 
     Raises TheoryError (with the literal's line and column) for an antecedent that is
     neither a head nor one of ``features``.
     """
+    if omega is None:
+        omega = sufficient_omega(theory)
     if not np.isfinite(omega) or omega <= 0:
         raise ValueError(f"omega must be a positive finite number, got {omega!r}")
     inputs = tuple(features) if features is not None else tuple(theory.inputs)
@@ -212,10 +219,13 @@ def guaranteed_exact(theory: Theory, omega: float = DEFAULT_OMEGA) -> bool:
 
 
 def sufficient_omega(theory: Theory, start: float = DEFAULT_OMEGA, limit: float = 1e3) -> float:
-    """The first of start, 2*start, 4*start, ... for which :func:`guaranteed_exact` holds."""
+    """The first of start, 2*start, 4*start, ... for which :func:`guaranteed_exact` holds
+    (what :func:`translate` uses unless it is given ``omega``)."""
     omega = start
     while omega <= limit:
         if guaranteed_exact(theory, omega):
             return omega
         omega *= 2
-    raise ValueError(f"no omega up to {limit} makes the translation provably exact")
+    raise ValueError(
+        f"no omega up to {limit} makes the translation provably exact; pass omega= to translate"
+    )

@@ -44,6 +44,93 @@ def _default_name(m: MonitorModel) -> str:
     return f"custom {m.expression}"
 
 
+MONITOR_SPECS = (
+    "gate:NODE[:GATE], slot:NODE[:SLOT], link:SRC:GATE:DST:SLOT, activator:NODESPACE:TYPE "
+    "or datasource:[SPACE/]NAME"
+)
+
+
+def datasource_address(net: Nodenet, text: str) -> tuple[str, str]:
+    """``NAME`` or ``SPACE/NAME`` -> (node-space uid, DataSource name).
+
+    ``NAME`` is a DataSource of the root's tables. ``SPACE/NAME`` (split at the first ``/``)
+    is one of node space SPACE (a uid or a unique name), which must own its DataSources
+    (``own_io``); an empty SPACE means the root, so ``/a/b`` is the root's ``a/b``.
+    Raises NodenetError naming the problem (callers add where the text came from).
+    """
+    space, sep, name = text.partition("/")
+    if not sep:
+        space, name = "", text
+    if not name:
+        raise NodenetError("empty DataSource name")
+    if not space:
+        return net.root, name
+    if net.has_nodespace(space):
+        uid = space
+    else:
+        found = [u for u in net.nodespaces() if net.nodespace(u).name == space]
+        if not found:
+            raise NodenetError(f"no node space with uid or name {space!r}")
+        if len(found) > 1:
+            raise NodenetError(f"node-space name {space!r} is not unique; use a uid")
+        uid = found[0]
+    if not net.nodespace_owns_io(uid):
+        owner = uid
+        while not net.nodespace_owns_io(owner):
+            owner = net.nodespace(owner).parent or net.root
+        hint = name if owner == net.root else f"{net.nodespace(owner).name}/{name}"
+        raise NodenetError(
+            f"node space {space!r} has no DataSources of its own (its sensors read "
+            f"those of {net.nodespace(owner).name!r}); write {hint!r}"
+        )
+    return uid, name
+
+
+def parse_monitor(net: Nodenet, spec: str) -> MonitorModel:
+    """A monitor definition from its one-line form (the CLI's ``--monitor``, a sweep's
+    ``monitors``): ``gate:NODE[:GATE]``, ``slot:NODE[:SLOT]``, ``link:SRC:GATE:DST:SLOT``,
+    ``activator:NODESPACE:GATETYPE`` or ``datasource:[SPACE/]NAME``; NODE is a uid or a unique
+    name, SPACE/NAME as in :func:`datasource_address`.
+
+    Raises NodenetError ``monitor 'SPEC': ...`` naming the spec and the problem.
+    """
+    parts = spec.split(":")
+    kind = parts[0]
+
+    def node(ref: str) -> str:
+        if net.has_node(ref):
+            return ref
+        found = net.find_nodes(ref)
+        if len(found) == 1:
+            return found[0]
+        if not found:
+            raise NodenetError(f"monitor {spec!r}: no node with uid or name {ref!r}")
+        raise NodenetError(f"monitor {spec!r}: name {ref!r} is not unique; use a uid")
+
+    if kind in ("gate", "slot") and len(parts) in (2, 3):
+        which = parts[2] if len(parts) == 3 else "gen"
+        if kind == "gate":
+            return MonitorModel(kind="gate", node=node(parts[1]), gate=which)
+        return MonitorModel(kind="slot", node=node(parts[1]), slot=which)
+    if kind == "link" and len(parts) == 5:
+        return MonitorModel(
+            kind="link", node=node(parts[1]), gate=parts[2], target=node(parts[3]), slot=parts[4]
+        )
+    if kind == "activator" and len(parts) == 3:
+        return MonitorModel(kind="activator", nodespace=parts[1], gate_type=parts[2])
+    if kind == "datasource" and len(parts) == 2:
+        try:
+            ns, name = datasource_address(net, parts[1])
+        except NodenetError as exc:
+            raise NodenetError(f"monitor {spec!r}: {exc}") from None
+        if ns == net.root:
+            return MonitorModel(kind="datasource", datasource=name)
+        return MonitorModel(
+            kind="datasource", datasource=name, nodespace=ns, name=f"datasource {parts[1]}"
+        )
+    raise NodenetError(f"monitor {spec!r}: expected {MONITOR_SPECS}")
+
+
 class Monitors:
     """The monitors of one net. Values are recorded after every runner step.
 

@@ -13,8 +13,8 @@ import pytest
 
 from core.cli import main
 from core.distributed.demo import forager_net, seeker_net
+from core.distributed.sweep import SweepSpec, expand, load_spec, run_one, run_sweep, table_text
 from core.nodenet.persist import save_net
-from core.sweep import SweepSpec, expand, load_spec, run_one, run_sweep, table_text
 
 
 def write_spec(tmp_path: Path, **over) -> Path:
@@ -160,7 +160,7 @@ def test_the_cli_and_the_packages_import_without_ray() -> None:
 
     code = (
         "import sys; sys.modules['ray'] = None\n"
-        "import core.sweep, core.distributed, core.cli\n"
+        "import core.distributed.sweep, core.distributed, core.cli\n"
         "assert 'sweep' in core.cli.build_parser().format_help()\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -66,7 +66,7 @@ def test_random_layered_theories_are_exact(theory: Theory) -> None:
     expect, got = truth_table(theory, net, all_assignments(net.n_inputs))
     np.testing.assert_array_equal(got, expect)
     if guaranteed_exact(theory, 4.0):
-        plain = translate(theory)
+        plain = translate(theory, omega=4.0)
         np.testing.assert_array_equal(
             truth_table(theory, plain, all_assignments(net.n_inputs))[1], expect
         )
@@ -151,7 +151,7 @@ def test_omega_4_is_not_exact_for_deep_theories() -> None:
     theory = parse_theory(text)
     assert not guaranteed_exact(theory, 4.0)
     assert sufficient_omega(theory) == 8.0
-    net4 = translate(theory)
+    net4 = translate(theory, omega=4.0)
     x = np.array([[1.0 if f in {"a1", "a2", "a3", "a4", "d1", "d2"} else 0.0 for f in net4.inputs]])
     assert theory.evaluate(dict(zip(net4.inputs, map(bool, x[0]), strict=True)))["top"]
     sig = lambda z: 1 / (1 + np.exp(-z))  # noqa: E731
@@ -165,3 +165,35 @@ def test_omega_4_is_not_exact_for_deep_theories() -> None:
     # The promoter theory has the same shape; its bound asks for omega = 8 as well.
     promoters = parse_theory(promoter_theory_text())
     assert not guaranteed_exact(promoters, 4.0) and sufficient_omega(promoters) == 8.0
+
+
+def test_translate_picks_a_sufficient_omega_by_default() -> None:
+    # Three levels of conjunctions over disjunctions: omega = 4 loses the margin on the way up.
+    text = """
+        top :- c1, c2.
+        c1 :- m1, m2.
+        m1 :- a1, a2.
+        m1 :- b1, b2.
+        m2 :- a3, a4.
+        m2 :- b3, b4.
+        c2 :- d1, d2.
+        c2 :- e1, e2.
+    """
+    theory = parse_theory(text)
+    net = translate(theory)
+    # The default is sufficient_omega(theory) = 8: every theory link weighs +-8.
+    assert set(np.abs(net.weights[net.mask]).tolist()) == {8.0}
+    assert net.theta[net.unit_index("top")] == pytest.approx(1.5 * 8.0)
+    x = all_assignments(net.n_inputs)
+    expect, got = truth_table(theory, net, x)
+    assert expect[:, theory.heads.index("top")].any()
+    np.testing.assert_array_equal(got, expect)
+    # The explicit conventional value is still there, and wrong here: some true "top" reads false.
+    net4 = translate(theory, omega=4.0)
+    assert set(np.abs(net4.weights[net4.mask]).tolist()) == {4.0}
+    _, got4 = truth_table(theory, net4, x)
+    top = theory.heads.index("top")
+    assert (expect[:, top] & ~got4[:, top]).any()
+    # A shallow theory keeps the conventional weights (its sufficient omega is 4).
+    shallow = parse_theory("a :- b, not c.")
+    np.testing.assert_array_equal(translate(shallow).weights, [[4.0, -4.0, 0.0]])
