@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 from typing import Any
+
+try:  # the web stack is the [app] extra; a headless install has none of it
+    import viser  # noqa: F401
+except ModuleNotFoundError:
+    sys.exit("error: viser is not installed; install the web app's extra with: pip install .[app]")
 
 from core.nodenet.native import NativeModules
 

@@ -55,8 +55,8 @@ def cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     inputs = [parse_assignments(net, args.set)]
     if args.set_file:
         inputs.append(read_schedule(net, args.set_file))
-    for address in unread(net, inputs):
-        err.write(f"warning: no sensor reads DataSource {address!r} (its value is written)\n")
+    for warning in unread(net, inputs):
+        err.write(f"warning: {warning}\n")
     trace_fh = None
     writer = None
     items = list(monitors)

@@ -34,6 +34,7 @@ class Schedule:
 
     rows: dict[int, dict[str, dict[str, float]]] = field(default_factory=dict)
     addresses: list[tuple[str, str, str]] = field(default_factory=list)  # (text, space, name)
+    origin: str = "--set"  # where the values came from, for messages
 
     def apply(self, net: Nodenet) -> None:
         """Write the values of the step about to run (``net.step_count + 1``), if any."""
@@ -96,7 +97,7 @@ def read_schedule(net: Nodenet, path: str | Path) -> Schedule:
         reason = getattr(exc, "strerror", None) or exc
         raise CliError(f"{where}: cannot read file ({reason})") from None
     rows = _csv_rows(text, where) if p.suffix == ".csv" else _jsonl_rows(text, where)
-    out = Schedule()
+    out = Schedule(origin=f"{where}:")
     resolved: dict[str, tuple[str, str]] = {}
     step = net.step_count
     for line, given, values in rows:
@@ -199,8 +200,9 @@ def _jsonl_rows(text: str, where: str) -> list[Row]:
 
 
 def unread(net: Nodenet, schedules: Iterable[Schedule]) -> list[str]:
-    """Addresses that no sensor (nor actuator feedback) of their node space's tables reads:
-    probably typos. The values are still written (a native module may read them)."""
+    """A warning for each address that no sensor (nor actuator feedback) of its node space's
+    tables reads: probably a typo or the wrong node space. The values are written anyway (a
+    native module or a monitor may read them)."""
     owner: dict[str, str] = {}
     for ns in net.nodespaces():
         o = ns
@@ -213,12 +215,25 @@ def unread(net: Nodenet, schedules: Iterable[Schedule]) -> list[str]:
         name = info.parameters.get("datasource") or info.parameters.get("datatarget")
         if name:
             read.add((owner[info.nodespace], name))
-    seen: list[str] = []
+    warnings: list[str] = []
+    seen: set[str] = set()
     for schedule in schedules:
         for text, ns, ds in schedule.addresses:
-            if (ns, ds) not in read and text not in seen:
-                seen.append(text)
-    return seen
+            if (ns, ds) in read or text in seen:
+                continue
+            seen.add(text)
+            elsewhere = sorted(
+                ds if o == net.root else f"{net.nodespace(o).name}/{ds}"
+                for o, name in read
+                if name == ds and o != ns
+            )
+            hint = f"; sensors read {', '.join(map(repr, elsewhere))}" if elsewhere else ""
+            where = "root" if ns == net.root else repr(net.nodespace(ns).name)
+            warnings.append(
+                f"{schedule.origin} {text!r}: no sensor of node space {where} reads DataSource "
+                f"{ds!r}{hint} (the value is written anyway)"
+            )
+    return warnings
 
 
 __all__ = ["Schedule", "parse_assignments", "read_schedule", "unread"]

@@ -135,8 +135,10 @@ def test_a_name_no_sensor_reads_is_warned_about_and_written(net_file: Path) -> N
     )  # fmt: skip
     assert code == 0
     assert err.splitlines() == [
-        "warning: no sensor reads DataSource 'lihgt' (its value is written)",
-        "warning: no sensor reads DataSource '/a/b' (its value is written)",
+        "warning: --set 'lihgt': no sensor of node space root reads DataSource 'lihgt' "
+        "(the value is written anyway)",
+        "warning: --set '/a/b': no sensor of node space root reads DataSource 'a/b' "
+        "(the value is written anyway)",
     ]
     assert "datasource lihgt: 1\n" in out and "datasource a/b: 4\n" in out
 
@@ -243,3 +245,19 @@ def test_the_progress_bar_goes_to_a_terminal_only(net_file: Path, tty: bool) -> 
     quiet = Terminal()
     assert main(["run", str(net_file), "--steps", "7", "--quiet"], io.StringIO(), quiet) == 0
     assert quiet.getvalue() == ""
+
+
+def test_the_warning_says_where_a_misplaced_name_is_read(net_file: Path, tmp_path: Path) -> None:
+    net = Nodenet()
+    eye = net.create_nodespace(net.root, name="eye", own_io=True)
+    net.create_node("sensor", eye, name="s", params={"datasource": "glow"})
+    save_net(net, tmp_path / "n.json")
+    (tmp_path / "in.csv").write_text("glow\n1\n")
+    code, _, err = run_cli(
+        "run", str(tmp_path / "n.json"), "--steps", "1", "--set-file", str(tmp_path / "in.csv")
+    )
+    assert code == 0
+    assert err == (
+        f"warning: --set-file {tmp_path / 'in.csv'}: 'glow': no sensor of node space root reads "
+        "DataSource 'glow'; sensors read 'eye/glow' (the value is written anyway)\n"
+    )
