@@ -18,6 +18,19 @@ from core.learning.theory import Theory, TheoryError, parse_theory
 from tests.learning.helpers import all_assignments, small_theories, truth_table
 
 
+# Shaped like the promoter theory: an AND of ANDs over disjoint rules, three levels deep.
+DEEP_THEORY = """
+    top :- c1, c2.
+    c1 :- m1, m2.
+    m1 :- a1, a2.
+    m1 :- b1, b2.
+    m2 :- a3, a4.
+    m2 :- b3, b4.
+    c2 :- d1, d2.
+    c2 :- e1, e2.
+"""
+
+
 def test_conjunction_with_negation_has_conventional_weights() -> None:
     # a :- b, not c: weights +4, -4; threshold (P - 1/2) * 4 with P = 1 positive antecedent.
     net = translate(parse_theory("a :- b, not c."))
@@ -138,17 +151,7 @@ def test_perceptron_net_shape() -> None:
 def test_omega_4_is_not_exact_for_deep_theories() -> None:
     # Shaped like the promoter theory (OR -> AND -> AND over disjoint rules): with omega = 4
     # the margins shrink level by level until a true "top" reads as false.
-    text = """
-        top :- c1, c2.
-        c1 :- m1, m2.
-        m1 :- a1, a2.
-        m1 :- b1, b2.
-        m2 :- a3, a4.
-        m2 :- b3, b4.
-        c2 :- d1, d2.
-        c2 :- e1, e2.
-    """
-    theory = parse_theory(text)
+    theory = parse_theory(DEEP_THEORY)
     assert not guaranteed_exact(theory, 4.0)
     assert sufficient_omega(theory) == 8.0
     net4 = translate(theory, omega=4.0)
@@ -169,17 +172,7 @@ def test_omega_4_is_not_exact_for_deep_theories() -> None:
 
 def test_translate_picks_a_sufficient_omega_by_default() -> None:
     # Three levels of conjunctions over disjunctions: omega = 4 loses the margin on the way up.
-    text = """
-        top :- c1, c2.
-        c1 :- m1, m2.
-        m1 :- a1, a2.
-        m1 :- b1, b2.
-        m2 :- a3, a4.
-        m2 :- b3, b4.
-        c2 :- d1, d2.
-        c2 :- e1, e2.
-    """
-    theory = parse_theory(text)
+    theory = parse_theory(DEEP_THEORY)
     net = translate(theory)
     # The default is sufficient_omega(theory) = 8: every theory link weighs +-8.
     assert set(np.abs(net.weights[net.mask]).tolist()) == {8.0}
