@@ -17,7 +17,6 @@ from core.learning.kbann import (
 from core.learning.theory import Theory, TheoryError, parse_theory
 from tests.learning.helpers import all_assignments, small_theories, truth_table
 
-
 # Shaped like the promoter theory: an AND of ANDs over disjoint rules, three levels deep.
 DEEP_THEORY = """
     top :- c1, c2.
