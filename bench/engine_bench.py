@@ -8,7 +8,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
 
 from core.nodenet import Nodenet
 
@@ -83,9 +82,8 @@ def bench_size(n_links: int) -> dict[str, float]:
     info = [net.link_info(lid) for lid in live[:1]]
     del info
     # the same matrix as a bare CSR product (slots x gates)
-    rows, cols, indptr, indices, data = net._csr  # noqa: SLF001 - benchmark reads the engine's matrix
-    m = sp.csr_matrix((data, indices, indptr), shape=(rows, cols))
-    x = np.random.default_rng(1).uniform(size=cols)
+    m = net.weight_matrix()
+    x = np.random.default_rng(1).uniform(size=m.shape[1])
     batch = 10 if n_links <= 10_000 else 1
 
     def steps() -> None:

@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 
 from core.nodenet import Nodenet
 from core.nodenet.recon import recon_states
@@ -81,11 +80,8 @@ def _time_steps(net: Nodenet, steps: int) -> list[float]:
 
 
 def _bare_matvec(net: Nodenet, reps: int) -> list[float]:
-    live = np.nonzero(net._l_alive[: net._nl])[0]
-    m = sp.csr_matrix(
-        (net._l_w[live], (net._l_dst[live], net._l_src[live])), shape=(net._nsl, net._ng)
-    )
-    x = net._g_out[: net._ng].copy()
+    m = net.weight_matrix()
+    x = net.snapshot().g_out
     out = []
     for _ in range(reps):
         t0 = time.perf_counter()

@@ -26,10 +26,12 @@ from typing import Any
 
 from .errors import NodenetError
 from .net import Nodenet
-from .types import GateDefaults, NodeType, standard_types
+from .registry import SHIPPED, NodeTypeRegistry
+from .types import GateDefaults, NodeType
 
 _MARK = "__micropsi_native__"
-BUILTIN_NAMES = frozenset(standard_types())
+# names a native module may not take: every type the project ships
+BUILTIN_NAMES = frozenset(SHIPPED.names())
 
 
 def native_module(
@@ -104,11 +106,29 @@ class ReloadReport:
         return not self.errors
 
 
-class NativeModules:
-    """The native-module node types of a folder, installed into nets and kept up to date."""
+def _constant(t: NodeType) -> Callable[[], NodeType]:
+    """A registry factory for a native type (it keeps no per-net state, so one object serves)."""
 
-    def __init__(self, folder: str | Path = "native_modules") -> None:
+    def make() -> NodeType:
+        return t
+
+    return make
+
+
+class NativeModules:
+    """The native-module node types of a folder, installed into nets and kept up to date.
+
+    ``registry`` is the shipped registry plus these types: load nets with
+    ``load_net_file(path, registry=natives.registry)`` (or ``prepare=natives.install``) so that
+    they know both, and call :meth:`install` on nets made otherwise to keep them updated.
+    """
+
+    def __init__(
+        self, folder: str | Path = "native_modules", parent: NodeTypeRegistry | None = None
+    ) -> None:
         self.folder = Path(folder)
+        self._parent = parent or SHIPPED  # the types a native module may not replace
+        self.registry = self._parent.child()
         self.types: dict[str, NodeType] = {}
         self._by_file: dict[str, list[str]] = {}
         self._nets: list[Nodenet] = []
@@ -153,7 +173,7 @@ class NativeModules:
                 key = str(path)
                 if not path.exists():
                     for name in self._by_file.pop(key, []):
-                        self.types.pop(name, None)
+                        self._forget_type(name)
                     continue
                 try:
                     new = self._load_file(path)
@@ -161,7 +181,7 @@ class NativeModules:
                         t.name
                         for t in new
                         if (t.name in self.types and self.types[t.name].source_file != key)
-                        or t.name in BUILTIN_NAMES
+                        or t.name in self._parent
                     ]
                     if clash:
                         raise NodenetError(f"node type names already taken: {', '.join(clash)}")
@@ -173,14 +193,19 @@ class NativeModules:
                     continue
                 for name in self._by_file.get(key, []):
                     if name not in {t.name for t in new}:
-                        self.types.pop(name, None)
+                        self._forget_type(name)
                 for t in new:
                     self.types[t.name] = t
+                    self.registry.register(_constant(t), origin=key, replace=True)
                 self._by_file[key] = [t.name for t in new]
                 report.loaded[key] = [t.name for t in new]
         for fn in list(self._listeners):
             fn(report)
         return report
+
+    def _forget_type(self, name: str) -> None:
+        if self.types.pop(name, None) is not None:
+            self.registry.unregister(name)
 
     def install(self, net: Nodenet) -> None:
         """Register the current types with ``net`` and keep it updated on reloads."""

@@ -13,6 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from ..files import atomic_write_text, json_path
 from .errors import NetFileError, NodenetError
 from .net import ROOT, Nodenet
+from .registry import NodeTypeRegistry
 from .types import ACTIVATION_FUNCTIONS
 
 FORMAT_VERSION = 1
@@ -178,12 +179,9 @@ def net_to_model(
                     g_state[uid] = gv
                 if sv:
                     s_state[uid] = sv
-            ds: dict[str, dict[str, float]] = {}
-            for (ns_idx, name), k in sorted(net._ds_keys.items()):  # noqa: SLF001
-                v = float(net._ds_vals[k])  # noqa: SLF001
-                if name and v != 0.0:
-                    ds.setdefault(net._ns_uid[ns_idx], {})[name] = v  # noqa: SLF001
-            state = StateModel(step=net.step_count, gates=g_state, slots=s_state, datasources=ds)
+            state = StateModel(
+                step=net.step_count, gates=g_state, slots=s_state, datasources=net.datasources()
+            )
         return NetFile(
             format_version=FORMAT_VERSION,
             name=net.name,
@@ -241,12 +239,15 @@ def model_to_net(
     model: NetFile,
     path: str = "<net>",
     prepare: Callable[[Nodenet], None] | None = None,
+    registry: NodeTypeRegistry | None = None,
 ) -> Nodenet:
     """Build a fresh net from a validated model; raises :class:`NetFileError` on bad content.
 
-    ``prepare`` runs on the empty net first (for example to register native-module types).
+    The net starts with every node type of ``registry`` (default: every type the project
+    ships, ``core.nodenet.registry.SHIPPED``; native modules add theirs in a child registry).
+    ``prepare`` runs on the empty net first (another way to register types).
     """
-    net = Nodenet(seed=model.seed, name=model.name)
+    net = Nodenet(seed=model.seed, name=model.name, registry=registry)
     if prepare is not None:
         prepare(net)
     where = "$"
@@ -318,8 +319,7 @@ def model_to_net(
             for uid, sv in st.slots.items():
                 for s_name, v in sv.items():
                     where = f"$.state.slots.{uid}.{s_name}"
-                    i = net._node(uid)  # noqa: SLF001
-                    net._s_in[net._slot_index(i, s_name)] = v  # noqa: SLF001
+                    net.set_slot_input(uid, s_name, v)
             for ns, values in st.datasources.items():
                 where = f"$.state.datasources.{ns}"
                 net.set_datasources(values, ns)
@@ -331,18 +331,31 @@ def model_to_net(
     return net
 
 
+Prepare = Callable[[Nodenet], None]
+
+
 def loads_net(
-    text: str, path: str = "<text>", prepare: Callable[[Nodenet], None] | None = None
+    text: str,
+    path: str = "<text>",
+    prepare: Prepare | None = None,
+    registry: NodeTypeRegistry | None = None,
 ) -> tuple[Nodenet, list[MonitorModel]]:
     """Parse and build a net from text; returns the net and its monitor definitions."""
     model = parse_net_text(text, path)
-    return model_to_net(model, path, prepare), list(model.monitors)
+    return model_to_net(model, path, prepare, registry), list(model.monitors)
 
 
 def load_net_file(
-    path: str | os.PathLike[str], prepare: Callable[[Nodenet], None] | None = None
+    path: str | os.PathLike[str],
+    prepare: Prepare | None = None,
+    registry: NodeTypeRegistry | None = None,
 ) -> tuple[Nodenet, list[MonitorModel]]:
-    """Load a net file; returns the net and its monitor definitions."""
+    """Load a net file; returns the net and its monitor definitions.
+
+    This is the one loader of the project: the CLI, the editor, the world view, sweeps, Ray
+    actors and the tests all come here, with the shipped registry or a child of it that also
+    holds the user's native modules (``NativeModules.registry``).
+    """
     p = str(path)
     try:
         text = Path(p).read_text(encoding="utf-8")
@@ -350,11 +363,13 @@ def load_net_file(
         raise NetFileError(p, "$", f"cannot read file: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise NetFileError(p, "$", f"not UTF-8 text: {exc.reason}") from None
-    return loads_net(text, p, prepare)
+    return loads_net(text, p, prepare, registry)
 
 
 def load_net(
-    path: str | os.PathLike[str], prepare: Callable[[Nodenet], None] | None = None
+    path: str | os.PathLike[str],
+    prepare: Prepare | None = None,
+    registry: NodeTypeRegistry | None = None,
 ) -> Nodenet:
     """Load a net file (monitor definitions are dropped; see :func:`load_net_file`)."""
-    return load_net_file(path, prepare)[0]
+    return load_net_file(path, prepare, registry)[0]

@@ -24,6 +24,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .errors import NodenetError
 from .types import GateDefaults, NodeType
+from .view import KernelView
 
 TYPE_NAME = "recon"
 STATES: tuple[str, ...] = ("inactive", "requested", "requesting", "waiting", "confirmed", "failed")
@@ -127,9 +128,14 @@ def _gather(ptr: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 class ReconKernel:
-    """The vectorised node function of the ``recon`` type (one instance per net)."""
+    """The vectorised node function of the ``recon`` type (one instance per net).
+
+    It reads the structure only through its :class:`KernelView` (bound when the type is
+    registered) and writes only the gate inputs the stepper hands to :meth:`compute`.
+    """
 
     def __init__(self) -> None:
+        self.view: KernelView | None = None
         self.state = np.zeros(0, np.int8)
         self.timer = np.zeros(0, np.int32)
         self.ac = np.zeros(0)
@@ -151,7 +157,21 @@ class ReconKernel:
             new[: len(old)] = old
             setattr(self, attr, new)
 
-    def snapshot(self, net: Any) -> dict[str, np.ndarray]:
+    def bind(self, view: KernelView) -> None:
+        """Attach the kernel to one net's arrays (its state is that net's)."""
+        if self.view is not None and self.view is not view:
+            raise NodenetError(
+                f"this {TYPE_NAME} kernel already belongs to another net; register a fresh "
+                "recon_type() in each net"
+            )
+        self.view = view
+
+    def _bound(self) -> KernelView:
+        if self.view is None:
+            raise NodenetError(f"the {TYPE_NAME} kernel is not bound to a net")
+        return self.view
+
+    def snapshot(self) -> dict[str, np.ndarray]:
         return {
             "state": self.state.copy(),
             "timer": self.timer.copy(),
@@ -159,11 +179,11 @@ class ReconKernel:
             "cut": self.cut.copy(),
         }
 
-    def restore(self, net: Any, snap: dict[str, np.ndarray]) -> None:
+    def restore(self, snap: dict[str, np.ndarray]) -> None:
         for attr in ("state", "timer", "ac", "cut"):
             setattr(self, attr, np.array(snap[attr], copy=True))
 
-    def reset(self, net: Any) -> None:
+    def reset(self) -> None:
         self.state[:] = INACTIVE
         self.timer[:] = 0
         self.ac[:] = 0.0
@@ -177,25 +197,24 @@ class ReconKernel:
         return out
 
     # ------------------------------------------------------------ structure
-    def _rebuild(self, net: Any, idx: np.ndarray) -> _Structure:
+    def _rebuild(self, view: KernelView, idx: np.ndarray) -> _Structure:
         s = _Structure()
         n = len(idx)
         s.n, s.idx = n, idx.copy()
-        s0 = net._n_s0[idx].astype(np.int64)
-        g0 = s.g0 = net._n_g0[idx].astype(np.int64)
+        s0 = view.first_slot(idx)
+        g0 = s.g0 = view.first_gate(idx)
         s.sub_slot, s.gen_slot, s.ret_slot = s0 + _SUB, s0 + _GEN, s0 + _RET
         s.i_stride = _stride(idx.astype(np.int64), 1)
         s.s_stride = _stride(s0, len(SLOTS))
         s.g_stride = _stride(g0, len(GATES))
-        local = np.full(net._n_counter, -1, np.int64)
+        local = np.full(view.node_rows, -1, np.int64)
         local[idx] = np.arange(n)
-        live = np.nonzero(net._l_alive[: net._nl])[0]
-        src_g, dst_s = net._l_src[live].astype(np.int64), net._l_dst[live]
-        w = net._l_w[live]
-        src = local[net._g_node[src_g]]
-        dst = local[net._s_node[dst_s]]
-        gt, st = net._g_type[src_g], net._s_type[dst_s]
-        code = net._gt_code
+        links = view.links()
+        src_g, dst_s, w = links.src, links.dst, links.w
+        src = local[view.gate_node()[src_g]]
+        dst = local[view.slot_node()[dst_s]]
+        gt, st = view.gate_type()[src_g], view.slot_type()[dst_s]
+        code = {g: view.gate_code(g) for g in ("gen", "por", "sur")}
         both = (src >= 0) & (dst >= 0)
         # por edges pred.por -> succ.por; a mutual pair is a conjunction (fig. 7c)
         m = both & (gt == code["por"]) & (st == code["por"])
@@ -222,22 +241,27 @@ class ReconKernel:
         s.cin_ptr, s.cin_own, s.cin_gate, s.cin_w = _csr(dst[m], n, src_g[m], w[m])
         s.n_cond = np.diff(s.cin_ptr)
         s.has_cond = s.n_cond > 0
-        params = net._n_params
-        s.theta = np.array([float(params[i].get("threshold", 0.0)) for i in idx.tolist()])
+        params = view.params(idx)
+        s.theta = np.array([float(p.get("threshold", 0.0)) for p in params])
         # wait < 1 would fail at once; treat it as 1 (the builders reject it up front)
-        s.wait = np.array([max(1, int(params[i].get("wait", DEFAULT_WAIT))) for i in idx.tolist()])
+        s.wait = np.array([max(1, int(p.get("wait", DEFAULT_WAIT))) for p in params])
         return s
 
     # ------------------------------------------------------------ the step
-    def compute(self, net: Any, idx: np.ndarray, s_in: np.ndarray, g_in: np.ndarray) -> None:
+    def compute(
+        self, idx: np.ndarray, s_in: np.ndarray, g_in: np.ndarray, g_out: np.ndarray
+    ) -> None:
+        """One step of every recon node ``idx``: read ``s_in``/``g_out``, write ``g_in``."""
+        view = self._bound()
         s = self._s
+        version = view.version
         # the engine passes the same idx array until it rebuilds its plan
-        if s is None or net.version != self._version or idx is not self._idx:
-            if s is None or net.version != self._version or not np.array_equal(s.idx, idx):
-                s = self._s = self._rebuild(net, idx)
-            self._version = net.version
+        if s is None or version != self._version or idx is not self._idx:
+            if s is None or version != self._version or not np.array_equal(s.idx, idx):
+                s = self._s = self._rebuild(view, idx)
+            self._version = version
             self._idx = idx
-        self._ensure(net._n_counter)
+        self._ensure(view.node_rows)
         state = self.state
         ss = s.s_stride
         r_all = s_in[ss.start + _SUB : ss.stop : ss.step] if ss else s_in[s.sub_slot]
@@ -252,7 +276,6 @@ class ReconKernel:
         r, prev = r_all[A], prev_all[A]
         ar = np.minimum(np.maximum(r, 0.0), 1.0)
         timer, ac = self.timer[gidx], self.ac[gidx]
-        g_out = net._g_out
         on = r > 0.0
         new = np.where(on, prev, INACTIVE).astype(np.int8)
         new[on & (prev == INACTIVE)] = REQUESTED
@@ -406,7 +429,8 @@ def recon_type() -> NodeType:
 
 
 def install(net: Any) -> None:
-    """Register the ``recon`` type in ``net`` (called for every new net)."""
+    """Register the ``recon`` type in ``net`` if it lacks it (every net made from the shipped
+    registry has it; kept for callers of the old API)."""
     if TYPE_NAME not in net.types:
         net.register_type(recon_type())
 
@@ -421,24 +445,23 @@ def kernel_of(net: Any) -> ReconKernel:
 def recon_state(net: Any, uid: str) -> str:
     """The request/confirm state of one recon node after the last step."""
     with net.lock:
-        i = net._node(uid)
-        if net._n_type[i] != TYPE_NAME:
-            raise NodenetError(f"node {uid} is a {net._n_type[i]}, not a {TYPE_NAME} node")
-        return STATES[int(kernel_of(net).states_of(np.array([i]))[0])]
+        kind = net.node_type(uid).name
+        if kind != TYPE_NAME:
+            raise NodenetError(f"node {uid} is a {kind}, not a {TYPE_NAME} node")
+        k = kernel_of(net)
+        return STATES[int(k.states_of(np.array([k._bound().row(uid)]))[0])]
 
 
 def recon_states(net: Any) -> dict[str, str]:
     """The states of all recon nodes, computed in one vectorised read."""
     with net.lock:
         k = kernel_of(net)
-        if k._s is not None and k._version == net.version:
+        view = k._bound()
+        if k._s is not None and k._version == view.version:
             idx = k._s.idx  # the recon nodes of the current structure
         else:
-            alive = np.nonzero(net._n_alive[: net._n_counter])[0]
-            types = net._n_type
-            idx = np.array([i for i in alive.tolist() if types[i] == TYPE_NAME], np.int64)
+            idx = view.nodes
         if not idx.size:
             return {}
         codes = k.states_of(idx)
-        uids = net._n_uid
-        return {uids[i]: STATES[c] for i, c in zip(idx.tolist(), codes.tolist(), strict=True)}
+        return {u: STATES[c] for u, c in zip(view.uids(idx), codes.tolist(), strict=True)}

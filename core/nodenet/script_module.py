@@ -22,11 +22,14 @@ The module's gen gate is +1 when the top option is accomplished, -1 when it fail
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import NodenetError
-from .net import Nodenet, NodeView
 from .types import NodeType
+from .view import NodeView
+
+if TYPE_CHECKING:
+    from .net import Nodenet
 
 TYPE_NAME = "script_executor"
 OPTION_STATES: tuple[str, ...] = ("inactive", "intended", "active", "accomplished", "failed")
@@ -347,6 +350,7 @@ def script_executor(view: NodeView, net: Nodenet) -> None:
 
 
 def module_type() -> NodeType:
+    """The ``script_executor`` node type (shipped: every net made from the registry has it)."""
     return NodeType(
         name=TYPE_NAME,
         slots=("gen",),
@@ -365,7 +369,8 @@ def module_type() -> NodeType:
 
 
 def install(net: Nodenet) -> None:
-    """Register the script-execution module type in ``net`` (needed before loading nets)."""
+    """Register the script-execution module type in ``net`` if it lacks it (every net made
+    from the shipped registry has it; kept for callers of the old API)."""
     if TYPE_NAME not in net.types:
         net.register_type(module_type())
 

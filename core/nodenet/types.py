@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import copy
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from typing import Any
+
+from .checks import finite
+from .errors import NodenetError
 
 STANDARD_GATE_TYPES: tuple[str, ...] = (
     "gen",
@@ -102,7 +106,9 @@ class NodeType:
     ``kind`` is one of:
       * ``"copy"``: every gate takes the value of one slot (``gate_source``), vectorised;
       * ``"sensor"`` / ``"actuator"`` / ``"activator"`` / ``"associator"``: built-in behaviour;
-      * ``"kernel"``: a vectorised node function registered with the engine (``kernel``);
+      * ``"kernel"``: a vectorised node function (``kernel``, an object with
+        ``compute(nodes, s_in, g_in, g_out)`` and optionally ``bind(view)``, ``snapshot()``,
+        ``restore(state)``, ``reset()``; docs/engine.md);
       * ``"native"``: a user Python function run per node (``function``).
     """
 
@@ -122,6 +128,40 @@ class NodeType:
     def defaults_for(self, gate: str) -> GateDefaults:
         return self.gate_defaults.get(gate, DEFAULT_GATE)
 
+    def check_params(
+        self, params: Mapping[str, Any] | None, gate_types: Collection[str]
+    ) -> dict[str, Any]:
+        """The type's parameters with ``params`` applied, each checked against its default's
+        kind (bool, whole or real number, string); raises NodenetError naming the first bad
+        one. ``gate_types`` are the net's gate types (an activator's ``gate_type``)."""
+        out = dict(copy.deepcopy(dict(self.parameters)))
+        if params is None:
+            return out
+        if not isinstance(params, Mapping):
+            raise NodenetError(f"parameters must be a mapping, got {params!r}")
+        for k, v in params.items():
+            if k not in self.parameters:
+                raise NodenetError(
+                    f"node type {self.name!r} has no parameter {k!r}; "
+                    f"parameters: {', '.join(self.parameters) or 'none'}"
+                )
+            default = self.parameters[k]
+            if isinstance(default, bool):
+                if not isinstance(v, bool):
+                    raise NodenetError(f"parameter {k!r} must be true or false, got {v!r}")
+            elif isinstance(default, (int, float)):
+                v = finite(v, f"parameter {k!r}")
+                if isinstance(default, int) and not float(v).is_integer():
+                    raise NodenetError(f"parameter {k!r} must be a whole number, got {v!r}")
+                v = int(v) if isinstance(default, int) else v
+            elif isinstance(default, str):
+                if not isinstance(v, str):
+                    raise NodenetError(f"parameter {k!r} must be a string, got {v!r}")
+            out[k] = v
+        if self.kind == "activator" and out["gate_type"] not in gate_types:
+            raise NodenetError(f"activator gate_type {out['gate_type']!r} is not a gate type")
+        return out
+
 
 def _copy_type(name: str, gates: tuple[str, ...], doc: str) -> NodeType:
     return NodeType(
@@ -134,52 +174,79 @@ def _copy_type(name: str, gates: tuple[str, ...], doc: str) -> NodeType:
     )
 
 
+def _register_type() -> NodeType:
+    return _copy_type("register", ("gen",), "A threshold element: slot gen -> gate gen.")
+
+
+def _concept_type() -> NodeType:
+    return _copy_type(
+        "concept",
+        STANDARD_GATE_TYPES,
+        "Slot gen feeds all nine gates; activators choose which link types spread.",
+    )
+
+
+def _sensor_type() -> NodeType:
+    return NodeType(
+        name="sensor",
+        slots=(),
+        gates=("gen",),
+        kind="sensor",
+        parameters={"datasource": ""},
+        gate_defaults={"gen": IO_GATE},
+        doc="Gate gen takes the value of its DataSource.",
+    )
+
+
+def _actuator_type() -> NodeType:
+    return NodeType(
+        name="actuator",
+        slots=("gen",),
+        gates=("gen",),
+        kind="actuator",
+        parameters={"datatarget": "", "datasource": ""},
+        gate_defaults={"gen": IO_GATE},
+        doc=(
+            "Slot gen is written to its DataTarget; gate gen reads its DataSource "
+            "(by default the one named like the DataTarget), which reports success (+) "
+            "or failure (-)."
+        ),
+    )
+
+
+def _activator_type() -> NodeType:
+    return NodeType(
+        name="activator",
+        slots=("gen",),
+        gates=(),
+        kind="activator",
+        parameters={"gate_type": "gen"},
+        doc="Its slot value becomes the activator of one gate type in its node space.",
+    )
+
+
+def _associator_type() -> NodeType:
+    return NodeType(
+        name="associator",
+        slots=("gen",),
+        gates=(),
+        kind="associator",
+        parameters={"rate": 0.1, "max_weight": 1.0},
+        doc="Strengthens links between co-active nodes of its node space.",
+    )
+
+
+# One factory per built-in node type of paper §2.1, by name (the registry makes fresh ones).
+STANDARD_FACTORIES: dict[str, Callable[[], NodeType]] = {
+    "register": _register_type,
+    "concept": _concept_type,
+    "sensor": _sensor_type,
+    "actuator": _actuator_type,
+    "activator": _activator_type,
+    "associator": _associator_type,
+}
+
+
 def standard_types() -> dict[str, NodeType]:
     """The built-in node types of paper §2.1 (node spaces are separate entities)."""
-    types = {
-        "register": _copy_type("register", ("gen",), "A threshold element: slot gen -> gate gen."),
-        "concept": _copy_type(
-            "concept",
-            STANDARD_GATE_TYPES,
-            "Slot gen feeds all nine gates; activators choose which link types spread.",
-        ),
-        "sensor": NodeType(
-            name="sensor",
-            slots=(),
-            gates=("gen",),
-            kind="sensor",
-            parameters={"datasource": ""},
-            gate_defaults={"gen": IO_GATE},
-            doc="Gate gen takes the value of its DataSource.",
-        ),
-        "actuator": NodeType(
-            name="actuator",
-            slots=("gen",),
-            gates=("gen",),
-            kind="actuator",
-            parameters={"datatarget": "", "datasource": ""},
-            gate_defaults={"gen": IO_GATE},
-            doc=(
-                "Slot gen is written to its DataTarget; gate gen reads its DataSource "
-                "(by default the one named like the DataTarget), which reports success (+) "
-                "or failure (-)."
-            ),
-        ),
-        "activator": NodeType(
-            name="activator",
-            slots=("gen",),
-            gates=(),
-            kind="activator",
-            parameters={"gate_type": "gen"},
-            doc="Its slot value becomes the activator of one gate type in its node space.",
-        ),
-        "associator": NodeType(
-            name="associator",
-            slots=("gen",),
-            gates=(),
-            kind="associator",
-            parameters={"rate": 0.1, "max_weight": 1.0},
-            doc="Strengthens links between co-active nodes of its node space.",
-        ),
-    }
-    return types
+    return {name: make() for name, make in STANDARD_FACTORIES.items()}

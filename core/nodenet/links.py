@@ -1,0 +1,134 @@
+"""The link table and the sparse weight matrix the stepper multiplies (docs/engine.md).
+
+Links are rows: source gate, target slot, weight ω, annotation st = (x, y, z, t), alive. The
+step needs them as a CSR matrix (slots × gates). Rebuilding that matrix on every edit would make
+editing a big net slow, so new links wait in a *pending* list that the step adds with
+``np.add.at`` until there are enough of them (or enough holes left by deleted links) to make a
+rebuild worth it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def grow(arr: np.ndarray, cap: int) -> np.ndarray:
+    """A copy of ``arr`` with room for ``cap`` rows (new rows are zero)."""
+    new = np.zeros((cap,) + arr.shape[1:], arr.dtype)
+    new[: len(arr)] = arr
+    return new
+
+
+CSR = tuple[int, int, np.ndarray, np.ndarray, np.ndarray]  # rows, cols, indptr, indices, data
+
+
+class LinkTable:
+    """Links as arrays, the CSR matrix built from them, and the links not yet in it."""
+
+    ARRAYS = ("src", "dst", "w", "st", "alive", "pos")
+
+    def __init__(self) -> None:
+        self.n = 0  # rows in use, dead ones included
+        self.cap = 0
+        self.src = np.zeros(0, np.int32)  # source gate row
+        self.dst = np.zeros(0, np.int32)  # target slot row
+        self.w = np.zeros(0)
+        self.st = np.zeros((0, 4))
+        self.alive = np.zeros(0, bool)
+        self.pos = np.zeros(0, np.int64)  # position in the CSR data, -1 if pending
+        self.key: dict[int, int] = {}  # (gate << 32 | slot) -> link id: one link per pair
+        self.live = 0
+        # links created since the last CSR build, as arrays for the step
+        self.pending: list[int] = []
+        self.pend_ids = np.zeros(0, np.int64)
+        self.pend_src = np.zeros(0, np.int32)
+        self.pend_dst = np.zeros(0, np.int32)
+        self.pend_dirty = False
+        self.csr: CSR | None = None
+        self.csr_dirty = True
+        self.csr_holes = 0  # entries of deleted links still in the CSR data (as zeros)
+
+    def reserve(self, n: int) -> None:
+        need = self.n + n
+        if need > self.cap:
+            self.cap = max(need, 2 * self.cap, 1024)
+            for attr in self.ARRAYS:
+                setattr(self, attr, grow(getattr(self, attr), self.cap))
+
+    def live_ids(self) -> np.ndarray:
+        """Ids of the live links, in creation order."""
+        return np.nonzero(self.alive[: self.n])[0]
+
+    def add(self, src_g: np.ndarray, dst_s: np.ndarray, w: np.ndarray, st: np.ndarray) -> list[int]:
+        n = len(src_g)
+        self.reserve(n)
+        l0 = self.n
+        ids = list(range(l0, l0 + n))
+        sl = slice(l0, l0 + n)
+        self.src[sl] = src_g
+        self.dst[sl] = dst_s
+        self.w[sl] = w
+        self.st[sl] = st
+        self.alive[sl] = True
+        self.pos[sl] = -1
+        self.n += n
+        keys = (np.asarray(src_g, np.int64) << 32) | np.asarray(dst_s, np.int64)
+        self.key.update(zip(keys.tolist(), ids, strict=True))
+        self.live += n
+        self.pending.extend(ids)
+        self.pend_dirty = True
+        if len(self.pending) > max(256, self.live // 8):
+            self.csr_dirty = True
+        return ids
+
+    def delete(self, ids: np.ndarray) -> None:
+        self.alive[ids] = False
+        pos = self.pos[ids]
+        in_csr = pos >= 0
+        if self.csr is not None and np.any(in_csr):
+            self.csr[4][pos[in_csr]] = 0.0
+            self.csr_holes += int(np.count_nonzero(in_csr))
+        pend = set(ids[~in_csr].tolist())
+        if pend:
+            self.pending = [x for x in self.pending if x not in pend]
+            self.pend_dirty = True
+        keys = (self.src[ids].astype(np.int64) << 32) | self.dst[ids]
+        for key in keys.tolist():
+            del self.key[key]
+        self.live -= len(ids)
+        if self.csr_holes > max(256, self.live // 4):
+            self.csr_dirty = True
+
+    def write_weights(self, ids: np.ndarray, w: np.ndarray) -> None:
+        """Set weights in the table and in the CSR data (pending links have no entry yet)."""
+        self.w[ids] = w
+        if self.csr is not None:
+            pos = self.pos[ids]
+            m = pos >= 0
+            self.csr[4][pos[m]] = w[m]
+
+    def build_csr(self, rows: int, cols: int) -> None:
+        """The CSR matrix (``rows`` slots × ``cols`` gates) of every live link."""
+        live = self.live_ids()
+        order = np.argsort(self.dst[live], kind="stable")
+        live = live[order]
+        counts = np.bincount(self.dst[live], minlength=rows)
+        indptr = np.zeros(rows + 1, np.int32)
+        np.cumsum(counts, out=indptr[1:])
+        indices = self.src[live].astype(np.int32)
+        data = self.w[live].copy()
+        self.pos[: self.n] = -1
+        self.pos[live] = np.arange(len(live))
+        self.csr = (rows, cols, indptr, indices, data)
+        self.csr_holes = 0
+        self.pending = []
+        self.pend_dirty = True
+        self.csr_dirty = False
+
+    def refresh_pending(self) -> None:
+        """The pending links as arrays (after the pending list changed)."""
+        ids = np.asarray(self.pending, np.int64)
+        self.pend_ids = ids
+        self.pend_src = self.src[ids]
+        self.pend_dst = self.dst[ids]
+        self.pend_dirty = False
