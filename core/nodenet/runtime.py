@@ -14,6 +14,7 @@ from .commands import Command, History
 from .errors import NodenetError
 from .monitors import Monitors
 from .net import Nodenet
+from .state import NetState
 
 StepHook = Callable[[Nodenet], None]
 
@@ -108,7 +109,7 @@ class Runner:
         self._net = net
         self.monitors = Monitors(allow_python=allow_python)
         self.history = History(undo_limit)
-        self._snapshots: deque[dict[str, Any]] = deque(maxlen=history or None)
+        self._snapshots: deque[NetState] = deque(maxlen=history or None)
         self._history_size = history
         self._hooks: list[StepHook] = []
         self.conditions: list[StopCondition] = []
