@@ -407,6 +407,43 @@ class Nodenet(ValueMethods, LinkMethods):
                 self.restore(backup)
                 raise NodenetError(f"not a snapshot of this net: {exc!r}") from None
 
+    def kernel_states(self) -> dict[str, dict[str, dict[str, Any]]]:
+        """Per kernel type, the saved form of each node's kernel state (``kernel.save_nodes``;
+        nodes at rest are left out). With the gate outputs, slot inputs, DataSources, node
+        states and the generator this is what a net file's ``state`` carries."""
+        with self.lock:
+            out: dict[str, dict[str, dict[str, Any]]] = {}
+            for name, nt in self.types.items():
+                if nt.kind != "kernel" or not hasattr(nt.kernel, "save_nodes"):
+                    continue
+                uids = self.nodes(type=name)
+                rows = np.array([self._t.node(u) for u in uids], np.int64)
+                saved = nt.kernel.save_nodes(rows)
+                per = {u: v for u, v in zip(uids, saved, strict=True) if v is not None}
+                if per:
+                    out[name] = per
+            return out
+
+    def set_kernel_states(self, states: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> None:
+        """Put saved kernel node states (:meth:`kernel_states`) back; every node and type is
+        checked before any state changes."""
+        with self.lock:
+            t = self._t
+            todo = []
+            for name, per in states.items():
+                nt = t.ntype(name)
+                if nt.kind != "kernel" or not hasattr(nt.kernel, "load_nodes"):
+                    raise NodenetError(f"node type {name!r} keeps no kernel state")
+                rows = []
+                for uid in per:
+                    i = t.node(uid)
+                    if t.nodes.type[i] != name:
+                        raise NodenetError(f"node {uid} is a {t.nodes.type[i]}, not a {name} node")
+                    rows.append(i)
+                todo.append((nt.kernel, np.array(rows, np.int64), [dict(v) for v in per.values()]))
+            for kernel, rows, values in todo:
+                kernel.load_nodes(rows, values)
+
     def reset(self) -> None:
         """Zero every activation and node state and restart the step counter (weights kept)."""
         with self.lock:

@@ -8,7 +8,15 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    ValidationError,
+    model_serializer,
+)
 
 from ..files import atomic_write_text, json_path
 from .errors import NetFileError, NodenetError
@@ -86,12 +94,32 @@ class MonitorModel(_Model):
 
 
 class StateModel(_Model):
-    """The activation state: gate outputs and slot inputs (non-zero ones) and the step."""
+    """The dynamic state (a net's ``NetState`` by uid): the step, non-zero gate outputs, slot
+    inputs and DataSource values, kernel node states and the random generator. Node states
+    are saved with the nodes; what every step recomputes (gate inputs, activators,
+    DataTargets) is not saved."""
 
     step: Annotated[int, Field(ge=0)]
     gates: dict[str, dict[str, float]] = Field(default_factory=dict)
     slots: dict[str, dict[str, float]] = Field(default_factory=dict)
     datasources: dict[str, dict[str, float]] = Field(default_factory=dict)
+    kernels: dict[str, dict[str, dict[str, Any]]] = Field(
+        default_factory=dict,
+        description="per kernel node type, uid -> the node's kernel state (nodes at rest omitted)",
+    )
+    rng: dict[str, Any] | None = Field(
+        None, description="numpy bit-generator state; absent: the generator as seeded"
+    )
+
+    @model_serializer(mode="wrap")
+    def _compact(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        # written only when there is something to say, so files without them stay as they were
+        data = handler(self)
+        if not data.get("kernels"):
+            data.pop("kernels", None)
+        if data.get("rng") is None:
+            data.pop("rng", None)
+        return data
 
 
 class NetFile(_Model):
@@ -179,8 +207,15 @@ def net_to_model(
                     g_state[uid] = gv
                 if sv:
                     s_state[uid] = sv
+            rng = net.rng.bit_generator.state
+            fresh = np.random.default_rng(net.seed).bit_generator.state
             state = StateModel(
-                step=net.step_count, gates=g_state, slots=s_state, datasources=net.datasources()
+                step=net.step_count,
+                gates=g_state,
+                slots=s_state,
+                datasources=net.datasources(),
+                kernels=net.kernel_states(),
+                rng=None if rng == fresh else rng,
             )
         return NetFile(
             format_version=FORMAT_VERSION,
@@ -323,6 +358,15 @@ def model_to_net(
             for ns, values in st.datasources.items():
                 where = f"$.state.datasources.{ns}"
                 net.set_datasources(values, ns)
+            for kind, per in st.kernels.items():
+                where = f"$.state.kernels.{kind}"
+                net.set_kernel_states({kind: per})
+            if st.rng is not None:
+                where = "$.state.rng"
+                try:
+                    net.rng.bit_generator.state = st.rng
+                except (TypeError, ValueError, KeyError) as exc:
+                    raise NodenetError(f"not a random generator state: {exc}") from None
             net.step_count = st.step
     except NetFileError:
         raise

@@ -189,6 +189,55 @@ class ReconKernel:
         self.ac[:] = 0.0
         self.cut[:] = False
 
+    # ------------------------------------------------------------ saved form
+    def save_nodes(self, rows: np.ndarray) -> list[dict[str, Any] | None]:
+        """The per-node state of ``rows`` as JSON (None for a node at rest), for net files."""
+        out: list[dict[str, Any] | None] = []
+        n = len(self.state)
+        for i in rows.tolist():
+            if i >= n or (
+                self.state[i] == INACTIVE
+                and not self.timer[i]
+                and not self.ac[i]
+                and not self.cut[i]
+            ):
+                out.append(None)
+                continue
+            out.append(
+                {
+                    "state": STATES[int(self.state[i])],
+                    "timer": int(self.timer[i]),
+                    "ac": float(self.ac[i]),
+                    "cut": bool(self.cut[i]),
+                }
+            )
+        return out
+
+    def load_nodes(self, rows: np.ndarray, states: list[dict[str, Any]]) -> None:
+        """Put saved per-node states (:meth:`save_nodes`) back; checked first, all or nothing."""
+        checked = []
+        for st in states:
+            if not isinstance(st, dict) or set(st) != {"state", "timer", "ac", "cut"}:
+                raise NodenetError(
+                    f"a {TYPE_NAME} node state has the keys state, timer, ac, cut; got {st!r}"
+                )
+            if st["state"] not in STATE_CODE:
+                raise NodenetError(
+                    f"unknown {TYPE_NAME} state {st['state']!r}; known: {', '.join(STATES)}"
+                )
+            timer, ac, cut = st["timer"], st["ac"], st["cut"]
+            if isinstance(timer, bool) or not isinstance(timer, int) or timer < 0:
+                raise NodenetError(f"timer must be a whole number >= 0, got {timer!r}")
+            if isinstance(ac, bool) or not isinstance(ac, (int, float)) or not -1 <= ac <= 1:
+                raise NodenetError(f"ac must be a number in [-1, 1], got {ac!r}")
+            if not isinstance(cut, bool):
+                raise NodenetError(f"cut must be true or false, got {cut!r}")
+            checked.append((STATE_CODE[st["state"]], timer, float(ac), cut))
+        if rows.size:
+            self._ensure(int(rows.max()) + 1)
+        for i, (code, timer, ac, cut) in zip(rows.tolist(), checked, strict=True):
+            self.state[i], self.timer[i], self.ac[i], self.cut[i] = code, timer, ac, cut
+
     def states_of(self, indices: np.ndarray) -> np.ndarray:
         """State codes of node indices (nodes never stepped are inactive)."""
         out = np.zeros(len(indices), np.int8)

@@ -10,6 +10,7 @@ import subprocess
 import sys
 import textwrap
 from pathlib import Path
+from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -269,3 +270,92 @@ def test_nested_spaces_chain_runs_only_while_enabled() -> None:
     net.set_gate_output(enable, "gen", 0.0)
     net.step(6)
     assert net.gate(c) == 0.0  # por activator is 0: the chain is silent
+
+
+# ---------------------------------------------------------------- the saved state continues
+def _feed(net: Nodenet, k: int) -> None:
+    """Deterministic, changing DataSource values (so sensors matter in every step)."""
+    names = net.datasource_names()
+    if names:
+        net.set_datasources({n: ((k * 7 + i * 3) % 5) / 4.0 for i, n in enumerate(names)})
+
+
+def _request_scripts(net: Nodenet) -> None:
+    """Switch on every script's request source (the shipped script nets rest until asked)."""
+    for uid in net.nodes(type="register"):
+        if net.node(uid).name.endswith("source"):
+            net.set_gate_output(uid, "gen", 1.0)
+
+
+def _trace(net: Nodenet, start: int, steps: int) -> list[Any]:
+    from core.nodenet.recon import recon_states
+    from core.nodenet.script_module import module_states
+
+    out = []
+    for k in range(start, start + steps):
+        _feed(net, k)
+        net.step()
+        out.append(
+            (
+                {u: net.gates(u) for u in net.nodes()},
+                net.datatargets(),
+                recon_states(net),
+                module_states(net),
+                net.rng.integers(1 << 30),  # the generator's place matters too
+            )
+        )
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "saved_nets").glob("*.json")))
+def test_a_net_saved_with_its_state_continues_where_it_was(name: str, tmp_path: Path) -> None:
+    """Saving with the state and loading gives the trajectory the net would have had."""
+    net = load_net(ROOT / "saved_nets" / f"{name}.json")
+    _request_scripts(net)
+    _trace(net, 0, 7)
+    save_net(net, tmp_path / "mid.json", include_state=True)
+    again = load_net(tmp_path / "mid.json")
+    assert again.step_count == net.step_count
+    assert _trace(again, 7, 9) == _trace(net, 7, 9)
+
+
+def test_kernel_states_and_the_generator_are_saved_when_not_at_rest(tmp_path: Path) -> None:
+    net = load_net(ROOT / "saved_nets" / "face_recognition.json")
+    assert "kernels" not in dumps(net_to_model(net, include_state=True))  # all at rest
+    _request_scripts(net)
+    _trace(net, 0, 5)
+    saved = json.loads(dumps(net_to_model(net, include_state=True)))["state"]
+    busy = net.kernel_states()["recon"]
+    assert busy and saved["kernels"] == {"recon": busy}
+    assert {v["state"] for v in busy.values()} <= {
+        "requested",
+        "requesting",
+        "waiting",
+        "confirmed",
+        "failed",
+    }
+    assert saved["rng"] == net.rng.bit_generator.state
+
+
+@pytest.mark.parametrize(
+    ("change", "where", "problem"),
+    [
+        (lambda s: s["kernels"]["recon"].update({"nope": {}}), "$.state.kernels.recon", "nope"),
+        (
+            lambda s: next(iter(s["kernels"]["recon"].values())).update(state="dreaming"),
+            "$.state.kernels.recon",
+            "dreaming",
+        ),
+        (lambda s: s["kernels"].update({"concept": {}}), "$.state.kernels.concept", "concept"),
+        (lambda s: s.update(rng={"bit_generator": "nope"}), "$.state.rng", "generator"),
+    ],
+)
+def test_a_bad_saved_state_is_refused_with_its_place(change, where: str, problem: str) -> None:
+    net = load_net(ROOT / "saved_nets" / "face_recognition.json")
+    _request_scripts(net)
+    _trace(net, 0, 5)
+    data = json.loads(dumps(net_to_model(net, include_state=True)))
+    change(data["state"])
+    with pytest.raises(NetFileError) as err:
+        loads_net(json.dumps(data), "bad.json")
+    assert err.value.where == where and problem in err.value.problem
