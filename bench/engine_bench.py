@@ -103,10 +103,55 @@ def bench_size(n_links: int) -> dict[str, float]:
     }
 
 
+def bench_propagation(n_links: int) -> dict[str, float]:
+    """Why the stepper calls scipy's private CSR kernel (docs/engine.md, "Propagation"): the
+    kernel alone, the public ``csr_matrix @ x`` on the same arrays, and a whole step with each
+    (the stepper's public fallback), measured alternately."""
+    import scipy.sparse as sp
+
+    from core.nodenet import stepper
+
+    private = stepper.CSR_MATVEC
+    if private is None:  # pragma: no cover - a scipy without the private kernel
+        raise RuntimeError("this scipy has no private CSR kernel to compare")
+    fast, _ = build_net(n_links)
+    stepper.CSR_MATVEC = None  # a net built now steps with the public product
+    try:
+        slow, _ = build_net(n_links)
+    finally:
+        stepper.CSR_MATVEC = private
+    fast.step()
+    slow.step()
+    m = fast.weight_matrix()
+    rows, cols = m.shape
+    indptr, indices = m.indptr.astype(np.int32), m.indices.astype(np.int32)
+    x = np.random.default_rng(1).uniform(size=cols)
+    y = np.zeros(rows)
+    pub = sp.csr_matrix((m.data, indices, indptr), shape=(rows, cols))
+
+    def kernel() -> None:
+        y.fill(0.0)
+        private(rows, cols, indptr, indices, m.data, x, y)
+
+    t_private, t_public = _best_interleaved(kernel, lambda: pub @ x)
+    batch = 10 if n_links <= 10_000 else 1
+    s_private, s_public = _best_interleaved(lambda: fast.step(batch), lambda: slow.step(batch))
+    return {
+        "links": fast.link_count,
+        "kernel_us": t_private * 1e6,
+        "public_us": t_public * 1e6,
+        "overhead_us": (t_public - t_private) * 1e6,
+        "step_private_us": s_private / batch * 1e6,
+        "step_public_us": s_public / batch * 1e6,
+    }
+
+
 def main() -> dict:
     rows = [bench_size(n) for n in (1_000, 10_000, 100_000, 1_000_000)]
+    prop = [bench_propagation(n) for n in (1_000, 10_000, 100_000)]
     out = {
         "engine": rows,
+        "propagation": prop,
         "micropsi2_theano_us": {"1k": 56, "10k": 64, "100k": 211},
         "load_average": os.getloadavg()[0],
     }
@@ -124,6 +169,16 @@ def main() -> dict:
         "micropsi2 theano engine on this machine: 56 µs (1k), 64 µs (10k), 211 µs (100k); "
         "44 s to build 100k links"
     )
+    print("\nPropagation: scipy's private CSR kernel against the public csr_matrix @ x")
+    print(
+        f"{'links':>9} {'kernel µs':>10} {'public µs':>10} {'overhead µs':>12} "
+        f"{'step µs':>8} {'step, public µs':>16}"
+    )
+    for r in prop:
+        print(
+            f"{r['links']:>9} {r['kernel_us']:>10.2f} {r['public_us']:>10.2f} "
+            f"{r['overhead_us']:>12.2f} {r['step_private_us']:>8.1f} {r['step_public_us']:>16.1f}"
+        )
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "engine.json").write_text(json.dumps(out, indent=2))
     return out

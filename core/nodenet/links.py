@@ -9,6 +9,8 @@ rebuild worth it.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 
@@ -45,6 +47,7 @@ class LinkTable:
         self.pend_dst = np.zeros(0, np.int32)
         self.pend_dirty = False
         self.csr: CSR | None = None
+        self.csr_public: Any = None  # the same arrays as a scipy matrix, made on first use
         self.csr_dirty = True
         self.csr_holes = 0  # entries of deleted links still in the CSR data (as zeros)
 
@@ -120,10 +123,25 @@ class LinkTable:
         self.pos[: self.n] = -1
         self.pos[live] = np.arange(len(live))
         self.csr = (rows, cols, indptr, indices, data)
+        self.csr_public = None
         self.csr_holes = 0
         self.pending = []
         self.pend_dirty = True
         self.csr_dirty = False
+
+    def public_matrix(self) -> Any:
+        """The CSR arrays as a ``scipy.sparse.csr_matrix``; kept while it shares the weight
+        array (so weight edits show in it), else made anew on every call."""
+        m = self.csr_public
+        if m is None:
+            import scipy.sparse as sp
+
+            assert self.csr is not None
+            rows, cols, indptr, indices, data = self.csr
+            m = sp.csr_matrix((data, indices, indptr), shape=(rows, cols), copy=False)
+            if np.shares_memory(m.data, data):
+                self.csr_public = m
+        return m
 
     def refresh_pending(self) -> None:
         """The pending links as arrays (after the pending list changed)."""

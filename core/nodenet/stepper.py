@@ -8,7 +8,7 @@ associators. Everything but native modules is vectorised; what can be cached bet
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -23,11 +23,14 @@ if TYPE_CHECKING:
 def _probe_private_matvec():  # noqa: ANN202 - returns scipy's C function or None
     """scipy's C++ CSR kernel, if this scipy has it and it computes what we expect.
 
-    Reason for the private call (measured, docs/engine.md "Propagation"): ``csr_matrix @ x``
-    costs ~2.7 µs more per call than the C kernel it wraps (Python-level checks and the result
-    allocation), which is a third of a whole step of a 1k-link net (9 µs); issue 17 needs that
-    overhead gone. The public product is the fallback when the private module is missing or
-    answers differently, and a test checks both give the same result.
+    Reason for the private call (measured by ``bench.engine_bench.bench_propagation``, table in
+    docs/engine.md "Propagation"): ``csr_matrix @ x`` costs 2-3 µs more per call than the C
+    kernel it wraps (argument checks, dispatch, a new result array to add into ``s_in``), and a
+    whole step with the public product takes ~50% longer at 1k links (16 µs instead of 10.6),
+    ~30% at 10k and ~6% at 100k. Small nets are the common case and the target of issue 17 (step
+    overhead within 2x of the raw kernel), so the engine keeps the kernel. The public product is
+    the fallback when the private module is missing or answers a probe wrongly; a test checks
+    that both give the same results.
     """
     try:
         from scipy.sparse._sparsetools import csr_matvec
@@ -45,13 +48,11 @@ def _probe_private_matvec():  # noqa: ANN202 - returns scipy's C function or Non
 CSR_MATVEC = _probe_private_matvec()
 
 
-def propagate_public(csr: tuple, g_out: np.ndarray, s_in: np.ndarray) -> None:
-    """``s_in[:rows] += W @ g_out`` through scipy's public API (the fallback)."""
-    import scipy.sparse as sp
-
-    rows, cols, indptr, indices, data = csr
-    m = sp.csr_matrix((data, indices, indptr), shape=(rows, cols))
-    s_in[:rows] += m @ g_out[:cols]
+def propagate_public(matrix: Any, g_out: np.ndarray, s_in: np.ndarray) -> None:
+    """``s_in[:rows] += W @ g_out`` through scipy's public API (the fallback); ``matrix`` is a
+    ``scipy.sparse`` CSR matrix of ``rows`` slots × ``cols`` gates."""
+    rows, cols = matrix.shape
+    s_in[:rows] += matrix @ g_out[:cols]
 
 
 def apply_fact(
@@ -172,7 +173,7 @@ class Stepper:
             if self.matvec is not None:
                 self.matvec(rows, cols, indptr, indices, data, g_out_all[:cols], s_in[:rows])
             else:
-                propagate_public(csr, g_out_all, s_in)
+                propagate_public(links.public_matrix(), g_out_all, s_in)
         if links.pend_ids.size:
             np.add.at(s_in, links.pend_dst, links.w[links.pend_ids] * g_out_all[links.pend_src])
         # 2. gate inputs of the built-in node types

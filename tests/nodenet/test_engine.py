@@ -275,7 +275,7 @@ def test_private_and_public_propagation_agree(
     g_out = np.random.default_rng(seed).uniform(-1, 1, cols + 3)  # longer than the matrix
     want = m @ g_out[:cols]
     public = np.zeros(rows + 2)
-    stepper_mod.propagate_public(csr, g_out, public)
+    stepper_mod.propagate_public(m, g_out, public)
     assert np.allclose(public[:rows], want) and not public[rows:].any()
     assert stepper_mod.CSR_MATVEC is not None  # this scipy has the kernel we measured
     private = np.zeros(rows + 2)
