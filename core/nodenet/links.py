@@ -24,10 +24,28 @@ def grow(arr: np.ndarray, cap: int) -> np.ndarray:
 CSR = tuple[int, int, np.ndarray, np.ndarray, np.ndarray]  # rows, cols, indptr, indices, data
 
 
-class LinkTable:
+class Rows:
+    """Arrays of one kind of entity, one row each, grown together by doubling."""
+
+    ARRAYS: tuple[str, ...] = ()  # the names of the row arrays
+    MIN_CAP = 256
+    n = 0  # rows in use, dead ones included
+    cap = 0
+
+    def reserve(self, k: int) -> None:
+        """Room for ``k`` more rows."""
+        need = self.n + k
+        if need > self.cap:
+            self.cap = max(need, 2 * self.cap, self.MIN_CAP)
+            for attr in self.ARRAYS:
+                setattr(self, attr, grow(getattr(self, attr), self.cap))
+
+
+class LinkTable(Rows):
     """Links as arrays, the CSR matrix built from them, and the links not yet in it."""
 
     ARRAYS = ("src", "dst", "w", "st", "alive", "pos")
+    MIN_CAP = 1024
 
     def __init__(self) -> None:
         self.n = 0  # rows in use, dead ones included
@@ -50,13 +68,6 @@ class LinkTable:
         self.csr_public: Any = None  # the same arrays as a scipy matrix, made on first use
         self.csr_dirty = True
         self.csr_holes = 0  # entries of deleted links still in the CSR data (as zeros)
-
-    def reserve(self, n: int) -> None:
-        need = self.n + n
-        if need > self.cap:
-            self.cap = max(need, 2 * self.cap, 1024)
-            for attr in self.ARRAYS:
-                setattr(self, attr, grow(getattr(self, attr), self.cap))
 
     def live_ids(self) -> np.ndarray:
         """Ids of the live links, in creation order."""

@@ -35,21 +35,23 @@ class ValueMethods:
         with self.lock:
             return float(self._t.slots.inp[self._t.slot_index(self._t.node(uid), slot)])
 
+    def _values(self, uid: str, end: str) -> dict[str, float]:
+        t = self._t
+        i = t.node(uid)
+        first = int((t.nodes.g0 if end == "gates" else t.nodes.s0)[i])
+        values = t.gates.out if end == "gates" else t.slots.inp
+        names = getattr(t.types[t.nodes.type[i]], end)
+        return {n: float(values[first + k]) for k, n in enumerate(names)}
+
     def gates(self, uid: str) -> dict[str, float]:
+        """Every gate's output after the last step, in the type's gate order."""
         with self.lock:
-            t = self._t
-            i = t.node(uid)
-            g0 = int(t.nodes.g0[i])
-            out = t.gates.out
-            return {g: float(out[g0 + k]) for k, g in enumerate(t.types[t.nodes.type[i]].gates)}
+            return self._values(uid, "gates")
 
     def slots(self, uid: str) -> dict[str, float]:
+        """Every slot's summed input of the last step, in the type's slot order."""
         with self.lock:
-            t = self._t
-            i = t.node(uid)
-            s0 = int(t.nodes.s0[i])
-            inp = t.slots.inp
-            return {s: float(inp[s0 + k]) for k, s in enumerate(t.types[t.nodes.type[i]].slots)}
+            return self._values(uid, "slots")
 
     def activation(self, uid: str) -> float:
         """A node's activation: its gen gate if it has one, else its first gate or slot."""

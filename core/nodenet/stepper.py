@@ -322,7 +322,7 @@ class Stepper:
         t = self.t
         ng = t.gates.n
         is_gen = t.gates.type[:ng] == t.gate_types.code["gen"]
-        gen_gate = np.full(t.nodes.count, -1, np.int64)
+        gen_gate = np.full(t.nodes.n, -1, np.int64)
         gen_gate[t.gates.node[:ng][is_gen]] = np.nonzero(is_gen)[0]
         gi = gen_gate[rows]
         out = np.zeros(len(rows))

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .errors import NodenetError
-from .links import LinkTable, grow
+from .links import LinkTable, Rows, grow
 from .types import FACT_CODE, STANDARD_GATE_TYPES, NodeType
 
 ROOT = "root"
@@ -48,11 +48,12 @@ class SpaceTable:
         self.counter = 0  # for fresh uids s1, s2, ...
 
 
-class NodeTable:
+class NodeTable(Rows):
     """Nodes: per-node lists (uid, name, type, parameters, state, links) and arrays (node
     space, position, alive, first gate ``g0`` and first slot ``s0``)."""
 
     ARRAYS = ("ns", "pos", "alive", "g0", "s0")
+    MIN_CAP = 64
 
     def __init__(self) -> None:
         self.uid: list[str] = []
@@ -62,7 +63,7 @@ class NodeTable:
         self.state: list[dict[str, Any]] = []
         self.links: list[set[int]] = []
         self.index: dict[str, int] = {}
-        self.count = 0  # rows in use, dead ones included
+        self.n = 0  # rows in use, dead ones included
         self.uid_counter = 0  # for fresh uids n1, n2, ...
         self.cap = 0
         self.ns = np.zeros(0, np.int32)
@@ -71,19 +72,12 @@ class NodeTable:
         self.g0 = np.zeros(0, np.int32)
         self.s0 = np.zeros(0, np.int32)
 
-    def reserve(self, n: int) -> None:
-        need = self.count + n
-        if need > self.cap:
-            self.cap = max(need, 2 * self.cap, 64)
-            for attr in self.ARRAYS:
-                setattr(self, attr, grow(getattr(self, attr), self.cap))
-
     def live(self) -> np.ndarray:
         """Rows of the live nodes, in creation order."""
-        return np.nonzero(self.alive[: self.count])[0]
+        return np.nonzero(self.alive[: self.n])[0]
 
 
-class GateTable:
+class GateTable(Rows):
     """Gates: node, gate type, parameters (θ, min, max, amp, f_act code), input, output, and
     scratch space of the gate function (``alpha``, ``mask``)."""
 
@@ -116,15 +110,8 @@ class GateTable:
         self.alpha = np.zeros(0)
         self.mask = np.zeros(0, bool)
 
-    def reserve(self, n: int) -> None:
-        need = self.n + n
-        if need > self.cap:
-            self.cap = max(need, 2 * self.cap, 256)
-            for attr in self.ARRAYS:
-                setattr(self, attr, grow(getattr(self, attr), self.cap))
 
-
-class SlotTable:
+class SlotTable(Rows):
     """Slots: node, slot type and the summed input of the last step."""
 
     ARRAYS = ("node", "type", "inp")
@@ -135,13 +122,6 @@ class SlotTable:
         self.node = np.zeros(0, np.int32)
         self.type = np.zeros(0, np.int32)
         self.inp = np.zeros(0)
-
-    def reserve(self, n: int) -> None:
-        need = self.n + n
-        if need > self.cap:
-            self.cap = max(need, 2 * self.cap, 256)
-            for attr in self.ARRAYS:
-                setattr(self, attr, grow(getattr(self, attr), self.cap))
 
 
 class ActivatorTable:
@@ -171,21 +151,23 @@ class IOTable:
         self.dt_keys: dict[tuple[int, str], int] = {}
         self.dt_vals = np.zeros(0)
 
-    def ds_index(self, owner: int, name: str) -> int:
-        k = self.ds_keys.get((owner, name))
+    def _entry(self, kind: str, owner: int, name: str) -> int:
+        keys: dict[tuple[int, str], int] = getattr(self, kind + "_keys")
+        k = keys.get((owner, name))
         if k is None:
-            k = self.ds_keys[(owner, name)] = len(self.ds_keys)
-            if k >= len(self.ds_vals):
-                self.ds_vals = grow(self.ds_vals, max(16, 2 * len(self.ds_vals)))
+            k = keys[(owner, name)] = len(keys)
+            vals = getattr(self, kind + "_vals")
+            if k >= len(vals):
+                setattr(self, kind + "_vals", grow(vals, max(16, 2 * len(vals))))
         return k
 
+    def ds_index(self, owner: int, name: str) -> int:
+        """The entry of DataSource ``name`` of node space row ``owner`` (made if new)."""
+        return self._entry("ds", owner, name)
+
     def dt_index(self, owner: int, name: str) -> int:
-        k = self.dt_keys.get((owner, name))
-        if k is None:
-            k = self.dt_keys[(owner, name)] = len(self.dt_keys)
-            if k >= len(self.dt_vals):
-                self.dt_vals = grow(self.dt_vals, max(16, 2 * len(self.dt_vals)))
-        return k
+        """The entry of DataTarget ``name`` of node space row ``owner`` (made if new)."""
+        return self._entry("dt", owner, name)
 
 
 class Tables:
@@ -234,27 +216,25 @@ class Tables:
             )
         return t
 
-    def gate_index(self, i: int, gate: str) -> int:
+    def _row(self, i: int, name: str, end: str) -> int:
         nodes = self.nodes
-        gates = self.types[nodes.type[i]].gates
+        names = getattr(self.types[nodes.type[i]], end + "s")
+        first = nodes.g0 if end == "gate" else nodes.s0
         try:
-            return int(nodes.g0[i]) + gates.index(gate)
+            return int(first[i]) + names.index(name)
         except ValueError:
             raise NodenetError(
-                f"node {nodes.uid[i]} ({nodes.type[i]}) has no gate {gate!r}; "
-                f"gates: {', '.join(gates) or 'none'}"
+                f"node {nodes.uid[i]} ({nodes.type[i]}) has no {end} {name!r}; "
+                f"{end}s: {', '.join(names) or 'none'}"
             ) from None
 
+    def gate_index(self, i: int, gate: str) -> int:
+        """The row of gate ``gate`` of node row ``i``."""
+        return self._row(i, gate, "gate")
+
     def slot_index(self, i: int, slot: str) -> int:
-        nodes = self.nodes
-        slots = self.types[nodes.type[i]].slots
-        try:
-            return int(nodes.s0[i]) + slots.index(slot)
-        except ValueError:
-            raise NodenetError(
-                f"node {nodes.uid[i]} ({nodes.type[i]}) has no slot {slot!r}; "
-                f"slots: {', '.join(slots) or 'none'}"
-            ) from None
+        """The row of slot ``slot`` of node row ``i``."""
+        return self._row(i, slot, "slot")
 
     def gate_type_code(self, name: str, create: bool = False) -> int:
         gt = self.gate_types
@@ -368,13 +348,13 @@ class Tables:
         nodes.reserve(count)
         gates.reserve(count * ng)
         slots.reserve(count * nsl)
-        i0, g0, s0 = nodes.count, gates.n, slots.n
+        i0, g0, s0 = nodes.n, gates.n, slots.n
         out: list[str] = []
         for k in range(count):
             uid = uids[k] or self.fresh_uid("n")
             nodes.uid.append(uid)
             nodes.index[uid] = i0 + k
-            nodes.count += 1
+            nodes.n += 1
             nodes.name.append(names[k] if names[k] is not None else uid)
             out.append(uid)
         nodes.type.extend([t.name] * count)

@@ -105,7 +105,7 @@ class KernelView:
     @property
     def node_rows(self) -> int:
         """Rows in use in the node table (an upper bound of every node row)."""
-        return self._t.nodes.count
+        return self._t.nodes.n
 
     @property
     def g_out(self) -> np.ndarray:
