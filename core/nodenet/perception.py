@@ -195,8 +195,7 @@ def example_nets() -> dict[str, Nodenet]:
     build_perception_scene(net)
     out["face_recognition"] = net
 
-    net = Nodenet(name="face script module")
-    script_module.install(net)
+    net = Nodenet(name="face script module")  # every net has the module's type (registry)
     sn = build_face(net, kind="concept")
     script_module.attach(net, sn.uid("face"), sn.source, wait=5)
     out["face_script_module"] = net
@@ -217,7 +216,6 @@ def example_nets() -> dict[str, Nodenet]:
     out["conjunctions"] = net
 
     net = Nodenet(name="backtracking")
-    script_module.install(net)
     s = Script(
         top="plan",
         contains={"plan": ["grab", "push"]},

@@ -378,7 +378,6 @@ def install(net: Nodenet) -> None:
 def attach(net: Nodenet, top: str, trigger: str, wait: int = 10, name: str = "executor") -> str:
     """Create a module that runs the script whose top option is ``top``; ``trigger`` is a node
     whose gen gate starts it. Returns the module's uid."""
-    install(net)
     if isinstance(wait, bool) or not isinstance(wait, int) or wait < 1:
         raise NodenetError(f"wait must be a whole number of steps >= 1, got {wait!r}")
     info = net.node(top)
