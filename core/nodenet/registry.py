@@ -13,9 +13,9 @@ shipped types and the user's.
 How to add a node type to the project: write a factory returning a ``NodeType`` (its slots,
 gates, parameters with their defaults, gate defaults and its kernel or node function) and
 register it here with :meth:`NodeTypeRegistry.register`. Its saved form in a net file is a node
-entry with ``type`` set to its name, the parameters that differ from nothing (all of them are
-written), gate parameters that differ from the type's defaults and the node's free-form state;
-a kernel type's per-node state is part of the net's ``NetState`` (docs/engine.md).
+entry with ``type`` set to its name, all its parameters, the gate parameters that differ from
+the type's defaults and the node's free-form state; a kernel type adds its kernel's per-node
+state (``save_nodes``/``load_nodes``) to a net saved with its state (docs/engine.md).
 """
 
 from __future__ import annotations
