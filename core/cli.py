@@ -170,6 +170,9 @@ def build_parser(prog: str = "python -m core") -> argparse.ArgumentParser:
     i.add_argument("net")
     i.add_argument("--native-modules", default="native_modules")
     add_sweep_parser(sub)
+    from .agents.cli import add_world_parser  # python -m core world run ...
+
+    add_world_parser(sub)
     return p
 
 

@@ -1,31 +1,38 @@
-"""Agents: one node net coupled to one body in core.world, stepped in lock-step (paper §2, §4.3).
+"""Agents: one node net coupled to one body in core.world (paper §2, §4.3).
 
-Per tick: the adapter senses (world DataSources plus the motivational DataSources), the
-motivational system updates, finished actions are learned from, an idle agent decides (plan,
-trial or exploration), the net steps (through core.nodenet.runtime.Runner; plans run in it as
-request/confirm scripts), the adapter acts and the world steps.
+A motivated ``Agent`` is a controller (core.world.Controller): per round it senses (the world's
+DataSources and actuator feedback, through a ``WorldAdapter``), thinks (the motivational system
+updates, finished actions are learned from, an idle agent decides on a plan, a trial or
+exploration, and the net steps once through core.nodenet.runtime.Runner; plans run in it as
+request/confirm scripts) and acts (at most one discrete action, on the rising edge of its
+DataTarget). It never steps the world: ``core.world.Lockstep`` does, once per round for all
+agents; ``tick()`` is one such round for an agent alone in its world.
+
+``think`` needs only the readings and the world's ``WorldSpec``, so the same agent can run in
+another process (core.distributed) with the world's adapter on the world's side.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from core.nodenet import Nodenet
-from core.nodenet.persist import load_net, save_net
+from core.nodenet.persist import save_net
 from core.nodenet.runtime import Runner
 from core.nodenet.scripts import Script, build_net, request, script_state
 from core.world import ACTIONS as WORLD_ACTIONS
-from core.world import World, WorldAdapter, default_world
+from core.world import THRESHOLD, Mailbox, World, WorldAdapter, WorldError, WorldSpec
 
 from .memory import ACTIONS, CONSUMPTIVE, MOVES, REVERSE, ProtocolMemory, Situation, perceive
 from .motivation import E_MIN, MODULATORS, PHYSICAL, URGES, Motivation
 from .planner import Plan, make_plan
+from .state import LifeLog, Pending, RunningPlan
 
 DEPTH_MIN, DEPTH_RES = 40, 60  # BFS depth 40 + 60 R: even a hurried plan can lead home
 GOAL_MIN = 0.1  # predicted (scaled) satisfaction that makes a place a goal
@@ -34,110 +41,69 @@ EVENT = 0.005  # a level change (corrected for the body's own decay) that counts
 DECAY_EVERY = 20
 PLAN_WAIT = 60  # request/confirm wait per plan step, in net steps (a move takes up to 14)
 GOAL_PAUSE = 400  # ticks a place where consuming just failed (used up) is left alone
+EFFECT_SCALE = 4.0  # reinforcement per unit of level change (0.2 water -> 0.8)
 
 
-class AgentAdapter(WorldAdapter):
-    """A WorldAdapter that adds the motivational DataSources and requests an action only on
-    the rising edge of its DataTarget, so a plan step still requesting while its confirmation
-    travels through the net does not start the action twice."""
-
-    def __init__(self, world: World, agent_id: int, net: Nodenet, extra: dict[str, float]) -> None:
-        super().__init__(world, agent_id, net)
-        self.extra = extra
-        self._prev: dict[str, float] = {}
-        self.started: str | None = None  # action requested by the last act()
-
-    def datasource_names(self) -> list[str]:
-        return [*super().datasource_names(), *self.extra]
-
-    def sense(self, apply: bool = True) -> dict[str, float]:
-        """World DataSources plus the motivational ones; written to the net unless ``apply``
-        is False (the agent then writes them once, after updating its motivation)."""
-        values = self.world.sense(self.agent_id, self.near_slots)
-        for name in WORLD_ACTIONS:
-            values[name] = 0.0
-        for name, res in self.world.results(self.agent_id).items():
-            if res.seq > self._seen.get(name, 0):
-                self._seen[name] = res.seq
-                values[name] = float(res.outcome)
-        values.update(self.extra)
-        if apply:
-            self.net.set_datasources(values)
-        return values
-
-    def act(self) -> None:
-        targets = self.net.datatargets()
-        self.started = None
-        order = {a: i for i, a in enumerate(WORLD_ACTIONS)}
-        rising = []
-        for name in WORLD_ACTIONS:
-            v = targets.get(name, 0.0)
-            v = v if math.isfinite(v) else 0.0
-            if v >= self.threshold and self._prev.get(name, 0.0) < self.threshold:
-                rising.append((-v, order[name], name))
-            self._prev[name] = v
-        if rising:
-            name = min(rising)[2]  # one discrete action at a time
-            self.world.request(self.agent_id, name)
-            self.started = name
-
-
-@dataclass
-class Pending:
-    action: str
-    sit: str
-    levels: tuple[float, float, float]
-    percept: Situation | None = None  # what was perceived when it started
-    ticks: int = 0
-    moved: float = 0.0
-
-
-@dataclass
-class RunningPlan:
-    plan: Plan
-    nodespace: str
-    top: str
-    source: str
-    index: int = 0
-    goal: str | None = None  # the urge it serves
-
-
-@dataclass
-class LifeLog:
-    ticks: int = 0
-    plans: int = 0
-    plans_done: int = 0
-    plans_aborted: int = 0
-    plans_switched: int = 0  # given up for a stronger rival motive
-    automatisms: int = 0
-    trials: int = 0
-    explorations: int = 0
-    consumed: dict[str, int] = field(default_factory=dict)
+def port(
+    world: World, agent_id: int, near_slots: int = 3, threshold: float = THRESHOLD
+) -> WorldAdapter:
+    """The world's side of a motivated agent: an adapter that hands it every DataSource and
+    turns the one action it chose into a request. The same binding serves an agent in this
+    process and one in another (core.distributed.hosts.WorldHost)."""
+    names = world.spec(near_slots).datasources
+    box = Mailbox(names, WORLD_ACTIONS)
+    return WorldAdapter(world, agent_id, box, threshold=threshold, near_slots=near_slots)
 
 
 def place_agent(world: World, seed: int) -> int:
-    """Add an agent at a random free cell drawn from a generator seeded with ``seed``."""
-    world.rng = np.random.default_rng(seed)
-    return world.add_agent()
+    """Add an agent at a random free cell drawn from a generator seeded with ``seed`` (the
+    world's own generator is left alone)."""
+    x, y = world.random_free_position(rng=np.random.default_rng(seed))
+    return world.add_agent(x, y)
 
 
 class Agent:
-    """A motivated agent: ``net`` (its memory and control structure) and a body in ``world``.
+    """A motivated agent: ``net`` (its memory and control structure) and a body.
 
-    ``tick()`` advances one world tick in lock-step; ``run(n)`` until death or n ticks;
-    ``second_life(world)`` gives the same net a new body.
+    With a ``world`` the agent is bound to body ``agent_id`` there (a new body at a random free
+    cell when None). Without one it is a mind only, for a body elsewhere: give ``spec`` (the
+    world's ``WorldSpec``) and ``agent_id``, and call ``think(readings=...)``.
+
+    ``sense()``, ``think()``, ``act()`` are one round (``core.world.Lockstep`` runs them for
+    many agents and steps the world once); ``tick()`` is a round for an agent alone in its
+    world, ``run(n)`` until death or n ticks; ``second_life(world)`` gives the net a new body.
     """
 
-    def __init__(self, net: Nodenet, world: World, agent_id: int | None = None, seed: int = 0):
+    def __init__(
+        self,
+        net: Nodenet,
+        world: World | None = None,
+        agent_id: int | None = None,
+        seed: int = 0,
+        spec: WorldSpec | None = None,
+        near_slots: int = 3,
+        threshold: float = THRESHOLD,
+    ):
         if not isinstance(net, Nodenet):
             raise TypeError(f"net must be a Nodenet, got {type(net).__name__}")
+        if world is None and (spec is None or agent_id is None):
+            raise ValueError("an agent without a world needs its body's agent_id and a spec")
         self.net = net
+        self.seed = int(seed)
         self.runner = Runner(net, history=0)
         self.memory = ProtocolMemory(net)
         self.motivation = Motivation()
         self.rng = np.random.default_rng(seed)
+        if not (math.isfinite(threshold) and threshold > 0):
+            raise ValueError(f"threshold must be a positive number, got {threshold}")
+        self.threshold = float(threshold)
+        self.near_slots = int(near_slots)
         self._ensure_motor()
-        self._attach(world, agent_id)
+        if world is not None:
+            self._attach(world, agent_id)
+        else:
+            assert spec is not None and agent_id is not None
+            self._begin(None, agent_id, spec)
 
     # ---------------------------------------------------------------- setup
     def _ensure_motor(self) -> None:
@@ -177,12 +143,24 @@ class Agent:
                 )
 
     def _attach(self, world: World, agent_id: int | None) -> None:
+        aid = world.add_agent() if agent_id is None else agent_id
+        self._begin(world, aid, world.spec(self.near_slots))
+
+    def _begin(self, world: World | None, agent_id: int, spec: WorldSpec) -> None:
+        """A new life: a body (``agent_id``), fresh per-life state, the net and memory kept."""
         self.world = world
-        self.agent_id = world.add_agent() if agent_id is None else agent_id
+        self.agent_id = agent_id
+        self.spec = spec
+        self.port = (
+            port(world, agent_id, spec.near_slots, self.threshold) if world is not None else None
+        )
         self.extra: dict[str, float] = dict(self.motivation.datasources())
-        self.adapter = AgentAdapter(world, self.agent_id, self.net, self.extra)
         self._written: dict[str, float] = {}
         self._serving: dict[str, tuple[int, int, dict[str, str]]] = {}
+        self._readings: dict[str, float] = {}
+        self._out: dict[str, float] = {}
+        self._prev: dict[str, float] = {}  # last DataTarget values (actions start on a rise)
+        self.started: str | None = None  # action chosen in the last round
         self.pending: Pending | None = None
         self.plan: RunningPlan | None = None
         self.sit: str | None = None
@@ -194,12 +172,20 @@ class Agent:
         self._reversed = False
         self._heading: str | None = None
 
+    @property
+    def ticks(self) -> int:
+        """World ticks this agent has lived through in its current body."""
+        return self.log.ticks
+
     def second_life(self, world: World | None = None, seed: int | None = None) -> None:
         """Respawn: a new body (in ``world``, or at a random free cell of the current world)
         driven by the same net, which keeps all its memory. Motivation starts afresh."""
+        if world is None and self.world is None:
+            raise WorldError("an agent without a world cannot be given a new body here")
         self._end_plan(success=None)
         if world is None:
             world = self.world
+            assert world is not None
             world.remove_agent(self.agent_id)
             aid = world.add_agent()
         else:
@@ -208,7 +194,7 @@ class Agent:
             levels={**Motivation().levels, "competence": self.motivation.levels["competence"]}
         )
         self.memory.trace.clear()
-        self._attach(world, aid)
+        self._begin(world, aid, world.spec(self.near_slots))
 
     # ---------------------------------------------------------------- stepping
     def run(self, ticks: int) -> int:
@@ -221,17 +207,68 @@ class Agent:
         return self.log.ticks
 
     def tick(self) -> bool:
-        """One world tick; False once the body is dead."""
+        """One round for an agent alone in its world: sense, think, act, and the world steps
+        once. False once the body is dead. With other living agents in the world this is
+        refused: step them together with ``core.world.Lockstep`` (one world step per round)."""
         if not self.alive:
             return False
-        values = self.adapter.sense(apply=False)
-        if values["body.alive"] < 0.5:
+        world = self._world()
+        view = world.agents_view()
+        if any(int(i) != self.agent_id for i in view["id"][view["alive"]]):
+            raise WorldError(
+                f"agent {self.agent_id} shares its world with other living agents; run them "
+                "together with core.world.Lockstep(world, agents) so the world steps once a round"
+            )
+        self.sense()
+        self.think()
+        if not self.alive:
+            return False
+        self.act()
+        world.step()
+        return True
+
+    def _world(self) -> World:
+        if self.world is None:
+            raise WorldError(f"agent {self.agent_id} has no world here (it is a mind only)")
+        return self.world
+
+    def sense(self) -> dict[str, float]:
+        """Read the world: every DataSource and the feedback of finished actions."""
+        assert self.port is not None, "an agent without a world gets readings in think()"
+        self.port.sense()
+        # What the port's mailbox keeps is exactly what a mind in another process receives.
+        self._readings = dict(self.port.net.readings)  # type: ignore[attr-defined]
+        return self._readings
+
+    def act(self) -> None:
+        """Request the action chosen by ``think`` (if any) for the next world step."""
+        if self.port is None:
+            raise WorldError(f"agent {self.agent_id} has no world to act in")
+        if self.alive:
+            box = self.port.net
+            box.targets = dict(self._out)  # type: ignore[attr-defined]
+            self.port.act()
+
+    def think(
+        self, elapsed: int = 1, readings: Mapping[str, float] | None = None
+    ) -> dict[str, float]:
+        """One tick of the mind on the readings of ``sense`` (or ``readings``): motivation,
+        learning, deciding, one net step. Returns the DataTargets for the world: the action
+        started now (at most one), else nothing. ``elapsed``: world ticks since the last round
+        (1 in lock-step)."""
+        if readings is not None:
+            self._readings = dict(readings)
+        self._out = {}
+        if not self.alive:
+            return {}
+        values = dict(self._readings)
+        if values.get("body.alive", 0.0) < 0.5:
             self.alive = False
             self._end_plan(success=None)
-            return False
+            return {}
         body = {n: values[f"body.{n}"] for n in PHYSICAL}
         mot = self.motivation
-        mot.update(body, self._neighbours())
+        mot.update(body, int(values.get("agents.near", 0.0)))
         self.extra.update(mot.datasources())
         values.update(self.extra)
         # only what changed since the last tick: the net keeps DataSource values
@@ -240,7 +277,7 @@ class Agent:
         self.net.set_datasources(changed)
         last.update(changed)
         if self.pending is not None:
-            self.pending.ticks += 1
+            self.pending.ticks += elapsed
             self.pending.moved += values["body.speed"]
             a = self.pending.action
             if values.get(a, 0.0) != 0.0:
@@ -255,35 +292,47 @@ class Agent:
             self._decide(values)
         self.runner.step()
         mot.set_overrides(self._mod_targets())
-        self.adapter.act()
-        if self.adapter.started is not None and self.pending is None:
+        self._out = self._choose()
+        if self.started is not None and self.pending is None:
             lv = (body["food"], body["water"], body["integrity"])
-            self.pending = Pending(self.adapter.started, self.sit, lv, self.percept)
-        self.world.step()
-        self.log.ticks += 1
-        if self.log.ticks % DECAY_EVERY == 0:
-            self.memory.decay(DECAY_EVERY)
-        return True
+            self.pending = Pending(self.started, self.sit, lv, self.percept)
+        before = self.log.ticks
+        self.log.ticks += elapsed
+        due = self.log.ticks // DECAY_EVERY - before // DECAY_EVERY
+        if due:
+            self.memory.decay(DECAY_EVERY * due)
+        return dict(self._out)
+
+    def _choose(self) -> dict[str, float]:
+        """The discrete action to start: the strongest action DataTarget that rose to the
+        threshold this step (one at a time), so a plan step still requesting while its
+        confirmation travels through the net does not start the action twice."""
+        targets = self.net.datatargets()
+        self.started = None
+        order = {a: i for i, a in enumerate(WORLD_ACTIONS)}
+        rising = []
+        for name in WORLD_ACTIONS:
+            v = targets.get(name, 0.0)
+            v = v if math.isfinite(v) else 0.0
+            if v >= self.threshold and self._prev.get(name, 0.0) < self.threshold:
+                rising.append((-v, order[name], name))
+            self._prev[name] = v
+        if not rising:
+            return {}
+        value, _, name = min(rising)
+        self.started = name
+        return {name: -value}
 
     def _mod_targets(self) -> dict[str, float]:
         t = self.net.datatargets()
         return {m: t.get(f"mod.{m}", 0.0) for m in MODULATORS}
-
-    def _neighbours(self) -> int:
-        v = self.world.agents_view()
-        if len(v["id"]) < 2:
-            return 0
-        me = int(np.flatnonzero(v["id"] == self.agent_id)[0])
-        d = np.hypot(*(v["pos"] - v["pos"][me]).T)
-        near = (d <= self.world.config.sensing_range) & v["alive"].astype(bool)
-        return int(near.sum()) - 1
 
     def _tested(self) -> int:
         """How many object features recognition tests: 1 to 3, rising with resolution."""
         return 1 + int(round(2 * self.motivation.modulators["resolution"]))
 
     def _recognise(self, values: dict[str, float]) -> str:
-        s = perceive(values, self.world.gestalts, self.adapter.near_slots)
+        s = perceive(values, self.spec.gestalts, self.spec.near_slots)
         self.percept = s
         uid, known = self.memory.recognise(s, self._tested())
         return uid
@@ -302,7 +351,7 @@ class Agent:
         do = mem.schema(p.sit, action)
         mot.note_expectation(new in mem.succ[do])
         mem.record(p.sit, action, new)
-        cfg = self.world.config
+        cfg = self.spec.config
         now = (values["body.food"], values["body.water"], values["body.integrity"])
         drift = (
             cfg.food_decay * p.ticks + cfg.move_food_cost * p.moved,
@@ -492,7 +541,7 @@ class Agent:
         Not while that DataTarget is still high (a plan's last step lingers for a step or
         two): the adapter starts actions on a rising edge, so a pulse then would be lost,
         and pulses on every later tick would keep it high for good."""
-        if self.adapter._prev.get(action, 0.0) >= self.adapter.threshold:
+        if self._prev.get(action, 0.0) >= self.threshold:
             return
         self.net.set_gate_output(self.cmd[action], "gen", 1.0)
 
@@ -526,23 +575,21 @@ class Agent:
         self.net.delete_nodespace(rp.nodespace)
 
     # ---------------------------------------------------------------- state
+    # ---------------------------------------------------------------- state
     def emotional_configuration(self) -> dict[str, float]:
         return self.motivation.emotional_configuration()
 
     def state(self) -> dict[str, Any]:
-        """Serialisable state besides the net (save that with persist.save_net)."""
-        b = self.world.body(self.agent_id)
+        """A summary besides the net (save that with persist.save_net; the whole state for a
+        saved run is ``core.agents.state.agent_state``)."""
+        v = self._readings or (
+            self.world.observe(self.agent_id, self.spec.near_slots) if self.world else {}
+        )
         return {
             "agent_id": self.agent_id,
             "alive": self.alive,
             "ticks": self.log.ticks,
-            "body": {
-                "x": b.x,
-                "y": b.y,
-                "food": b.food,
-                "water": b.water,
-                "integrity": b.integrity,
-            },
+            "body": {k: v.get(f"body.{k}", 0.0) for k in ("x", "y", "food", "water", "integrity")},
             "motivation": self.motivation.to_dict(),
             "memory": self.memory.stats(),
             "rng": self.rng.bit_generator.state,
@@ -569,55 +616,4 @@ class Agent:
         }
 
 
-EFFECT_SCALE = 4.0  # reinforcement per unit of level change (0.2 water -> 0.8)
-
-
-class RandomAgent:
-    """The baseline: the same body, a uniformly random discrete action whenever idle."""
-
-    def __init__(self, world: World, agent_id: int | None = None, seed: int = 0) -> None:
-        self.world = world
-        self.agent_id = world.add_agent() if agent_id is None else agent_id
-        self.rng = np.random.default_rng(seed)
-        self.ticks = 0
-        self.alive = True
-
-    def tick(self) -> bool:
-        if not self.alive:
-            return False
-        b = self.world.body(self.agent_id)
-        if not b.alive:
-            self.alive = False
-            return False
-        if b.pending is None:
-            self.world.request(
-                self.agent_id, WORLD_ACTIONS[int(self.rng.integers(len(WORLD_ACTIONS)))]
-            )
-        self.world.step()
-        self.ticks += 1
-        return True
-
-    def run(self, ticks: int) -> int:
-        for _ in range(ticks):
-            if not self.tick():
-                break
-        return self.ticks
-
-
-def island(world_seed: int) -> tuple[World, int]:
-    """The default island with an agent placed by ``world_seed``."""
-    w = default_world()
-    return w, place_agent(w, world_seed)
-
-
-def run_agent(net_path_or_net: str | Path | Nodenet, world_seed: int, steps: int) -> dict[str, Any]:
-    """Load (or take) a net, put it in the default island under ``world_seed`` and run it for
-    up to ``steps`` ticks; returns a plain dict (steps survived, alive, counts, memory)."""
-    net = net_path_or_net if isinstance(net_path_or_net, Nodenet) else load_net(net_path_or_net)
-    world, aid = island(world_seed)
-    agent = Agent(net, world, aid, seed=world_seed)
-    agent.run(steps)
-    return {"world_seed": world_seed, **agent.result()}
-
-
-__all__ = ["Agent", "AgentAdapter", "RandomAgent", "Situation", "island", "run_agent"]
+__all__ = ["Agent", "place_agent", "port"]

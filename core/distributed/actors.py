@@ -25,7 +25,8 @@ def actor_classes() -> tuple[Any, Any, Any]:
     loop runs beside snapshot and stop calls.
     """
     ray = import_ray()
-    world = ray.remote(max_concurrency=8, max_restarts=0)(_WorldActor)
+    # Agents on their own clocks each keep one call waiting for the next tick (sense_after).
+    world = ray.remote(max_concurrency=32, max_restarts=0)(_WorldActor)
     agent = ray.remote(max_concurrency=3, max_restarts=0)(AgentHost)
     growth = ray.remote(max_restarts=0)(GrowthHost)
     return world, agent, growth

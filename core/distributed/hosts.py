@@ -15,11 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from core.nodenet.net import Nodenet
-from core.nodenet.persist import loads_net
-from core.world import World, WorldAdapter
+from core.nodenet.persist import dumps as dumps_net
+from core.nodenet.persist import loads_net, net_to_model
+from core.world import Mailbox, World, WorldAdapter, WorldSpec
 from core.world.growth import GrowthState, grow
 from core.world.persistence import parse_world_text, world_from_model
+
+__all__ = ["AgentHost", "Binding", "GrowthHost", "Mailbox", "RemoteGrowth", "WorldHost"]
 
 
 def world_from_text(text: str) -> World:
@@ -36,32 +38,6 @@ class Binding:
     datatargets: tuple[str, ...]
     threshold: float = 0.5
     near_slots: int = 3
-
-
-class Mailbox:
-    """Stands in for a net inside the world process (the adapter's ``NetIO``): it keeps the
-    readings the adapter writes and hands the adapter the DataTargets that arrived last."""
-
-    def __init__(self, datasources: tuple[str, ...], datatargets: tuple[str, ...]) -> None:
-        self._ds = list(datasources)
-        self._dt = list(datatargets)
-        self.readings: dict[str, float] = {}
-        # A net at rest reports 0 on every DataTarget; so does an agent that has gone away.
-        self.idle = dict.fromkeys(datatargets, 0.0)
-        self.targets: dict[str, float] = dict(self.idle)
-
-    def datasource_names(self) -> list[str]:
-        return list(self._ds)
-
-    def datatarget_names(self) -> list[str]:
-        return list(self._dt)
-
-    def set_datasources(self, values: dict[str, float]) -> None:
-        # Only what the net reads travels back to it.
-        self.readings = {k: values[k] for k in self._ds if k in values}
-
-    def datatargets(self) -> dict[str, float]:
-        return dict(self.targets)
 
 
 def body_row(world: World, aid: int) -> tuple[float, ...]:
@@ -137,6 +113,18 @@ class WorldHost:
             self.adapters[aid].sense()
             return self.mailboxes[aid].readings
 
+    def sense_after(
+        self, aid: int, after: int, timeout: float = 0.05
+    ) -> tuple[int, dict[str, float] | None]:
+        """For an agent on its own clock: wait (up to ``timeout`` s) for a tick after
+        ``after``; returns (tick, readings), readings None when no new tick came."""
+        tick = self.world.wait_tick(after, timeout)
+        if tick <= after:
+            return tick, None
+        with self.world.lock:
+            self.adapters[aid].sense()
+            return self.world.tick, self.mailboxes[aid].readings
+
     def act(self, aid: int, targets: Mapping[str, float]) -> int:
         """Turn DataTargets into requests; the world's next tick starts them. Returns the tick."""
         with self.world.lock:
@@ -195,43 +183,103 @@ class WorldHost:
 
 
 class AgentHost:
-    """One agent's node net: it reads sensor values and answers with actuator requests."""
+    """One agent's mind: it reads sensor values and answers with actuator requests.
 
-    def __init__(self, net_text: str, net_steps: int = 1, snapshot: Mapping | None = None) -> None:
-        self.net: Nodenet = loads_net(net_text)[0]
+    ``kind`` "net": a node net stepped ``net_steps`` times per round; "motivated": a
+    core.agents Agent (motivation, memory, planning) on the net, which needs ``world_spec``,
+    its body's ``agent_id``, its ``seed`` and optionally a saved ``state``. ``ticks`` counts the
+    world ticks it has lived through.
+    """
+
+    def __init__(
+        self,
+        net_text: str,
+        net_steps: int = 1,
+        snapshot: Mapping | None = None,
+        kind: str = "net",
+        agent_id: int = 0,
+        seed: int = 0,
+        world_spec: WorldSpec | None = None,
+        state: Mapping | None = None,
+    ) -> None:
+        self.kind = kind
         self.net_steps = int(net_steps)
         self._stop = threading.Event()
-        if snapshot is not None:
-            self.net.restore(snapshot)
+        self.ticks = 0
+        self.agent: Any = None
+        if kind == "motivated":
+            from core.agents import Agent
+            from core.agents.state import restore_agent_state
+
+            if snapshot is not None:  # a motivated mind's snapshot is its whole net and state
+                net_text, state = snapshot["net"], snapshot["agent"]
+                self.ticks = int(snapshot["ticks"])
+            assert world_spec is not None, "a motivated agent needs its world's spec"
+            self.net = loads_net(net_text)[0]
+            self.agent = Agent(
+                self.net, None, agent_id, seed, spec=world_spec, near_slots=world_spec.near_slots
+            )
+            if state is not None:
+                restore_agent_state(self.agent, dict(state))
+        else:
+            self.net = loads_net(net_text)[0]
+            if snapshot is not None:
+                self.net.restore(snapshot)
+                self.ticks = int(snapshot.get("ticks", 0))
 
     def think(
-        self, readings: Mapping[str, float], snapshot: bool = False
+        self, readings: Mapping[str, float], snapshot: bool = False, elapsed: int = 1
     ) -> tuple[dict[str, float], dict | None]:
-        """Write the readings, step the net, return its DataTargets (and, if asked, a snapshot
-        taken after this tick's steps)."""
-        self.net.set_datasources(readings)
-        self.net.step(self.net_steps)
-        return self.net.datatargets(), (self.net.snapshot() if snapshot else None)
+        """Take the readings, think one round (``elapsed`` world ticks after the last),
+        return the DataTargets (and, if asked, a snapshot taken after this round)."""
+        if self.agent is not None:
+            targets = self.agent.think(elapsed, readings)
+        else:
+            self.net.set_datasources(readings)
+            self.net.step(self.net_steps)
+            targets = self.net.datatargets()
+        self.ticks += elapsed
+        return targets, (self.snapshot() if snapshot else None)
 
     def snapshot(self) -> dict:
-        return self.net.snapshot()
+        """What a restarted actor needs to go on (net state; a motivated agent's whole net)."""
+        if self.agent is not None:
+            from core.agents.state import agent_state
+
+            text = dumps_net(net_to_model(self.net, (), include_state=True))
+            snap = {"net": text, "agent": agent_state(self.agent), "step": self.net.step_count}
+        else:
+            snap = self.net.snapshot()
+        snap["ticks"] = self.ticks
+        return snap
 
     def step_count(self) -> int:
         return self.net.step_count
 
-    def run(self, world: Any, aid: int, rate: float | None, until: int) -> int:
-        """The agent's own loop in asynchronous mode: sense, think, act at ``rate`` per second
-        (None: as fast as the world answers) until the world reaches tick ``until``. ``world``
-        is the world actor's handle. Returns the number of loops run."""
+    def tick_count(self) -> int:
+        """World ticks this agent has lived through (its rounds in lock-step)."""
+        return self.ticks
+
+    def run(
+        self, world: Any, aid: int, rate: float | None, until: int, since: int | None = None
+    ) -> int:
+        """The agent's own loop in asynchronous mode: sense, think, act, at most ``rate`` times
+        a second (None: as often as the world ticks) and at most once per world tick, until the
+        agent has seen tick ``until``. ``world`` is the world actor's handle; ``since`` the
+        tick this agent's life began (default: now). Returns the number of rounds run."""
         import ray
 
         period = 0.0 if rate is None else 1.0 / rate
         loops = 0
         self._stop.clear()
+        seen = ray.get(world.tick.remote()) if since is None else since
         while not self._stop.is_set():
-            readings = ray.get(world.sense.remote(aid))
-            targets, _ = self.think(readings)
-            tick = ray.get(world.act.remote(aid, targets))
+            tick, readings = ray.get(world.sense_after.remote(aid, seen))
+            if readings is None:
+                continue
+            targets, _ = self.think(readings, elapsed=tick - seen)
+            seen = tick
+            ray.get(world.act.remote(aid, targets))
             loops += 1
             if tick >= until:
                 break

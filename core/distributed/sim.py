@@ -9,6 +9,7 @@ world goes on, and ``restart_agent`` brings the net back from its last snapshot.
 
 from __future__ import annotations
 
+import json
 import logging
 import time
 from collections.abc import Sequence
@@ -17,9 +18,11 @@ from typing import Any
 
 from core.nodenet.net import Nodenet
 from core.nodenet.persist import dumps as dumps_net
-from core.nodenet.persist import net_to_model
-from core.world import World
+from core.nodenet.persist import loads_net, net_to_model
+from core.world import ACTIONS as WORLD_ACTIONS
+from core.world import World, WorldSpec
 from core.world.persistence import dumps as dumps_world
+from core.world.schema import MindModel
 
 from .cluster import ensure_ray
 from .hosts import Binding
@@ -29,7 +32,10 @@ log = logging.getLogger("core.distributed")
 
 @dataclass(frozen=True)
 class AgentSpec:
-    """One agent of a distributed run: its body's id in the world and its net as file text."""
+    """One agent of a distributed run: its body's id in the world, its net as file text and
+    what drives the body: ``kind`` "net" (the net's I/O names bind it to the body) or
+    "motivated" (a core.agents Agent: it needs the world's ``world_spec``, its ``seed`` and
+    perhaps a saved ``state``). ``net_steps`` overrides the run's net steps per round."""
 
     agent_id: int
     net_text: str
@@ -37,6 +43,11 @@ class AgentSpec:
     datatargets: tuple[str, ...]
     threshold: float = 0.5
     near_slots: int = 3
+    kind: str = "net"
+    seed: int = 0
+    state: dict | None = None
+    world_spec: WorldSpec | None = None
+    net_steps: int | None = None
 
     @classmethod
     def from_net(
@@ -52,6 +63,50 @@ class AgentSpec:
             threshold,
             near_slots,
         )
+
+    @classmethod
+    def from_mind(cls, world: World, agent_id: int, mind: MindModel) -> AgentSpec:
+        """From the mind a world file names for body ``agent_id`` (its net by content)."""
+        if isinstance(mind.net, str):
+            raise ValueError(f"agent {agent_id}: its net is named by path; load the world file")
+        text = json.dumps(mind.net)
+        if mind.kind == "motivated":
+            spec = world.spec(mind.near_slots)
+            return cls(
+                agent_id,
+                text,
+                spec.datasources,
+                WORLD_ACTIONS,
+                mind.threshold,
+                mind.near_slots,
+                kind="motivated",
+                seed=mind.seed,
+                state=mind.state,
+                world_spec=spec,
+            )
+        net = loads_net(text)[0]
+        return cls(
+            agent_id,
+            text,
+            tuple(net.datasource_names()),
+            tuple(net.datatarget_names()),
+            mind.threshold,
+            mind.near_slots,
+            state=mind.state,
+            net_steps=mind.net_steps,
+        )
+
+    def host_args(self, net_steps: int) -> dict[str, Any]:
+        """The keyword arguments of this agent's ``AgentHost``."""
+        return {
+            "net_text": self.net_text,
+            "net_steps": self.net_steps or net_steps,
+            "kind": self.kind,
+            "agent_id": self.agent_id,
+            "seed": self.seed,
+            "world_spec": self.world_spec,
+            "state": self.state,
+        }
 
     def binding(self) -> Binding:
         return Binding(
@@ -98,7 +153,7 @@ class _Base:
         self.world = world_cls.remote(self.world_text, self.growth, pipelined)
         self.ray.get([self.world.bind.remote(s.binding()) for s in self.agents])
         self._agents: dict[int, _Agent] = {
-            s.agent_id: _Agent(s, self._agent_cls.remote(s.net_text, self.net_steps))
+            s.agent_id: _Agent(s, self._agent_cls.remote(**s.host_args(self.net_steps)))
             for s in self.agents
         }
 
@@ -123,7 +178,8 @@ class _Base:
 
     def _respawn(self, aid: int) -> _Agent:
         agent = self._agents[aid]
-        agent.actor = self._agent_cls.remote(agent.spec.net_text, self.net_steps, agent.snapshot)
+        args = agent.spec.host_args(self.net_steps)
+        agent.actor = self._agent_cls.remote(snapshot=agent.snapshot, **args)
         agent.down = False
         for f in reversed(self.failures):
             if f.agent_id == aid and f.restarted_at is None:
@@ -138,6 +194,14 @@ class _Base:
 
     def report(self, full: bool = True) -> dict[str, Any]:
         return self.ray.get(self.world.report.remote(full))
+
+    def tick_counts(self) -> dict[int, int]:
+        """Each living agent actor's count of world ticks it has lived through."""
+        return {
+            aid: self.ray.get(a.actor.tick_count.remote())
+            for aid, a in self._agents.items()
+            if not a.down
+        }
 
     def close(self) -> None:
         """Kill this run's actors (the Ray connection stays for the next run)."""
@@ -229,18 +293,20 @@ class AsyncSimulation(_Base):
         self.rate = rate
         self.agent_rate = agent_rate
         self._start(pipelined=True)
-        self.until = 0
+        self.since = self.until = 0
 
     def start(self, ticks: int) -> None:
         """Start the world clock and every agent's loop; returns at once."""
-        self.until = self.ray.get(self.world.tick.remote()) + ticks
+        self.since = self.ray.get(self.world.tick.remote())
+        self.until = self.since + ticks
         self.ray.get(self.world.start_clock.remote(self.rate, self.until))
         for aid in self._agents:
             self._launch(aid)
 
     def _launch(self, aid: int) -> None:
         a = self._agents[aid]
-        a.run_ref = a.actor.run.remote(self.world, aid, self.agent_rate, self.until)
+        since = self.since if a.snapshot is None else None  # a restarted mind goes on from now
+        a.run_ref = a.actor.run.remote(self.world, aid, self.agent_rate, self.until, since)
 
     def world_tick(self) -> int:
         return self.ray.get(self.world.tick.remote())
@@ -314,3 +380,12 @@ class AsyncSimulation(_Base):
 def world_text(world: World) -> str:
     """The text a world travels in (a world file)."""
     return dumps_world(world)
+
+
+def agent_specs(text: str) -> list[AgentSpec]:
+    """The agents a world's text names (its minds), in agent-id order: how a world file's
+    population travels to Ray, nets by content."""
+    from .hosts import world_from_text
+
+    world = world_from_text(text)
+    return [AgentSpec.from_mind(world, aid, world.minds[aid]) for aid in sorted(world.minds)]

@@ -14,16 +14,16 @@ def braitenberg() -> tuple[Nodenet, list[MonitorModel]]:
     """Braitenberg vehicle 2b: each light sensor drives the wheel on the other side."""
     net = Nodenet(name="braitenberg")
     left = net.create_node(
-        "sensor", name="light left", position=(-2, 2), params={"datasource": "light_l"}
+        "sensor", name="light left", position=(-2, 2), params={"datasource": "light.left"}
     )
     right = net.create_node(
-        "sensor", name="light right", position=(2, 2), params={"datasource": "light_r"}
+        "sensor", name="light right", position=(2, 2), params={"datasource": "light.right"}
     )
     wl = net.create_node(
-        "actuator", name="wheel left", position=(-2, -2), params={"datatarget": "wheel_l"}
+        "actuator", name="wheel left", position=(-2, -2), params={"datatarget": "wheel_left"}
     )
     wr = net.create_node(
-        "actuator", name="wheel right", position=(2, -2), params={"datatarget": "wheel_r"}
+        "actuator", name="wheel right", position=(2, -2), params={"datatarget": "wheel_right"}
     )
     net.create_link(left, "gen", wr, "gen", 1.0)
     net.create_link(right, "gen", wl, "gen", 1.0)

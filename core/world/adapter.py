@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from typing import Protocol
 
 from .actions import ACTIONS, DATATARGETS, WHEELS
-from .sensing import datasource_names
 from .world import World
 
 log = logging.getLogger("core.world.adapter")
@@ -29,7 +29,9 @@ class NetIO(Protocol):
 
 
 class WorldAdapter:
-    """Couples one net to one agent.
+    """Couples one net to one agent, through the world's agent contract only (observe,
+    results, act, set_wheels, spec). It is a ``Controller``: per round ``sense``, ``think``
+    (the net steps ``net_steps`` times) and ``act``.
 
     act(): reads net.datatargets(); every action DataTarget >= threshold becomes a request
     (strongest first; a tie keeps the order of ACTIONS), wheel_left/right set wheel speeds.
@@ -45,21 +47,27 @@ class WorldAdapter:
         net: NetIO,
         threshold: float = THRESHOLD,
         near_slots: int = 3,
+        net_steps: int = 1,
     ) -> None:
-        world.body(agent_id)  # raises WorldError for an unknown agent
+        world.results(agent_id)  # raises WorldError for an unknown agent
         if not (math.isfinite(threshold) and threshold > 0):
             raise ValueError(f"threshold must be a positive number, got {threshold}")
+        if isinstance(net_steps, bool) or not isinstance(net_steps, int) or net_steps < 1:
+            raise ValueError(f"net_steps must be an integer >= 1, got {net_steps!r}")
         self.world = world
         self.agent_id = agent_id
         self.net = net
         self.threshold = float(threshold)
         self.near_slots = near_slots
+        self.net_steps = net_steps
+        self.ticks = 0  # world ticks lived through (rounds in lock-step)
+        self._names = list(world.spec(near_slots).datasources)
         self._seen: dict[str, int] = {}
         self._warned: set[str] = set()
 
     def datasource_names(self) -> list[str]:
         """Every DataSource this adapter provides."""
-        return datasource_names(self.world.gestalts, self.near_slots)
+        return list(self._names)
 
     def datatarget_names(self) -> list[str]:
         """Every DataTarget this adapter understands."""
@@ -89,11 +97,26 @@ class WorldAdapter:
             if name not in DATATARGETS:
                 self._warn_once(f"dt:{name}", f"unknown DataTarget {name!r}")
         for name in wanted:
-            self.world.request(self.agent_id, name)
+            self.world.act(self.agent_id, name)
+
+    def think(self, elapsed: int = 1) -> None:
+        """Step the net ``net_steps`` times; ``elapsed`` world ticks have passed since the last
+        round (1 in lock-step; more when an agent on its own clock fell behind)."""
+        for _ in range(self.net_steps):
+            self.net.step()  # type: ignore[attr-defined]
+        self.ticks += elapsed
+
+    def feedback_state(self) -> dict[str, int]:
+        """The sequence number of the newest result already fed back, per action (saved with
+        the world so a reloaded run does not feed old results back again)."""
+        return dict(self._seen)
+
+    def set_feedback_state(self, seen: dict[str, int]) -> None:
+        self._seen = {str(k): int(v) for k, v in seen.items()}
 
     def sense(self) -> dict[str, float]:
         """Write the agent's DataSources into the net; returns what was written."""
-        values = self.world.sense(self.agent_id, self.near_slots)
+        values = self.world.observe(self.agent_id, self.near_slots)
         for name in DATATARGETS:
             values[name] = 0.0
         for name, res in self.world.results(self.agent_id).items():
@@ -106,3 +129,30 @@ class WorldAdapter:
                 values[name] = 0.0
         self.net.set_datasources(values)
         return values
+
+
+class Mailbox:
+    """A net's I/O kept in memory (a ``NetIO``): it keeps the readings an adapter writes and
+    hands the adapter the DataTargets put in ``targets``. For controllers whose net lives
+    elsewhere (another process, a Ray actor) or that decide in Python (motivated agents)."""
+
+    def __init__(self, datasources: Sequence[str], datatargets: Sequence[str]) -> None:
+        self._ds = list(datasources)
+        self._dt = list(datatargets)
+        self.readings: dict[str, float] = {}
+        # A net at rest reports 0 on every DataTarget; so does an agent that has gone away.
+        self.idle = dict.fromkeys(datatargets, 0.0)
+        self.targets: dict[str, float] = dict(self.idle)
+
+    def datasource_names(self) -> list[str]:
+        return list(self._ds)
+
+    def datatarget_names(self) -> list[str]:
+        return list(self._dt)
+
+    def set_datasources(self, values: dict[str, float]) -> None:
+        # Only what the net reads travels back to it.
+        self.readings = {k: values[k] for k in self._ds if k in values}
+
+    def datatargets(self) -> dict[str, float]:
+        return dict(self.targets)

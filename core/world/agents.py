@@ -41,6 +41,7 @@ class BodyState:
     alive: bool
     damage: float
     pending: str | None
+    age: int = 0  # world ticks this body has lived
 
 
 class Agents:
@@ -57,6 +58,7 @@ class Agents:
         self.drive = np.zeros((0, 2))  # (speed, omega) in effect
         self.damage = np.zeros(0)  # integrity lost to hazards in the last tick
         self.moved = np.zeros(0)  # distance moved in the last tick
+        self.age = np.zeros(0, np.int64)  # world ticks lived (bodies age once per tick)
         self.dest = np.zeros((0, 2))  # goal of a running grid move, NaN when none
         self.names: list[str] = []
         self.pending: list[PendingAction | None] = []
@@ -88,6 +90,7 @@ class Agents:
         self.drive = np.vstack([self.drive, np.zeros((1, 2))])
         self.damage = np.append(self.damage, 0.0)
         self.moved = np.append(self.moved, 0.0)
+        self.age = np.append(self.age, np.int64(0))
         self.dest = np.vstack([self.dest, np.full((1, 2), np.nan)])
         self.names.append(name)
         self.pending.append(None)
@@ -110,6 +113,7 @@ class Agents:
             "drive",
             "damage",
             "moved",
+            "age",
             "dest",
         ):
             setattr(self, name, getattr(self, name)[keep])

@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -98,6 +99,10 @@ DEFAULT_KINDS: tuple[ObjectKind, ...] = (
     ObjectKind("palm_tree", "tree", 0.4, (0.45, 0.35, 0.20), 300.0, solid=True),
 )
 
+# A light source (Braitenberg's lamp): not solid, a vehicle can drive over it.
+LAMP = ObjectKind("lamp", "lamp", 0.25, (1.0, 0.85, 0.25), 2.0, light=20.0)
+LIGHT_KINDS: tuple[ObjectKind, ...] = (LAMP,)
+
 # How many of each kind the generator scatters, and on which ground.
 _PLACEMENT = {
     "hazel_bush": (14, ("grass",)),
@@ -141,11 +146,14 @@ def island_terrain(rng: np.random.Generator, size: int = ISLAND_SIZE) -> Terrain
     return Terrain(codes, DEFAULT_TERRAIN_TYPES, 1.0)
 
 
-def generate_island(seed: int = ISLAND_SEED, size: int = ISLAND_SIZE) -> World:
-    """The default island, generated from seed with the world's own Generator."""
+def generate_island(
+    seed: int = ISLAND_SEED, size: int = ISLAND_SIZE, kinds: Sequence[ObjectKind] = DEFAULT_KINDS
+) -> World:
+    """The default island, generated from seed with the world's own Generator. ``kinds`` must
+    include the default kinds (more, e.g. ``LIGHT_KINDS``, can be placed later)."""
     rng = np.random.default_rng(seed)
     terrain = island_terrain(rng, size)
-    world = World(terrain, DEFAULT_KINDS, seed=seed, name="island")
+    world = World(terrain, kinds, seed=seed, name="island")
     names = [t.name for t in terrain.types]
     for kind, (count, grounds) in _PLACEMENT.items():
         allowed = np.isin(terrain.codes, [names.index(g) for g in grounds])

@@ -40,7 +40,8 @@ class ObjectKind:
     capacity: uses held when full (0 = not a resource: never used up); regrow: uses regained per
     tick; eat/drink: effect of one use (None = cannot be eaten/drunk); contact_damage: integrity
     lost per tick while an agent touches it; solid: blocks movement; parts: sub-objects created
-    with it (a bush with nuts).
+    with it (a bush with nuts); light: intensity of the light it emits (0 = none), sensed as
+    intensity / (d + 1)² at an agent's light sensors.
     """
 
     name: str
@@ -55,6 +56,7 @@ class ObjectKind:
     drink: Effect | None = None
     contact_damage: float = 0.0
     parts: tuple[Part, ...] = field(default_factory=tuple)
+    light: float = 0.0
 
 
 def check_kinds(kinds: Sequence[ObjectKind]) -> None:
@@ -68,11 +70,18 @@ def check_kinds(kinds: Sequence[ObjectKind]) -> None:
             raise WorldError(f"{where}: duplicate name")
         if not NAME_RE.match(k.gestalt):
             raise WorldError(f"{where}: bad gestalt {k.gestalt!r} (use [a-z][a-z0-9_]*)")
-        numbers = [k.radius, k.weight, k.capacity, k.regrow, k.contact_damage, *k.colour]
+        numbers = [k.radius, k.weight, k.capacity, k.regrow, k.contact_damage, k.light, *k.colour]
         if not all(np.isfinite(v) for v in numbers):
             raise WorldError(f"{where}: numbers must be finite")
-        if k.radius <= 0 or k.weight < 0 or k.capacity < 0 or k.regrow < 0 or k.contact_damage < 0:
-            raise WorldError(f"{where}: radius must be > 0; weight, capacity, regrow >= 0")
+        if (
+            k.radius <= 0
+            or k.weight < 0
+            or k.capacity < 0
+            or k.regrow < 0
+            or k.contact_damage < 0
+            or k.light < 0
+        ):
+            raise WorldError(f"{where}: radius must be > 0; weight, capacity, regrow, light >= 0")
         for part in k.parts:
             if part.kind not in names:
                 raise WorldError(f"{where}: part kind {part.kind!r} is not defined")
@@ -116,6 +125,7 @@ class Objects:
         self.k_contact = np.array([k.contact_damage for k in kinds])
         self.k_edible = np.array([k.eat is not None for k in kinds], bool)
         self.k_drinkable = np.array([k.drink is not None for k in kinds], bool)
+        self.k_light = np.array([k.light for k in kinds], float)
         self.ids = np.zeros(0, np.int64)
         self.kind = np.zeros(0, np.int32)
         self.parent = np.zeros(0, np.int32)
@@ -247,6 +257,15 @@ class Objects:
             rows = np.flatnonzero(self.k_contact[self.kind] > 0)
             self._cache["hurting_rows"] = rows
         return rows
+
+    def light_rows(self) -> np.ndarray:
+        """Rows of perceivable objects that emit light (the emitters are cached; amounts, and
+        with them a part's perceivability, change every tick)."""
+        rows = self._cache.get("light_rows")
+        if rows is None:
+            rows = np.flatnonzero(self.k_light[self.kind] > 0)
+            self._cache["light_rows"] = rows
+        return rows[self.perceivable_rows(rows)] if len(rows) else rows
 
     def usable(self) -> np.ndarray:
         """Not a resource, or at least one use left."""

@@ -50,6 +50,7 @@ def kind_to_model(k: ObjectKind) -> KindModel:
         drink=_effect_model(k.drink),
         contact_damage=k.contact_damage,
         parts=[{"kind": p.kind, "dx": p.dx, "dy": p.dy} for p in k.parts],
+        light=k.light,
     )
 
 
@@ -70,6 +71,7 @@ def kind_from_model(m: KindModel) -> ObjectKind:
         drink=eff(m.drink),
         contact_damage=m.contact_damage,
         parts=tuple(Part(p.kind, p.dx, p.dy) for p in m.parts),
+        light=m.light,
     )
 
 
@@ -153,6 +155,8 @@ def world_to_model(world: World) -> WorldFileModel:
                         )
                         for x in ag.results[r].values()
                     ],
+                    age=int(ag.age[r]),
+                    mind=world.minds.get(aid),
                 )
             )
         return WorldFileModel(
@@ -160,7 +164,7 @@ def world_to_model(world: World) -> WorldFileModel:
             seed=world.seed,
             tick=world.tick,
             rng_state=world.rng.bit_generator.state,
-            result_seq=world._seq,  # noqa: SLF001
+            result_seq=world.machine.seq,
             next_object_id=world.next_object_id,
             next_agent_id=world.next_agent_id,
             config=world.config,
@@ -194,7 +198,7 @@ def world_from_model(m: WorldFileModel, path: str = "<world>") -> World:
             _add_agent(world, a)
         where = "$"
         world.tick = m.tick
-        world._seq = m.result_seq  # noqa: SLF001
+        world.machine.seq = m.result_seq
         world.next_object_id = max(world.next_object_id, m.next_object_id)
         world.next_agent_id = max(world.next_agent_id, m.next_agent_id)
         if m.rng_state is not None:
@@ -237,6 +241,14 @@ def _add_agent(world: World, a: AgentModel) -> None:
     ag.drive[r] = a.drive
     ag.damage[r] = a.damage
     ag.moved[r] = a.moved
+    ag.age[r] = a.age
+    if a.mind is not None:
+        if isinstance(a.mind.net, str):
+            raise WorldError(
+                f"the net {a.mind.net!r} is named by path; load the world from its file "
+                "(load_world) so that the path can be resolved"
+            )
+        world.minds[a.id] = a.mind
     if a.focus is not None and a.focus not in world.objects.row_of:
         raise WorldError(f"focus {a.focus} is not an object")
     ag.focus[r] = a.focus if a.focus is not None else -1
@@ -301,14 +313,55 @@ def parse_world_text(text: str, path: str = "<text>") -> WorldFileModel:
         raise WorldFileError(path, json_path(err["loc"]), err["msg"]) from None
 
 
-def load_world(path: str | os.PathLike[str]) -> World:
-    """Load a world file; raises WorldFileError (file + JSON path) on any problem."""
+def _read_json(path: Path, what: str) -> Any:
+    def no_constants(token: str) -> Any:
+        raise ValueError(f"{token} is not a valid number in {what}")
+
+    text = path.read_text(encoding="utf-8")
+    return json.loads(text, parse_constant=no_constants)
+
+
+def resolve_nets(m: WorldFileModel, base: Path, path: str = "<world>") -> WorldFileModel:
+    """Replace every agent's net named by path (relative to ``base``, the world file's folder)
+    with the content of that file, so the world carries its nets by content from here on.
+    WorldFileError names the agent's JSON path and the file."""
+    for i, a in enumerate(m.agents):
+        mind = a.mind
+        if mind is None or not isinstance(mind.net, str):
+            continue
+        where = f"$.agents[{i}].mind.net"
+        ref = Path(mind.net)
+        full = ref if ref.is_absolute() else base / ref
+        try:
+            data = _read_json(full, "a net file")
+        except (OSError, UnicodeDecodeError) as exc:
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+            raise WorldFileError(
+                path, where, f"cannot read net file {mind.net!r} ({reason})"
+            ) from None
+        except ValueError as exc:
+            raise WorldFileError(
+                path, where, f"net file {mind.net!r} is not JSON ({exc})"
+            ) from None
+        if not isinstance(data, dict):
+            raise WorldFileError(path, where, f"net file {mind.net!r} does not hold a JSON object")
+        a.mind = mind.model_copy(update={"net": data, "source": mind.source or mind.net})
+    return m
+
+
+def load_world_model(path: str | os.PathLike[str]) -> WorldFileModel:
+    """Read and validate a world file, with its agents' nets read in (``resolve_nets``)."""
     name = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise WorldFileError(name, "$", f"cannot read the file ({exc})") from None
-    return world_from_model(parse_world_text(text, name), name)
+    return resolve_nets(parse_world_text(text, name), Path(path).parent, name)
+
+
+def load_world(path: str | os.PathLike[str]) -> World:
+    """Load a world file; raises WorldFileError (file + JSON path) on any problem."""
+    return world_from_model(load_world_model(path), str(path))
 
 
 def save_world(world: World, path: str | os.PathLike[str]) -> None:

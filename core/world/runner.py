@@ -1,4 +1,6 @@
-"""Running a world: deterministic lock-step with nets, or asynchronously on its own clock."""
+"""Running a world with its agents: deterministic lock-step, or the world on its own clock and
+every agent on its own (asynchronous). Either way the world steps once per tick, whatever the
+number of agents, and an agent's tick count is the number of world ticks it lived through."""
 
 from __future__ import annotations
 
@@ -7,41 +9,60 @@ import time
 from collections.abc import Sequence
 
 from .adapter import WorldAdapter
+from .contract import Controller
 from .world import World
 
 
 class Lockstep:
-    """Deterministic loop: per tick every adapter senses, every net steps net_steps times,
-    every adapter acts, then the world steps once (whatever the number of agents)."""
+    """Deterministic rounds over any mix of controllers (``WorldAdapter``s with their nets,
+    motivated ``core.agents.Agent``s, ...): per round every controller senses, every one
+    thinks, every one acts, then the world steps exactly once.
 
-    def __init__(self, world: World, adapters: Sequence[WorldAdapter], net_steps: int = 1) -> None:
-        if net_steps < 1:
+    Everybody senses the same state (actions only start with the world's step), so the order
+    of the controllers does not matter for what they perceive. ``net_steps``, when given,
+    sets the net steps per round of every ``WorldAdapter`` (motivated agents step their net
+    once per tick)."""
+
+    def __init__(
+        self, world: World, adapters: Sequence[Controller], net_steps: int | None = None
+    ) -> None:
+        if net_steps is not None and net_steps < 1:
             raise ValueError("net_steps must be >= 1")
         self.world = world
         self.adapters = list(adapters)
+        if net_steps is not None:
+            for a in self.adapters:
+                if isinstance(a, WorldAdapter):
+                    a.net_steps = net_steps
         self.net_steps = net_steps
 
+    @property
+    def agents(self) -> list[Controller]:
+        return self.adapters
+
     def tick(self, n: int = 1) -> None:
+        """Run ``n`` rounds (each: sense all, think all, act all, one world step)."""
         for _ in range(n):
             for a in self.adapters:
                 a.sense()
             for a in self.adapters:
-                for _ in range(self.net_steps):
-                    a.net.step()  # type: ignore[attr-defined]
+                a.think(1)
             for a in self.adapters:
                 a.act()
             self.world.step()
 
 
 class AsyncRunner:
-    """Steps a world in a background thread at `rate` ticks per second of wall time. Agents
-    run on their own clocks and talk to the world through its thread-safe methods."""
+    """Steps a world in a background thread at `rate` ticks per second of wall time (until
+    tick ``until`` when given). Agents run on their own clocks (``run_agent``) and talk to the
+    world through its thread-safe contract."""
 
-    def __init__(self, world: World, rate: float = 20.0) -> None:
+    def __init__(self, world: World, rate: float = 20.0, until: int | None = None) -> None:
         if not rate > 0:
             raise ValueError("rate must be > 0 ticks per second")
         self.world = world
         self.rate = float(rate)
+        self.until = until
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.error: BaseException | None = None
@@ -63,11 +84,19 @@ class AsyncRunner:
             self._thread.join(timeout)
             self._thread = None
 
+    def join(self, timeout: float | None = None) -> bool:
+        """Wait until the clock stopped by itself (tick ``until`` reached); False on timeout."""
+        if self._thread is not None:
+            self._thread.join(timeout)
+        return not self.running
+
     def _run(self) -> None:
         period = 1.0 / self.rate
         due = time.monotonic()
         try:
             while not self._stop.is_set():
+                if self.until is not None and self.world.tick >= self.until:
+                    break
                 self.world.step()
                 due += period
                 # Sleeping to a schedule (not a fixed pause) keeps the rate when steps vary.
@@ -89,13 +118,35 @@ class AsyncRunner:
 
 
 def run_agent(
-    adapter: WorldAdapter, stop: threading.Event, rate: float = 50.0, net_steps: int = 1
-) -> None:
-    """An agent's own loop for asynchronous mode: sense, think, act at `rate` per second."""
-    period = 1.0 / rate
+    agent: Controller,
+    stop: threading.Event,
+    rate: float | None = 50.0,
+    net_steps: int | None = None,
+    until: int | None = None,
+) -> int:
+    """An agent's own loop in asynchronous mode: sense, think, act, at most ``rate`` times a
+    second (None: as often as the world ticks) and at most once per world tick, until
+    ``stop`` is set or the agent has seen tick ``until``. ``think`` learns how many world ticks
+    passed since the agent's last round, so its tick count follows the world's clock even when
+    it falls behind. ``net_steps`` sets a ``WorldAdapter``'s net steps per round. Returns the
+    number of rounds run."""
+    world: World = agent.world  # type: ignore[attr-defined]
+    if net_steps is not None and isinstance(agent, WorldAdapter):
+        agent.net_steps = net_steps
+    period = 0.0 if rate is None else 1.0 / rate
+    seen = world.tick
+    rounds = 0
     while not stop.is_set():
-        adapter.sense()
-        for _ in range(net_steps):
-            adapter.net.step()  # type: ignore[attr-defined]
-        adapter.act()
-        stop.wait(period)
+        now = world.wait_tick(seen, timeout=0.05)
+        if now <= seen:
+            continue  # no new tick yet (or stop was set): nothing new to perceive
+        agent.sense()
+        agent.think(now - seen)
+        agent.act()
+        seen = now
+        rounds += 1
+        if until is not None and now >= until:
+            break
+        if period:
+            stop.wait(period)
+    return rounds

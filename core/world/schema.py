@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from .config import WorldConfig
 
@@ -63,6 +63,7 @@ class KindModel(_Model):
     drink: EffectModel | None = None
     contact_damage: Annotated[float, Field(ge=0.0)] = 0.0
     parts: list[PartModel] = []
+    light: Annotated[float, Field(ge=0.0)] = 0.0
 
 
 class ObjectModel(_Model):
@@ -98,6 +99,32 @@ class ProbeModel(_Model):
     parts: Annotated[int, Field(ge=0)]
 
 
+class MindModel(_Model):
+    """What drives an agent's body (docs/world.md, "Agents and their nets in the file").
+
+    ``net`` is a net file's path, relative to the world file (as a person writes it), or the
+    net file's content itself (as the program saves it: loading resolves every path and keeps
+    the content, so a world travels as one text). The world only carries minds; core.agents
+    builds and runs them.
+    """
+
+    kind: Literal["net", "motivated"]
+    net: str | dict[str, Any]
+    source: str | None = None  # the path the net was first read from (for people)
+    name: str = ""  # a label for tools (the world view's net choice)
+    seed: int = 0  # a motivated agent's own generator (the net's is in the net file)
+    net_steps: Annotated[int, Field(ge=1, le=1000)] = 1
+    threshold: Annotated[float, Field(gt=0.0)] = 0.5
+    near_slots: Annotated[int, Field(ge=0, le=32)] = 3
+    state: dict[str, Any] | None = None  # how far the run got: feedback seen, motive, plan, ...
+
+    @model_validator(mode="after")
+    def _motivated_step_once(self) -> MindModel:
+        if self.kind == "motivated" and self.net_steps != 1:
+            raise ValueError("a motivated agent steps its net once per tick (net_steps 1)")
+        return self
+
+
 class AgentModel(_Model):
     id: Annotated[int, Field(ge=1)]
     name: str
@@ -121,6 +148,8 @@ class AgentModel(_Model):
     probe: ProbeModel | None = None
     pending: PendingModel | None = None
     results: list[ResultModel] = []
+    age: Annotated[int, Field(ge=0)] = 0
+    mind: MindModel | None = None
 
 
 class WorldFileModel(_Model):

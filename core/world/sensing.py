@@ -13,6 +13,9 @@ from .actions import DATATARGETS
 from .objects import WHOLE
 
 if TYPE_CHECKING:
+    from .agents import Agents
+    from .config import WorldConfig
+    from .objects import Objects
     from .world import World
 
 BODY_FIELDS = (
@@ -29,6 +32,7 @@ BODY_FIELDS = (
     "hazard",
     "damage",
     "busy",
+    "age",
 )
 DEMAND_FIELDS = ("food", "water", "integrity")
 OBJECT_FIELDS = (
@@ -46,6 +50,9 @@ OBJECT_FIELDS = (
 )
 SEEN_FIELDS = ("present", "dx", "dy", "dist", "bearing")
 FOCUS_FIELDS = (*OBJECT_FIELDS, "depth", "probed", "amount", "parts")
+LIGHT_FIELDS = ("left", "right")
+# Two light sensors on the body's rim, this far left and right of the heading (radians).
+LIGHT_SENSOR_ANGLE = math.pi / 4
 
 
 _KIND_COLUMNS = [1, 6, 7, 8, 9, 10]
@@ -63,6 +70,8 @@ def _names(gestalts: tuple[str, ...], near_slots: int) -> tuple[str, ...]:
     names += [f"near.{i}.{f}" for i in range(near_slots) for f in OBJECT_FIELDS]
     names += [f"seen.{g}.{f}" for g in gestalts for f in SEEN_FIELDS]
     names += [f"focus.{f}" for f in FOCUS_FIELDS]
+    names += [f"light.{f}" for f in LIGHT_FIELDS]
+    names += ["agents.near"]
     names += list(DATATARGETS)  # actuator feedback
     return tuple(names)
 
@@ -114,13 +123,20 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
             "body.hazard": float(terrain.hazard[code]),
             "body.damage": float(ag.damage[row]),
             "body.busy": float(ag.pending[row] is not None),
+            "body.age": float(ag.age[row]),
             "demand.food": 1.0 - food,
             "demand.water": 1.0 - water,
             "demand.integrity": 1.0 - integrity,
         }
     )
-    if not alive or len(ob) == 0:
+    if not alive:
         return out
+    out["agents.near"] = float(_neighbours(ag, row, cfg.sensing_range))
+    if len(ob) == 0:
+        return out
+    lamps = ob.light_rows()
+    if len(lamps):
+        out["light.left"], out["light.right"] = _brightness(ob, lamps, pos, heading, cfg)
 
     near = ob.within(pos, cfg.sensing_range * (1 + 1e-9))
     cap = ob.capacity[near]
@@ -169,3 +185,28 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
             out["focus.amount"] = probe.amount
             out["focus.parts"] = float(probe.parts)
     return out
+
+
+def _neighbours(ag: Agents, row: int, sensing_range: float) -> int:
+    """Other living agents whose centre is within sensing range."""
+    d = np.hypot(*(ag.pos - ag.pos[row]).T)
+    return int(((d <= sensing_range) & ag.alive).sum()) - 1
+
+
+def _brightness(
+    ob: Objects, lamps: np.ndarray, pos: np.ndarray, heading: float, cfg: WorldConfig
+) -> tuple[float, float]:
+    """Brightness at the two light sensors: the sum over light sources of
+    gain · intensity / (d + 1)², d the distance from the sensor to the source's centre and
+    gain = (1 + cos θ) / 2, θ the angle between the sensor's direction (LIGHT_SENSOR_ANGLE left
+    or right of the heading) and the source: a light straight along a sensor counts fully,
+    one right behind it not at all (no shadows)."""
+    angles = heading + np.array([LIGHT_SENSOR_ANGLE, -LIGHT_SENSOR_ANGLE])
+    axes = np.column_stack([np.cos(angles), np.sin(angles)])  # (2, 2)
+    sensors = pos + cfg.agent_radius * axes
+    delta = ob.pos[None, lamps, :] - sensors[:, None, :]  # (2, n, 2)
+    d = np.hypot(delta[..., 0], delta[..., 1])
+    cos = np.einsum("snk,sk->sn", delta, axes) / np.maximum(d, 1e-12)
+    gain = 0.5 * (1.0 + cos)
+    b = (gain * ob.k_light[ob.kind[lamps]] / (d + 1.0) ** 2).sum(axis=1)
+    return float(b[0]), float(b[1])

@@ -241,9 +241,9 @@ def test_shipped_example_nets_load_and_step(name: str) -> None:
 
 def test_braitenberg_crosses_sensors_to_actuators() -> None:
     net = load_net(ROOT / "saved_nets" / "braitenberg.json")
-    net.set_datasources({"light_l": 0.8, "light_r": 0.1})
+    net.set_datasources({"light.left": 0.8, "light.right": 0.1})
     net.step(2)
-    assert net.datatargets() == {"wheel_l": 0.1, "wheel_r": 0.8}
+    assert net.datatargets() == {"wheel_left": 0.1, "wheel_right": 0.8}
 
 
 def test_face_partonomy_has_por_ordered_annotated_parts() -> None:

@@ -15,14 +15,14 @@ def test_unknown_action_fails_with_a_logged_reason(caplog: pytest.LogCaptureFixt
     world = make_world()
     aid = world.add_agent(5.5, 5.5)
     with caplog.at_level(logging.WARNING, logger="core.world"):
-        res = world.request(aid, "fly")
+        res = world.act(aid, "fly")
     assert res is not None and res.outcome == FAILURE
     assert res.reason == "unknown action 'fly'"
     assert "unknown action 'fly'" in caplog.text
     assert world.results(aid)["fly"] == res
     caplog.clear()
     with caplog.at_level(logging.WARNING, logger="core.world"):
-        again = world.request(aid, "fly")
+        again = world.act(aid, "fly")
     assert again is not None and again.outcome == FAILURE
     assert caplog.text == ""  # warned once, not on every request
     world.step()  # nothing else happened
@@ -31,7 +31,7 @@ def test_unknown_action_fails_with_a_logged_reason(caplog: pytest.LogCaptureFixt
 
 def test_request_for_an_unknown_agent_fails_without_crashing() -> None:
     world = make_world()
-    res = world.request(42, "eat")
+    res = world.act(42, "eat")
     assert res is not None and res.outcome == FAILURE and res.reason == "unknown agent 42"
 
 
@@ -39,10 +39,10 @@ def test_a_second_action_while_busy_fails_and_the_first_goes_on() -> None:
     world = make_world()
     world.add_object("champignon", 5.5, 6.0)
     aid = world.add_agent(5.5, 5.5)
-    world.request(aid, "eat")
+    world.act(aid, "eat")
     world.step()
-    world.request(aid, "move_north")
-    world.request(aid, "eat")  # the same request again only continues the eating
+    world.act(aid, "move_north")
+    world.act(aid, "eat")  # the same request again only continues the eating
     world.step()
     assert world.results(aid)["move_north"].reason == "busy with eat"
     assert world.body(aid).pending == "eat"
@@ -55,7 +55,7 @@ def test_eat_fails_at_once_when_nothing_is_in_reach() -> None:
     world = make_world()
     world.add_object("champignon", 8.5, 8.5)
     aid = world.add_agent(2.5, 2.5)
-    world.request(aid, "eat")
+    world.act(aid, "eat")
     world.step()
     res = world.results(aid)["eat"]
     assert (res.outcome, res.tick, res.reason) == (FAILURE, 1, "nothing edible within reach")
@@ -66,8 +66,8 @@ def test_eat_fails_when_another_agent_ate_it_first() -> None:
     world.add_object("champignon", 5.5, 6.0)
     a = world.add_agent(5.5, 5.5)
     b = world.add_agent(5.5, 6.5)
-    world.request(b, "eat")
-    world.request(a, "eat")
+    world.act(b, "eat")
+    world.act(a, "eat")
     world.step(3)
     # Both started; a (lower id) finishes first in the same tick.
     assert world.results(a)["eat"].ok
@@ -79,32 +79,32 @@ def test_focus_probe_and_parts() -> None:
     bush = world.add_object("hazel_bush", 5.5, 7.0)
     rock = world.add_object("boulder", 2.0, 2.0)
     aid = world.add_agent(5.5, 5.5)
-    world.request(aid, "focus")
+    world.act(aid, "focus")
     assert run_until_result(world, aid, "focus") == 1
-    s = world.sense(aid)
+    s = world.observe(aid)
     assert s["focus.present"] == 1.0 and s["focus.gestalt"] == world.gestalts.index("bush") + 1
     assert s["focus.probed"] == 0.0 and s["focus.parts"] == 0.0
-    world.request(aid, "probe")
+    world.act(aid, "probe")
     assert run_until_result(world, aid, "probe") == 2
-    s = world.sense(aid)
+    s = world.observe(aid)
     assert (s["focus.probed"], s["focus.parts"], s["focus.amount"]) == (1.0, 3.0, 0.0)
-    world.request(aid, "focus_part")
+    world.act(aid, "focus_part")
     run_until_result(world, aid, "focus_part")
-    s = world.sense(aid)
+    s = world.observe(aid)
     assert s["focus.gestalt"] == world.gestalts.index("nut") + 1
     assert s["focus.depth"] == 1.0
     assert s["focus.probed"] == 0.0  # the probe was of the bush
-    world.request(aid, "focus_next")  # the next nut
+    world.act(aid, "focus_next")  # the next nut
     run_until_result(world, aid, "focus_next")
     first_nut = world.objects.ids[world.objects.parent == world.objects.row_of[bush]][0]
     assert world.agents.focus[0] != first_nut
-    world.request(aid, "focus_parent")
+    world.act(aid, "focus_parent")
     run_until_result(world, aid, "focus_parent")
     assert world.agents.focus[0] == bush
-    world.request(aid, "focus_next")  # the next whole object: the boulder
+    world.act(aid, "focus_next")  # the next whole object: the boulder
     run_until_result(world, aid, "focus_next")
     assert world.agents.focus[0] == rock
-    world.request(aid, "focus_parent")
+    world.act(aid, "focus_parent")
     world.step()
     res = world.results(aid)["focus_parent"]
     assert res.outcome == FAILURE and "not part of another" in res.reason
@@ -113,10 +113,10 @@ def test_focus_probe_and_parts() -> None:
 def test_probe_without_focus_fails() -> None:
     world = make_world()
     aid = world.add_agent(5.5, 5.5)
-    world.request(aid, "probe")
+    world.act(aid, "probe")
     world.step()
     assert world.results(aid)["probe"].reason == "nothing is focused"
-    world.request(aid, "focus")
+    world.act(aid, "focus")
     world.step()
     assert world.results(aid)["focus"].reason == "nothing within sensing range"
 
@@ -126,12 +126,12 @@ def test_eat_prefers_the_focused_object() -> None:
     near = world.add_object("champignon", 5.5, 6.0)
     toad = world.add_object("fly_agaric", 6.1, 5.5)
     aid = world.add_agent(5.5, 5.5)
-    world.request(aid, "focus")
+    world.act(aid, "focus")
     world.step()
     assert world.agents.focus[0] == near
-    world.request(aid, "focus_next")
+    world.act(aid, "focus_next")
     world.step()
     assert world.agents.focus[0] == toad
-    world.request(aid, "eat")
+    world.act(aid, "eat")
     run_until_result(world, aid, "eat")
     assert world.body(aid).integrity == pytest.approx(0.65)

@@ -27,7 +27,7 @@ def test_world_clock_runs_on_its_own_and_completes_requests() -> None:
     world.set_levels(aid, food=0.5)
     with AsyncRunner(world, rate=500.0) as runner:
         assert wait_for(lambda: world.tick >= 3)
-        world.request(aid, "eat")  # from this thread, while the world steps in its own
+        world.act(aid, "eat")  # from this thread, while the world steps in its own
         assert wait_for(lambda: "eat" in world.results(aid))
         assert runner.running
     assert world.results(aid)["eat"].ok

@@ -13,7 +13,7 @@ from .helpers import CODE
 
 def run(seed: int, policy_seed: int, reverse: bool = False, ticks: int = 60) -> World:
     world = generate_island(seed=4, size=32)
-    world.rng = np.random.default_rng(seed)  # placement below draws from the world's rng
+    world.reset(seed)  # placement below draws from the world's rng
     grid = [world.add_agent() for _ in range(3)]
     wheels = [world.add_agent(locomotion="wheels") for _ in range(3)]
     policy = np.random.default_rng(policy_seed)
@@ -25,7 +25,7 @@ def run(seed: int, policy_seed: int, reverse: bool = False, ticks: int = 60) -> 
             calls.append((aid, tuple(policy.uniform(-1, 1, 2))))
         for aid, what in reversed(calls) if reverse else calls:
             if isinstance(what, str):
-                world.request(aid, what)
+                world.act(aid, what)
             else:
                 world.set_wheels(aid, *what)
         world.step()
@@ -62,10 +62,10 @@ def test_the_default_island_is_generated_reproducibly() -> None:
 @given(st.integers(0, 2**32 - 1), st.lists(st.sampled_from(ACTIONS), min_size=5, max_size=40))
 def test_bodies_stay_in_bounds_whatever_the_actions(seed: int, actions: list[str]) -> None:
     world = generate_island(seed=4, size=24)
-    world.rng = np.random.default_rng(seed)
+    world.reset(seed)
     aid = world.add_agent()
     for action in actions:
-        world.request(aid, action)
+        world.act(aid, action)
         world.step(2)
         levels = world.agents.levels
         assert ((levels >= 0) & (levels <= 1)).all()

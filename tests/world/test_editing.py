@@ -109,7 +109,7 @@ def test_set_object_kind_keeps_id_and_place() -> None:
 def test_move_agent_snaps_keeps_state_and_stops_actions() -> None:
     world = island()
     world.set_levels(1, food=0.4)
-    world.request(1, "move_north")
+    world.act(1, "move_north")
     world.step()  # the move is under way
     assert world.body(1).pending == "move_north"
     world.move_agent(1, 3.2, 7.9)

@@ -21,7 +21,7 @@ from .helpers import CODE, flat, make_world, run_until_result
 def test_grid_move_takes_longer_on_slow_ground(ground: str, ticks: int) -> None:
     world = make_world(flat(ground=ground))
     aid = world.add_agent(2.5, 2.5)
-    world.request(aid, "move_east")
+    world.act(aid, "move_east")
     assert run_until_result(world, aid, "move_east") == ticks
     res = world.results(aid)["move_east"]
     assert res.outcome == SUCCESS
@@ -35,9 +35,9 @@ def test_grid_move_pace_is_set_by_the_slower_cell() -> None:
     codes[2, 3] = CODE["swamp"]  # row 2 = y in [2, 3); column 3 = x in [3, 4)
     world = make_world(codes)
     aid = world.add_agent(2.5, 2.5)
-    world.request(aid, "move_east")  # grass -> swamp: 4 / 0.5
+    world.act(aid, "move_east")  # grass -> swamp: 4 / 0.5
     assert run_until_result(world, aid, "move_east") == 8
-    world.request(aid, "move_east")  # swamp -> grass: still 4 / 0.5
+    world.act(aid, "move_east")  # swamp -> grass: still 4 / 0.5
     assert run_until_result(world, aid, "move_east") == 8
     assert world.body(aid).x == 4.5
 
@@ -52,7 +52,7 @@ def test_all_four_directions_move_one_cell() -> None:
         "move_east": (5.5, 5.5),
     }
     for action, pos in expected.items():
-        world.request(aid, action)
+        world.act(aid, action)
         run_until_result(world, aid, action)
         assert world.results(aid)[action].ok
         body = world.body(aid)
@@ -62,7 +62,7 @@ def test_all_four_directions_move_one_cell() -> None:
 def test_position_during_a_grid_move_follows_the_path() -> None:
     world = make_world()
     aid = world.add_agent(2.5, 2.5)
-    world.request(aid, "move_north")
+    world.act(aid, "move_north")
     world.step(2)
     body = world.body(aid)
     assert body.x == 2.5 and body.y == pytest.approx(3.0)
@@ -75,7 +75,7 @@ def test_grid_move_into_impassable_terrain_fails_at_once(ground: str) -> None:
     codes[2, 3] = CODE[ground]
     world = make_world(codes)
     aid = world.add_agent(2.5, 2.5)
-    world.request(aid, "move_east")
+    world.act(aid, "move_east")
     world.step()
     res = world.results(aid)["move_east"]
     assert res.outcome == FAILURE and res.tick == 1
@@ -86,7 +86,7 @@ def test_grid_move_into_impassable_terrain_fails_at_once(ground: str) -> None:
 def test_grid_move_off_the_map_fails() -> None:
     world = make_world()
     aid = world.add_agent(0.5, 0.5)
-    world.request(aid, "move_west")
+    world.act(aid, "move_west")
     world.step()
     assert world.results(aid)["move_west"].reason == "the edge of the world"
 
@@ -96,11 +96,11 @@ def test_grid_move_blocked_by_solid_object_but_not_by_a_mushroom() -> None:
     rock = world.add_object("palm_tree", 3.5, 2.5)
     world.add_object("champignon", 2.5, 3.5)
     aid = world.add_agent(2.5, 2.5)
-    world.request(aid, "move_east")
+    world.act(aid, "move_east")
     world.step()
     res = world.results(aid)["move_east"]
     assert res.outcome == FAILURE and res.reason == f"blocked by palm_tree {rock}"
-    world.request(aid, "move_north")
+    world.act(aid, "move_north")
     assert run_until_result(world, aid, "move_north") == 4
     assert world.results(aid)["move_north"].ok
 
@@ -110,13 +110,13 @@ def test_grid_move_blocked_by_agent_and_by_a_cell_being_entered() -> None:
     a = world.add_agent(2.5, 2.5)
     b = world.add_agent(4.5, 2.5)
     c = world.add_agent(3.5, 3.5)
-    world.request(b, "move_west")  # b reserves (3.5, 2.5)
-    world.request(a, "move_east")  # a wants the same cell; b is served first (lower id wins)?
+    world.act(b, "move_west")  # b reserves (3.5, 2.5)
+    world.act(a, "move_east")  # a wants the same cell; b is served first (lower id wins)?
     world.step()
     # Requests are started in agent-id order, so a (id 1) gets the cell and b is refused.
     assert world.body(a).pending == "move_east"
     assert world.results(b)["move_west"].reason == f"blocked by agent {a}"
-    world.request(c, "move_south")
+    world.act(c, "move_south")
     world.step()
     assert world.results(c)["move_south"].reason == f"blocked by agent {a}"
 
@@ -201,7 +201,7 @@ def test_locomotion_modes_refuse_the_other_kind_of_request() -> None:
     w = world.add_agent(5.0, 5.0, locomotion="wheels")
     world.set_wheels(g, 1.0, 1.0)
     assert world.results(g)["wheel_left"].outcome == FAILURE
-    world.request(w, "move_north")
+    world.act(w, "move_north")
     world.step()
     assert "wheels" in world.results(w)["move_north"].reason
     assert (world.body(g).x, world.body(g).y) == (2.5, 2.5)

@@ -22,9 +22,9 @@ def busy_world() -> World:
     g = world.add_agent(5.5, 5.5, name="walker")
     w = world.add_agent(2.0, 2.0, locomotion="wheels", heading=0.3)
     world.set_wheels(w, 0.8, 1.0)
-    world.request(g, "focus")
+    world.act(g, "focus")
     world.step(2)
-    world.request(g, "eat")
+    world.act(g, "eat")
     world.step(1)  # save in the middle of eating
     assert world.body(g).pending == "eat"
     assert world.agents.focus[0] == bush

@@ -17,7 +17,7 @@ def test_near_slots_hold_objects_by_distance_with_all_modalities() -> None:
     world.add_object("champignon", 5.5, 7.5)  # 2 north
     world.add_object("palm_tree", 0.5, 0.5)  # 7.07 away: still within the range of 8
     aid = world.add_agent(5.5, 5.5, heading=0.0)
-    s = world.sense(aid)
+    s = world.observe(aid)
     g = world.gestalts
     assert s["near.0.gestalt"] == g.index("mushroom") + 1
     assert (s["near.0.dx"], s["near.0.dy"], s["near.0.dist"]) == (0.0, 2.0, 2.0)
@@ -39,7 +39,7 @@ def test_sensing_range_limits_what_is_seen() -> None:
     world = make_world()
     world.add_object("boulder", 9.5, 9.5)
     aid = world.add_agent(0.5, 0.5)
-    s = world.sense(aid)
+    s = world.observe(aid)
     assert s["near.0.present"] == 0.0 and s["seen.stone.present"] == 0.0
 
 
@@ -47,7 +47,7 @@ def test_bearing_is_relative_to_heading() -> None:
     world = make_world()
     world.add_object("boulder", 5.5, 8.5)
     aid = world.add_agent(5.5, 5.5, heading=math.pi / 2, locomotion="wheels")
-    s = world.sense(aid)
+    s = world.observe(aid)
     assert s["near.0.bearing"] == pytest.approx(0.0, abs=1e-12)
     assert s["body.heading"] == pytest.approx(0.5)
 
@@ -56,7 +56,7 @@ def test_body_state_and_names() -> None:
     world = make_world()
     aid = world.add_agent(5.5, 5.5)
     world.set_levels(aid, food=0.25, water=0.5)
-    s = world.sense(aid)
+    s = world.observe(aid)
     assert (s["body.food"], s["demand.food"], s["demand.water"]) == (0.25, 0.75, 0.5)
     assert (s["body.x"], s["body.y"], s["body.terrain"], s["body.locomotion"]) == (
         5.5,
@@ -74,8 +74,8 @@ def test_a_nut_that_was_eaten_is_not_seen() -> None:
     world = make_world()
     world.add_object("hazelnut", 5.5, 6.0, amount=0.0)
     aid = world.add_agent(5.5, 5.5)
-    assert world.sense(aid)["seen.nut.present"] == 1.0  # a root is always perceivable
+    assert world.observe(aid)["seen.nut.present"] == 1.0  # a root is always perceivable
     bush = world.add_object("hazel_bush", 2.0, 8.0, with_parts=False)
     world.add_object("hazelnut", 0.3, 0.0, parent=bush, amount=0.0)
     world.remove_object(world.objects.ids[0])
-    assert world.sense(aid)["seen.nut.present"] == 0.0
+    assert world.observe(aid)["seen.nut.present"] == 0.0

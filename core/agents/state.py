@@ -1,0 +1,252 @@
+"""A motivated agent's state besides its net: what it is doing (an action, a plan), what it
+has done (the life log) and, for saved runs, all of it as plain data (``agent_state`` /
+``restore_agent_state``, the ``state`` of a motivated mind in a world file)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Annotated, Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from core.files import json_path
+
+from .memory import Situation
+from .motivation import Motivation
+from .planner import Plan, Step
+
+if TYPE_CHECKING:
+    from .agent import Agent
+
+
+@dataclass
+class Pending:
+    action: str
+    sit: str
+    levels: tuple[float, float, float]
+    percept: Situation | None = None  # what was perceived when it started
+    ticks: int = 0
+    moved: float = 0.0
+
+
+@dataclass
+class RunningPlan:
+    plan: Plan
+    nodespace: str
+    top: str
+    source: str
+    index: int = 0
+    goal: str | None = None  # the urge it serves
+
+
+@dataclass
+class LifeLog:
+    ticks: int = 0
+    plans: int = 0
+    plans_done: int = 0
+    plans_aborted: int = 0
+    plans_switched: int = 0  # given up for a stronger rival motive
+    automatisms: int = 0
+    trials: int = 0
+    explorations: int = 0
+    consumed: dict[str, int] = field(default_factory=dict)
+
+
+# ------------------------------------------------------------------ saved form
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class PendingModel(_Model):
+    action: str
+    sit: str
+    levels: tuple[float, float, float]
+    percept: str | None = None  # Situation.name()
+    ticks: Annotated[int, Field(ge=0)] = 0
+    moved: Annotated[float, Field(ge=0.0)] = 0.0
+
+
+class PlanModel(_Model):
+    steps: list[tuple[str, str, str | None]]  # (situation uid, action, expected uid)
+    kind: str
+    expanded: Annotated[int, Field(ge=0)] = 0
+    nodespace: str
+    top: str
+    source: str
+    index: Annotated[int, Field(ge=0)] = 0
+    goal: str | None = None
+
+
+class MotivationModel(_Model):
+    levels: dict[str, float]
+    urges: dict[str, float]
+    change: dict[str, float]
+    modulators: dict[str, float]
+    pleasure: float
+    motive: str | None
+    strengths: dict[str, float]
+    overrides: dict[str, float] = {}
+
+
+class AgentStateModel(_Model):
+    """Everything a motivated agent knows besides its net, as a world file saves it."""
+
+    alive: bool = True
+    rng: dict[str, Any]
+    motivation: MotivationModel
+    log: dict[str, Any]
+    pending: PendingModel | None = None
+    plan: PlanModel | None = None
+    sit: str | None = None
+    percept: str | None = None
+    depleted: list[tuple[int, int, str, int]] = []  # (place x, place y, action, tick)
+    harmed_by: str | None = None
+    reversed: bool = False
+    heading: str | None = None
+    prev: dict[str, float] = {}  # last action DataTarget values (actions start on a rise)
+    trace: list[tuple[str, str, str, str]] = []  # recent steps' por links by their ends
+    seen: dict[str, int] = {}  # newest result fed back, per action
+
+
+def agent_state(agent: Agent) -> dict[str, Any]:
+    """The state of a motivated agent besides its net, as plain JSON-able data."""
+    net, mot, p, rp = agent.net, agent.motivation, agent.pending, agent.plan
+    trace = []
+    for lid in agent.memory.trace:
+        li = net.link_info(lid)
+        trace.append((li.source, li.gate, li.target, li.slot))
+    m = AgentStateModel(
+        alive=agent.alive,
+        rng=agent.rng.bit_generator.state,
+        motivation=MotivationModel(
+            levels=mot.levels,
+            urges=mot.urges,
+            change=mot.change,
+            modulators=mot.modulators,
+            pleasure=mot.pleasure,
+            motive=mot.motive,
+            strengths=mot.strengths,
+            overrides=mot.overrides,
+        ),
+        log=asdict(agent.log),
+        pending=None
+        if p is None
+        else PendingModel(
+            action=p.action,
+            sit=p.sit,
+            levels=p.levels,
+            percept=None if p.percept is None else p.percept.name(),
+            ticks=p.ticks,
+            moved=p.moved,
+        ),
+        plan=None
+        if rp is None
+        else PlanModel(
+            steps=[(s.sit, s.action, s.expect) for s in rp.plan.steps],
+            kind=rp.plan.kind,
+            expanded=rp.plan.expanded,
+            nodespace=rp.nodespace,
+            top=rp.top,
+            source=rp.source,
+            index=rp.index,
+            goal=rp.goal,
+        ),
+        sit=agent.sit,
+        percept=None if agent.percept is None else agent.percept.name(),
+        depleted=[(x, y, a, t) for ((x, y), a), t in agent.depleted.items()],
+        harmed_by=agent.harmed_by,
+        reversed=agent._reversed,  # noqa: SLF001 - the agent's own state, saved by its module
+        heading=agent._heading,  # noqa: SLF001
+        prev=agent._prev,  # noqa: SLF001
+        trace=trace,
+        seen=agent.port.feedback_state() if agent.port is not None else {},
+    )
+    return m.model_dump(mode="json")
+
+
+def restore_agent_state(agent: Agent, state: dict[str, Any]) -> None:
+    """Put a saved state (``agent_state``) back into an agent built on the saved net. Raises
+    ValueError naming the field of a bad or mismatched state; the agent is unchanged then."""
+    try:
+        m = AgentStateModel.model_validate(state)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise ValueError(f"at {json_path(err['loc'])}: {err['msg']}") from None
+    net = agent.net
+    trace = []
+    for k, (src, gate, dst, slot) in enumerate(m.trace):
+        lid = net.find_link(src, gate, dst, slot)
+        if lid is None:
+            raise ValueError(f"at $.trace[{k}]: the net has no link {src}:{gate} -> {dst}:{slot}")
+        trace.append(lid)
+    uids = [m.sit, *(() if m.pending is None else (m.pending.sit,))]
+    if m.plan is not None:
+        uids += [m.plan.top, m.plan.source]
+        if not net.has_nodespace(m.plan.nodespace):
+            raise ValueError(f"at $.plan.nodespace: the net has no node space {m.plan.nodespace}")
+        if m.plan.index >= len(m.plan.steps):
+            raise ValueError("at $.plan.index: past the plan's last step")
+    for uid in uids:
+        if uid is not None and not net.has_node(uid):
+            raise ValueError(f"the saved state names node {uid!r}, which the net does not have")
+    rng = np.random.default_rng()
+    try:
+        rng.bit_generator.state = m.rng
+    except (TypeError, ValueError, KeyError) as exc:
+        raise ValueError(f"at $.rng: not a generator state ({exc})") from None
+    try:
+        log = LifeLog(**m.log)
+    except TypeError as exc:
+        raise ValueError(f"at $.log: {exc}") from None
+    mm = m.motivation
+    agent.alive = m.alive
+    agent.rng = rng
+    agent.motivation = Motivation(
+        levels=dict(mm.levels),
+        urges=dict(mm.urges),
+        change=dict(mm.change),
+        modulators=dict(mm.modulators),
+        pleasure=mm.pleasure,
+        motive=mm.motive,
+        strengths=dict(mm.strengths),
+        overrides=dict(mm.overrides),
+    )
+    agent.extra = dict(agent.motivation.datasources())
+    agent.log = log
+    p = m.pending
+    agent.pending = (
+        None
+        if p is None
+        else Pending(
+            p.action,
+            p.sit,
+            p.levels,
+            None if p.percept is None else Situation.parse(p.percept),
+            p.ticks,
+            p.moved,
+        )
+    )
+    rp = m.plan
+    agent.plan = (
+        None
+        if rp is None
+        else RunningPlan(
+            Plan(tuple(Step(*s) for s in rp.steps), rp.kind, rp.expanded),
+            rp.nodespace,
+            rp.top,
+            rp.source,
+            rp.index,
+            rp.goal,
+        )
+    )
+    agent.sit = m.sit
+    agent.percept = None if m.percept is None else Situation.parse(m.percept)
+    agent.depleted = {((x, y), a): t for x, y, a, t in m.depleted}
+    agent.harmed_by = m.harmed_by
+    agent._reversed = m.reversed  # noqa: SLF001
+    agent._heading = m.heading  # noqa: SLF001
+    agent._prev = dict(m.prev)  # noqa: SLF001
+    agent.memory.trace = trace
+    if agent.port is not None:
+        agent.port.set_feedback_state(m.seen)
