@@ -14,16 +14,18 @@ except ModuleNotFoundError:
     sys.exit("error: viser is not installed; install the web app's extra with: pip install .[app]")
 
 from core.nodenet.native import NativeModules
+from core.world import WorldError
 
 from .editor import EditorPanel
-from .editor.demo import pulse_driver
 from .editor.panel import DEFAULT_NETS_DIR, default_session
 from .server import AppServer
 
-NATIVE_DIR = Path(__file__).resolve().parents[1] / "native_modules"
+ROOT = Path(__file__).resolve().parents[1]
+NATIVE_DIR = ROOT / "native_modules"
+DEFAULT_WORLD = ROOT / "saved_worlds" / "island.json"  # the island with living agents
 
 
-def main(argv: list[str] | None = None) -> None:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m app", description=__doc__)
     ap.add_argument("--host", default="127.0.0.1", help="address to bind (default: loopback only)")
     ap.add_argument("--port", type=int, default=8080)
@@ -31,25 +33,44 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--nets-dir", type=Path, default=DEFAULT_NETS_DIR, help="folder of saved nets")
     ap.add_argument("--no-world", action="store_true", help="do not load a world")
     # --- world view (app/worldview) ---
-    ap.add_argument("--world", type=Path, default=None, help="a world file (default: the island)")
+    ap.add_argument(
+        "--world",
+        type=Path,
+        default=DEFAULT_WORLD,
+        help="a world file with its agents (default: saved_worlds/island.json)",
+    )
     ap.add_argument("--worlds-dir", type=Path, default=None, help="folder of saved worlds")
     # --- end world view ---
     ap.add_argument("--native-modules", type=Path, default=NATIVE_DIR, help="native-module folder")
+    return ap
+
+
+def build_panels(args: argparse.Namespace, natives: Any = None) -> list[Any]:
+    """The editor panel and (unless --no-world) the world view on the world file with its
+    agents. What feeds a net's sensors is the world (an agent's live net) or nothing: the app
+    installs no stand-in drivers."""
+    setup = natives.install if natives is not None else None
+    session = default_session(args.net, args.nets_dir, setup)
+    panels: list[Any] = [EditorPanel(session, args.nets_dir, natives=natives)]
+    if not args.no_world:  # --- world view (app/worldview): its own tab ---
+        from .worldview import attach as attach_world
+
+        attach_world(panels, args.world, args.worlds_dir)
+    return panels
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = parser()
     args = ap.parse_args(argv)
     natives = NativeModules(args.native_modules)
     report = natives.load()
     for f, err in report.errors.items():
         print(f"native module {f} failed to load:\n{err}")
+    try:
+        panels = build_panels(args, natives)
+    except WorldError as exc:  # a bad --world file: one line, exit status 2
+        ap.exit(2, f"error: {exc}\n")
     natives.watch()
-    session = default_session(args.net, args.nets_dir, natives.install)
-    # Until the world view lands, a stand-in environment feeds the demo's DataSources.
-    driver = None if args.no_world else pulse_driver()
-    panel = EditorPanel(session, args.nets_dir, before_step=driver, natives=natives)
-    panels: list[Any] = [panel]
-    if not args.no_world:  # --- world view (app/worldview): its own tab ---
-        from .worldview import attach as attach_world
-
-        attach_world(panels, args.world, args.worlds_dir)
     server = AppServer(panels, host=args.host, port=args.port)
     print(f"MicroPsi editor: {server.url}", flush=True)
     try:

@@ -182,16 +182,23 @@ def _rate(ctl: Any, rate: float | None, seconds: float = 3.0) -> float:
     return (ctl.net.step_count - n0) / (time.perf_counter() - t)
 
 
+def _drive(net: Any) -> None:
+    """The benchmark's load: big_net's sensors read DataSource ``drive``, a sine of the step."""
+    import math
+
+    net.set_datasources({"drive": math.sin(0.4 * net.step_count)})
+
+
 def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
     from playwright.sync_api import sync_playwright
 
     from app.editor import EditorPanel
-    from app.editor.demo import big_net, pulse_driver
+    from app.editor.demo import big_net
     from app.editor.session import Session
     from app.server import AppServer
 
     net = big_net(1000, 3000)
-    panel = EditorPanel(Session(net), Path(tempfile.mkdtemp()), before_step=pulse_driver())
+    panel = EditorPanel(Session(net), Path(tempfile.mkdtemp()), before_step=_drive)
     server = AppServer([panel], host="127.0.0.1", port=0)
     ctl = panel.controller
     out: dict[str, Any] = {

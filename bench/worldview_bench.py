@@ -5,8 +5,8 @@ Run with `python -m bench.worldview_bench`. 90 reflex foragers and 10 motivated 
 load average to fall below QUIET_LOAD, because other processes on a 2-core machine take the
 CPU from both the simulation and the software-rendering browser, and records the load.
 
-1. Without a browser: the cost of one tick by phase (reflex senses, motivated agents' whole
-   tick, reflex net steps, acts, world step) and of building one frame; then the app server
+1. Without a browser: the cost of one tick by phase (every agent senses, thinks, acts; the
+   world steps once) and of building one frame; then the app server
    running the world with no browser connected.
 2. With headless Chromium on the app's server (free loopback port): after what a user does
    once (close viser's software-WebGL notice, *Look at world*), the world runs at 20 ticks/s
@@ -87,26 +87,22 @@ def tick_profile(session: Any, ticks: int = 60) -> dict[str, Any]:
     """Milliseconds per tick by phase, in the order WorldSession.tick runs them."""
     from app.worldview.view import agent_frame, object_groups
 
-    phases = ("reflex_sense", "motivated_tick", "reflex_net_step", "reflex_act", "world_step")
+    phases = ("sense", "think", "act", "world_step")
     cost: dict[str, list[float]] = {k: [] for k in phases}
     total: list[float] = []
     frame: list[float] = []
     w = session.world
     for _ in range(ticks):
-        live = [a.adapter for a in session.nets.values() if a.agent is None and a.adapter]
-        mot = [a.agent for a in session.nets.values() if a.agent is not None and a.agent.alive]
+        agents = session.sim.controllers()  # plain nets and motivated agents alike
         t = [time.perf_counter()]
-        for ad in live:
-            ad.sense()
+        for a in agents:
+            a.sense()
         t.append(time.perf_counter())
-        for ag in mot:
-            ag.tick()
+        for a in agents:
+            a.think(1)
         t.append(time.perf_counter())
-        for ad in live:
-            ad.net.step()
-        t.append(time.perf_counter())
-        for ad in live:
-            ad.act()
+        for a in agents:
+            a.act()
         t.append(time.perf_counter())
         w.step()
         t.append(time.perf_counter())

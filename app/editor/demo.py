@@ -9,16 +9,6 @@ import numpy as np
 from core.nodenet import Nodenet
 
 
-def pulse_driver(period: int = 10) -> object:
-    """A stand-in environment: DataSource ``light`` is on for half of every ``period`` steps."""
-
-    def before_step(net: Nodenet) -> None:
-        on = 1.0 if (net.step_count % period) < period // 2 else 0.0
-        net.set_datasources({"light": on, "drive": math.sin(0.4 * net.step_count)})
-
-    return before_step
-
-
 def demo_net() -> Nodenet:
     """A small net that shows every standard node type, reciprocal links and a node space."""
     net = Nodenet(name="demo")

@@ -1,8 +1,10 @@
 """The world being shown and edited: a core World plus the nets of its agents (no viser).
 
-Only the world view's controller thread calls into a WorldSession. Every edit goes through
-core.world's public, validated methods (move_object, set_object_amount, set_object_kind,
-move_agent, paint_brush, ...); see docs/world.md.
+The agents run in a core.agents ``Simulation`` (the minds the world file names, one world
+step per round for all of them) and are saved inside the world file with their nets. Only the
+world view's controller thread calls into a WorldSession. Every edit goes through core.world's
+public, validated methods (move_object, set_object_amount, set_object_kind, move_agent,
+paint_brush, ...); see docs/world.md.
 """
 
 from __future__ import annotations
@@ -15,67 +17,16 @@ from typing import Any
 import numpy as np
 
 from core.agents import MODULATORS, URGES, Agent
+from core.agents.simulation import Member, Simulation, mind
 from core.nodenet import Nodenet
-from core.world import World, WorldAdapter, WorldError, load_world, save_world
-from core.world.persistence import atomic_write_text
+from core.world import World, WorldAdapter, WorldError
 
 from .nets import NONE, NetCatalogue
 
 EXTRA_BARS = (*URGES[3:], *MODULATORS)  # scene bars of motivated agents after the demands
-NETS_SUFFIX = ".nets.json"  # sidecar: which net each agent runs (nets restart on load)
-
-
-class UsedSources:
-    """A net as the adapter sees it, passing on only the DataSources the net reads.
-
-    WorldAdapter.sense() hands every DataSource (over a hundred on the island) to
-    set_datasources, which validates each; forwarding only the names the net's sensors use
-    makes a tick of 100 agents about three times cheaper and changes no value the net sees.
-    """
-
-    def __init__(self, net: Nodenet) -> None:
-        self.net = net
-        self._names: list[str] = []
-        self._version: Any = None
-
-    def _used(self) -> list[str]:
-        v = getattr(self.net, "version", None)
-        if v != self._version or v is None:
-            self._names, self._version = list(self.net.datasource_names()), v
-        return self._names
-
-    def datasource_names(self) -> list[str]:
-        return self._used()
-
-    def datatarget_names(self) -> list[str]:
-        return self.net.datatarget_names()
-
-    def set_datasources(self, values: dict[str, float]) -> None:
-        self.net.set_datasources({k: values[k] for k in self._used() if k in values})
-
-    def datatargets(self) -> dict[str, float]:
-        return self.net.datatargets()
-
-    def step(self) -> None:
-        self.net.step()
-
-
-class SharedWorld:
-    """A World as one core.agents Agent sees it: everything but ``step``.
-
-    ``Agent.tick()`` senses, decides, steps its net, acts and then steps the world; in a
-    world with many agents the session steps the world once per tick for all of them, so
-    the agent's own ``world.step()`` must do nothing.
-    """
-
-    def __init__(self, world: World) -> None:
-        self._world = world
-
-    def step(self, n: int = 1) -> None:
-        """The session steps the shared world (once per tick, after every agent acted)."""
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._world, name)
+# Older saves kept a sidecar naming each agent's net; world files now carry the nets, and a
+# sidecar is read only for a world file without any.
+NETS_SUFFIX = ".nets.json"
 
 
 @dataclass
@@ -92,39 +43,22 @@ class AgentNet:
 class WorldSession:
     """A world, its agents' nets, lock-step ticking and the editing operations of the view."""
 
-    def __init__(self, world: World, catalogue: NetCatalogue | None = None) -> None:
+    def __init__(
+        self, world: World, catalogue: NetCatalogue | None = None, sim: Simulation | None = None
+    ) -> None:
         self.world = world
         self.catalogue = catalogue or NetCatalogue()
-        self.nets: dict[int, AgentNet] = {}
+        self.sim = sim if sim is not None else Simulation(world)
+        self.nets: dict[int, AgentNet] = {aid: _agent_net(m) for aid, m in self.sim.members.items()}
         self.path: Path | None = None
         self.terrain_version = 0  # bumped on every terrain change: the view resends the image
         self.objects_version = 0  # bumped on edits (amounts change by themselves every tick)
 
     # ---------------------------------------------------------------- running
     def tick(self, n: int = 1) -> None:
-        """Lock-step: every net senses, steps once and acts, then the world steps once.
-
-        Actions are only requested before ``world.step``, so every agent senses the same
-        state whatever the order; motivated agents run their whole ``Agent.tick`` (sense,
-        motivation, decide, net step, act) on a SharedWorld whose step does nothing.
-        """
-        for _ in range(n):
-            live, motivated = [], []
-            for a in self.nets.values():
-                if a.agent is not None:
-                    if a.agent.alive:
-                        motivated.append(a.agent)
-                elif a.adapter is not None:
-                    live.append(a.adapter)
-            for ad in live:
-                ad.sense()
-            for ag in motivated:
-                ag.tick()
-            for ad in live:
-                ad.net.step()  # type: ignore[attr-defined]
-            for ad in live:
-                ad.act()
-            self.world.step()
+        """Lock-step rounds (core.agents.Simulation): every agent senses, thinks and acts,
+        then the world steps once, so every agent's tick count equals the world's."""
+        self.sim.tick(n)
 
     def motivation(self, aid: int) -> dict[str, Any] | None:
         """A motivated agent's urges, modulators, motive and plan (None for other agents)."""
@@ -233,12 +167,13 @@ class WorldSession:
         return aid
 
     def _bind(self, aid: int, net_name: str, net: Nodenet | None) -> None:
-        if net is not None and self.catalogue.motivated(net_name):
-            ag = Agent(net, SharedWorld(self.world), aid, seed=aid)  # type: ignore[arg-type]
-            self.nets[aid] = AgentNet(net_name, net, ag.adapter, ag)
+        if net is None:
+            self.sim.discard(aid)
+            self.nets[aid] = AgentNet(net_name, None, None)
             return
-        ad = None if net is None else WorldAdapter(self.world, aid, UsedSources(net))
-        self.nets[aid] = AgentNet(net_name, net, ad)
+        kind = "motivated" if self.catalogue.motivated(net_name) else "net"
+        member = self.sim.add(aid, mind(kind, net, name=net_name, seed=aid))
+        self.nets[aid] = _agent_net(member)
 
     def move_agent(self, aid: int, x: float, y: float) -> None:
         """Move a living agent to (x, y) with ``World.move_agent`` (grid agents snap to the
@@ -255,7 +190,7 @@ class WorldSession:
         self._bind(aid, net_name, self.catalogue.make(net_name))
 
     def remove_agent(self, aid: int) -> None:
-        self.world.remove_agent(aid)
+        self.sim.remove_agent(aid)
         self.nets.pop(aid, None)
 
     def agent_ids(self) -> list[int]:
@@ -263,28 +198,25 @@ class WorldSession:
 
     # ---------------------------------------------------------------- files
     def save(self, path: Path) -> Path:
-        """The world file (core format) and a sidecar naming each agent's net."""
+        """The world file with every agent's net (content and state) and controller state,
+        written atomically: loading it continues the run."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        save_world(self.world, path)
-        side = {
-            "format": "micropsi-world-nets",
-            "format_version": 1,
-            "agents": {str(a): n.name for a, n in sorted(self.nets.items())},
-        }
-        atomic_write_text(sidecar(path), json.dumps(side, indent=1))
+        self.sim.save(path)
         self.path = path
         return path
 
     @classmethod
     def load(cls, path: Path, catalogue: NetCatalogue | None = None) -> WorldSession:
-        """Load a world file (refused with WorldFileError) and give agents their nets.
-
-        Agents keep running the named nets, restarted fresh; a missing or bad sidecar, or a
-        net that no longer exists, leaves an agent without a net (the world still loads).
-        """
-        s = cls(load_world(path), catalogue)
+        """Load a world file with its agents' nets (refused with WorldFileError, naming the
+        file and JSON path). A world file without nets may have an older sidecar naming a
+        catalogue net per agent: those agents get fresh copies of the named nets, and a name
+        the catalogue no longer has leaves the agent without a net."""
+        sim = Simulation.load(path)
+        s = cls(sim.world, catalogue, sim)
         s.path = Path(path)
+        if s.nets:
+            return s
         names: dict[str, str] = {}
         try:
             data = json.loads(sidecar(path).read_text())
@@ -301,6 +233,14 @@ class WorldSession:
         return s
 
 
+def _agent_net(m: Member) -> AgentNet:
+    agent = m.motivated
+    adapter = agent.port if agent is not None else m.controller
+    assert adapter is None or isinstance(adapter, WorldAdapter)
+    return AgentNet(m.mind.name or m.mind.source or m.mind.kind, m.net, adapter, agent)
+
+
 def sidecar(path: Path) -> Path:
+    """Where an older save kept the agents' net names (read by ``WorldSession.load``)."""
     p = Path(path)
     return p.with_name(p.stem + NETS_SUFFIX)

@@ -92,7 +92,7 @@ def cmd_world_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             raise CliError(f"--trace {args.trace}: cannot write ({exc.strerror or exc})") from None
     trace = _Trace(fh, fmt or "csv") if fh is not None else None
     show = err.isatty() and not args.quiet
-    bar = tqdm(total=args.ticks, file=err, unit="tick", disable=not show, leave=False)
+    bar = tqdm(total=args.ticks, file=err, unit="tick", disable=not show)
     try:
         if trace is not None:
             trace.write(trace_rows(sim))

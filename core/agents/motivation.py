@@ -208,3 +208,9 @@ class Motivation:
             "pleasure": self.pleasure,
             "motive": self.motive,
         }
+
+
+# What a motivated agent adds to the world's DataSources (read by its net's sensors) and the
+# DataTargets its net may write besides the world's actions (docs/agent.md, docs/world.md).
+MOTIVATIONAL_DATASOURCES: tuple[str, ...] = tuple(Motivation().datasources())
+MOTIVATIONAL_DATATARGETS: tuple[str, ...] = tuple(f"mod.{m}" for m in MODULATORS)

@@ -1,5 +1,6 @@
-"""Small reflex nets driven through a WorldAdapter (no motivation): a wheeled seeker and a
-grid forager. The seeker is shipped as saved_nets/seeker.json (the island's simple agent)."""
+"""Small reflex nets driven through a WorldAdapter (no motivation): a wheeled seeker, a grid
+forager and a wheeled grazer. The grazer is shipped as saved_nets/grazer.json, the island's
+simple agent (core.agents.worlds)."""
 
 from __future__ import annotations
 

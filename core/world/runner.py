@@ -123,18 +123,19 @@ def run_agent(
     rate: float | None = 50.0,
     net_steps: int | None = None,
     until: int | None = None,
+    since: int | None = None,
 ) -> int:
     """An agent's own loop in asynchronous mode: sense, think, act, at most ``rate`` times a
     second (None: as often as the world ticks) and at most once per world tick, until
     ``stop`` is set or the agent has seen tick ``until``. ``think`` learns how many world ticks
     passed since the agent's last round, so its tick count follows the world's clock even when
-    it falls behind. ``net_steps`` sets a ``WorldAdapter``'s net steps per round. Returns the
-    number of rounds run."""
+    it falls behind; ``since`` is the tick its life began (default: now). ``net_steps`` sets a
+    ``WorldAdapter``'s net steps per round. Returns the number of rounds run."""
     world: World = agent.world  # type: ignore[attr-defined]
     if net_steps is not None and isinstance(agent, WorldAdapter):
         agent.net_steps = net_steps
     period = 0.0 if rate is None else 1.0 / rate
-    seen = world.tick
+    seen = world.tick if since is None else since
     rounds = 0
     while not stop.is_set():
         now = world.wait_tick(seen, timeout=0.05)

@@ -73,10 +73,11 @@ class World(WorldEditing):
 
     # ------------------------------------------------------------ the contract
     def reset(self, seed: int | None = None) -> None:
-        """Start the run again: the world returns to the state it was in before its first
-        step since it was made, loaded or reset (edits made before that step included), and
-        with ``seed`` its generator (and ``seed``) start afresh from that seed. Before any
-        step only the seeding happens. Objects holding the world keep working with it."""
+        """Start the run again: the world returns to the state it was in when the run began
+        (the first ``act``, ``set_wheels`` or ``step`` since it was made, loaded or reset;
+        edits made before that are part of the start), and with ``seed`` its generator (and
+        ``seed``) start afresh from that seed. Before the run began only the seeding happens.
+        Objects holding the world (adapters, agents) keep working with it."""
         with self.lock:
             if self._start is not None:
                 from .persistence import world_from_model
@@ -100,6 +101,7 @@ class World(WorldEditing):
         a failure result at once for an unknown agent or action name (also logged), else
         None: the result comes later in ``results(aid)``."""
         with self.lock:
+            self._begin_run()
             return self.machine.request(aid, action)
 
     def set_wheels(self, aid: int, left: float, right: float) -> None:
@@ -110,6 +112,7 @@ class World(WorldEditing):
             row = self._row(aid)
             if not finite(left, right):
                 raise WorldError(f"wheel speeds must be finite, got ({left}, {right})")
+            self._begin_run()
             if self.agents.mode[row] != WHEELED and (left or right):
                 for name in WHEELS:
                     self.machine.reject(aid, name, "this agent moves on the grid, not on wheels")
@@ -241,11 +244,15 @@ class World(WorldEditing):
         return GrowthState(ob.amount.copy(), ob.capacity, ob.regrow)
 
     # ------------------------------------------------------------------ the tick
-    def _step(self) -> None:
+    def _begin_run(self) -> None:
+        """Remember the start of the run (for ``reset``) at its first act, wheels or step."""
         if self._start is None:
             from .persistence import world_to_model
 
             self._start = world_to_model(self)
+
+    def _step(self) -> None:
+        self._begin_run()
         self.tick += 1
         ag = self.agents
         before = ag.pos.copy()

@@ -13,12 +13,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from app.editor.demo import pulse_driver
 from app.editor.view import project
 from core.nodenet import Nodenet
 from core.world.png import read_png
 
 from .conftest import open_page, start_editor, wait_until
+from .drivers import pulse_driver
 
 pytestmark = pytest.mark.browser
 W, H = 1280, 720

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
@@ -169,7 +170,9 @@ def test_save_and_load_keeps_world_and_nets(ctl: Any, tmp_path: Path) -> None:
     c.session.paint(6.5, 6.5, "sand")
     do(c, "step", 5)
     path = Path(do(c, "save", "my world"))
-    assert path.is_file() and sidecar(path).is_file()
+    assert path.is_file() and not sidecar(path).exists()  # the world file names the nets
+    saved = json.loads(path.read_text())["agents"][0]["mind"]
+    assert saved["name"] == "forager:nut" and saved["net"]["nodes"]  # the net by content
     assert "my world" in port.choices[0]
     for bad in ("../x", "", "a/b"):
         with pytest.raises(FormError):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from core.distributed.demo import demo_world, forager_net, seeker_net
 from core.distributed.sim import AgentSpec, DistributedLockstep, world_text
@@ -65,4 +66,52 @@ def test_distributed_lockstep_gives_the_in_process_trajectories_exactly(ray_sess
             assert snap["step"] == ref["step"] == TICKS
             assert np.array_equal(snap["g_out"], ref["g_out"])
             assert np.array_equal(snap["s_in"], ref["s_in"])
+        assert sim.failures == []
+
+
+def test_six_agents_of_mixed_kinds_on_ray_match_the_in_process_run(ray_session) -> None:
+    """Motivated agents and plain nets, minds by content from the world's text: the Ray run
+    is the in-process Simulation bit for bit, and every agent lived exactly the world's
+    ticks (one world step per round; bodies aged once per round)."""
+    from core.agents.simulation import Simulation
+    from core.distributed.sim import agent_specs
+    from tests.agents.population import KINDS, WATER_DECAY, mixed
+
+    rounds = 40
+    text = mixed(seed=2).dumps()
+    local = Simulation.loads(text)
+    specs = agent_specs(text)
+    assert [s.kind for s in specs] == list(KINDS)
+    with DistributedLockstep(text, specs, snapshot_every=15) as sim:
+        for tick in range(1, rounds + 1):
+            local.tick()
+            (report,) = sim.tick(1, full=True)
+            assert report["tick"] == tick == local.world.tick
+            assert same_state(local.world.state_arrays(), report["state"]), f"tick {tick}"
+            results = {a: local.world.results(a) for a in local.world.agents.row_of}
+            assert results == report["results"], f"action results differ at tick {tick}"
+        counts = sim.tick_counts()
+        assert counts == {aid: rounds for aid, _ in local}
+        bodies = sim.report(full=False)["bodies"]
+        for aid, m in local:
+            assert m.controller.ticks == rounds
+            assert bodies[aid][4] == pytest.approx(1.0 - rounds * WATER_DECAY, abs=1e-12)
+            assert sim.net_snapshot(aid)["step"] == m.net.step_count
+        assert sim.failures == []
+
+
+def test_six_agents_of_mixed_kinds_on_ray_with_their_own_clocks(ray_session) -> None:
+    from core.distributed.sim import AsyncSimulation, agent_specs
+    from tests.agents.population import WATER_DECAY, mixed
+
+    ticks = 30
+    text = mixed(seed=1).dumps()
+    with AsyncSimulation(text, agent_specs(text), rate=60.0, agent_rate=None) as sim:
+        sim.start(ticks=ticks)
+        assert sim.wait(timeout=120) == ticks
+        counts = sim.tick_counts()
+        assert counts == dict.fromkeys(counts, ticks) and len(counts) == 6
+        bodies = sim.report(full=False)["bodies"]
+        for row in bodies.values():
+            assert row[4] == pytest.approx(1.0 - ticks * WATER_DECAY, abs=1e-12)
         assert sim.failures == []

@@ -79,3 +79,31 @@ def test_a_nut_that_was_eaten_is_not_seen() -> None:
     world.add_object("hazelnut", 0.3, 0.0, parent=bush, amount=0.0)
     world.remove_object(world.objects.ids[0])
     assert world.observe(aid)["seen.nut.present"] == 0.0
+
+
+def test_body_age_counts_the_ticks_a_body_lived_and_stops_at_death() -> None:
+    from core.world import WorldConfig
+
+    world = make_world(config=WorldConfig(food_decay=0.0, water_decay=0.3))
+    a = world.add_agent(2.5, 2.5)
+    world.step(2)
+    b = world.add_agent(7.5, 7.5)  # born two ticks later
+    assert world.observe(a)["body.age"] == 2.0 and world.observe(b)["body.age"] == 0.0
+    world.step(3)  # a dies of thirst on its 4th tick (1 - 4 * 0.3 < 0), b on its 4th as well
+    assert world.body(a).age == 4 and not world.body(a).alive
+    assert world.body(b).age == 3 and world.body(b).alive
+    assert world.observe(a)["body.age"] == 4.0  # a dead body senses its last age
+
+
+def test_agents_near_counts_other_living_agents_in_sensing_range() -> None:
+    from core.world import WorldConfig
+
+    world = make_world(config=WorldConfig(water_decay=0.0, food_decay=0.0, sensing_range=3.0))
+    me = world.add_agent(5.0, 5.0, locomotion="wheels")
+    world.add_agent(8.0, 5.0, locomotion="wheels")  # exactly 3.0 away: in range
+    world.add_agent(5.0, 8.01, locomotion="wheels")  # 3.01 away: out of range
+    world.add_agent(3.0, 3.0, locomotion="wheels")  # 2.83 away
+    assert world.observe(me)["agents.near"] == 2.0
+    world.remove_agent(4)
+    assert world.observe(me)["agents.near"] == 1.0
+    assert world.observe(2)["agents.near"] == 1.0  # it sees me
