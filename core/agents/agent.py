@@ -29,6 +29,7 @@ from core.nodenet.scripts import Script, build_net, request, script_state
 from core.world import ACTIONS as WORLD_ACTIONS
 from core.world import THRESHOLD, Mailbox, World, WorldAdapter, WorldError, WorldSpec
 
+from .build import ensure_motor
 from .memory import ACTIONS, CONSUMPTIVE, MOVES, REVERSE, ProtocolMemory, Situation, perceive
 from .motivation import E_MIN, MODULATORS, PHYSICAL, URGES, Motivation
 from .planner import Plan, make_plan
@@ -108,39 +109,7 @@ class Agent:
     # ---------------------------------------------------------------- setup
     def _ensure_motor(self) -> None:
         """Command registers -> actuators for single actions, and the modulator actuators."""
-        net, ns = self.net, self.memory.ids["actions"]
-        self.cmd: dict[str, str] = {}
-        for k, a in enumerate((*ACTIONS, "focus", "probe")):
-            found = net.find_nodes(f"cmd.{a}", ns)
-            if not found:
-                r = net.create_node("register", ns, name=f"cmd.{a}", position=(100.0 * k, 150.0))
-                m = net.create_node(
-                    "actuator",
-                    ns,
-                    name=f"out.{a}",
-                    position=(100.0 * k, 250.0),
-                    params={"datatarget": a},
-                )
-                net.create_link(r, "gen", m, "gen")
-                found = [r]
-            self.cmd[a] = found[0]
-        mot = self.memory.ids["motivation"]
-        for k, m in enumerate(MODULATORS):
-            if not net.find_nodes(f"sense.mod.{m}", mot):
-                net.create_node(
-                    "sensor",
-                    mot,
-                    name=f"sense.mod.{m}",
-                    position=(400.0, 80.0 * k),
-                    params={"datasource": f"mod.{m}"},
-                )
-                net.create_node(
-                    "actuator",
-                    mot,
-                    name=f"set.mod.{m}",
-                    position=(600.0, 80.0 * k),
-                    params={"datatarget": f"mod.{m}", "datasource": f"mod.{m}"},
-                )
+        self.cmd: dict[str, str] = ensure_motor(self.net, self.memory.ids)
 
     def _attach(self, world: World, agent_id: int | None) -> None:
         aid = world.add_agent() if agent_id is None else agent_id
