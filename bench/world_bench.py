@@ -57,7 +57,7 @@ def drive(world: World, rng: np.random.Generator) -> None:
                 world.set_wheels(aid, *rng.uniform(-1, 1, 2))
         elif ag.pending[row] is None:
             action = moves[rng.integers(4)] if rng.random() < 0.8 else "eat"
-            world.request(aid, action)
+            world.act(aid, action)
 
 
 def measure(agents: int, objects: int, sense: bool, ticks: int) -> tuple[float, float]:
@@ -74,7 +74,7 @@ def measure(agents: int, objects: int, sense: bool, ticks: int) -> tuple[float, 
         world.step()
         if sense:
             for aid in ids:
-                world.sense(aid)
+                world.observe(aid)
     return ticks / (time.perf_counter() - start), ticks / (time.process_time() - cpu)
 
 

@@ -188,9 +188,13 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
 
 
 def _neighbours(ag: Agents, row: int, sensing_range: float) -> int:
-    """Other living agents whose centre is within sensing range."""
-    d = np.hypot(*(ag.pos - ag.pos[row]).T)
-    return int(((d <= sensing_range) & ag.alive).sum()) - 1
+    """Other living agents whose centre is within sensing range (the agent itself is alive)."""
+    if len(ag) == 1:
+        return 0
+    p = ag.pos
+    x, y = p[row]
+    d = np.hypot(p[:, 0] - x, p[:, 1] - y)
+    return int(np.count_nonzero((d <= sensing_range) & ag.alive)) - 1
 
 
 def _brightness(
