@@ -10,11 +10,11 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import sys
 from pathlib import Path
 from typing import Any, TextIO
 
 from core.console import CliError, progress_bar
+from core.nodenet.native import NativeModules
 from core.world import WorldError
 
 from .simulation import Simulation
@@ -78,8 +78,12 @@ def cmd_world_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         fmt = suffix[1:]
     if args.save and not Path(args.save).resolve().parent.is_dir():
         raise CliError(f"--save {args.save}: no such folder {str(Path(args.save).parent)!r}")
+    natives = NativeModules(args.native_modules)
+    report = natives.load()
+    for path, tb in report.errors.items():
+        err.write(f"warning: native module {path} failed to load: {tb.strip().splitlines()[-1]}\n")
     try:
-        sim = Simulation.load(args.world)
+        sim = Simulation.load(args.world, prepare=natives.install)
         if args.seed is not None:
             sim.reset(args.seed)
     except WorldError as exc:
@@ -92,7 +96,7 @@ def cmd_world_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             raise CliError(f"--trace {args.trace}: cannot write ({exc.strerror or exc})") from None
     trace = _Trace(fh, fmt or "csv") if fh is not None else None
     show = err.isatty() and not args.quiet
-    bar = tqdm(total=args.ticks, file=err, unit="tick", disable=not show)
+    bar = progress_bar(args.ticks, "ticks", err, show)
     try:
         if trace is not None:
             trace.write(trace_rows(sim))
@@ -135,10 +139,5 @@ def add_world_parser(sub: Any) -> None:
     r.add_argument("--trace", metavar="FILE", help="per tick and agent: .csv or .jsonl")
     r.add_argument("--save", metavar="FILE", help="save the world (agents included) at the end")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--native-modules", default="native_modules", help="native-module folder")
     r.set_defaults(func=cmd_world_run)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    from core.cli import main
-
-    sys.exit(main(["world", *sys.argv[1:]]))

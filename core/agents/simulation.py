@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -78,21 +78,28 @@ class Member:
         return self.controller if isinstance(self.controller, Agent) else None
 
 
-def net_of_mind(mind: MindModel, where: str = "$", path: str = "<world>") -> Nodenet:
+Prepare = Callable[[Nodenet], None] | None  # e.g. NativeModules.install: node types to know
+
+
+def net_of_mind(
+    mind: MindModel, where: str = "$", path: str = "<world>", prepare: Prepare = None
+) -> Nodenet:
     """Build the net a mind carries (its content, loaded through the project's net loader);
     WorldFileError names the world file, the JSON path and the net's source."""
-    net, _ = _load_net(mind, where, path)
+    net, _ = _load_net(mind, where, path, prepare)
     return net
 
 
-def _load_net(mind: MindModel, where: str, path: str) -> tuple[Nodenet, list[MonitorModel]]:
+def _load_net(
+    mind: MindModel, where: str, path: str, prepare: Prepare = None
+) -> tuple[Nodenet, list[MonitorModel]]:
     if isinstance(mind.net, str):
         raise WorldFileError(
             path, f"{where}.net", f"net {mind.net!r} is named by path; load the world file itself"
         )
     origin = f"net from {mind.source}" if mind.source else "net"
     try:
-        return loads_net(json.dumps(mind.net), origin)
+        return loads_net(json.dumps(mind.net), origin, prepare)
     except NodenetError as exc:
         inner = getattr(exc, "where", "$")
         problem = getattr(exc, "problem", str(exc))
@@ -100,9 +107,11 @@ def _load_net(mind: MindModel, where: str, path: str) -> tuple[Nodenet, list[Mon
         raise WorldFileError(path, f"{where}.net{sub}", f"{problem} ({origin})") from None
 
 
-def build_member(world: World, aid: int, mind: MindModel, where: str, path: str) -> Member:
+def build_member(
+    world: World, aid: int, mind: MindModel, where: str, path: str, prepare: Prepare = None
+) -> Member:
     """The controller of body ``aid`` for ``mind`` (its saved state put back)."""
-    net, monitors = _load_net(mind, where, path)
+    net, monitors = _load_net(mind, where, path, prepare)
     try:
         if mind.kind == "motivated":
             agent = Agent(
@@ -140,26 +149,29 @@ class Simulation:
     net (content and activation state) and controller state, so loading it continues the run.
     """
 
-    def __init__(self, world: World, path: str = "<world>") -> None:
+    def __init__(self, world: World, path: str = "<world>", prepare: Prepare = None) -> None:
         self.world = world
         self.path = path
+        self.prepare = prepare
         self.members: dict[int, Member] = {}
         ids = [int(i) for i in world.agents.ids]
         for k, aid in enumerate(ids):
             mind = world.minds.get(aid)
             if mind is not None:
-                self.members[aid] = build_member(world, aid, mind, f"$.agents[{k}].mind", path)
+                where = f"$.agents[{k}].mind"
+                self.members[aid] = build_member(world, aid, mind, where, path, prepare)
 
     # ------------------------------------------------------------------ opening
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> Simulation:
-        """Open a world file with its agents' nets (paths resolved against the file's folder).
-        Every problem raises WorldFileError naming the file and the JSON path."""
+    def load(cls, path: str | os.PathLike[str], prepare: Prepare = None) -> Simulation:
+        """Open a world file with its agents' nets (paths resolved against the file's folder;
+        ``prepare`` runs on each empty net, e.g. to install native-module node types). Every
+        problem raises WorldFileError naming the file and the JSON path."""
         name = str(path)
-        return cls(world_from_model(load_world_model(path), name), name)
+        return cls(world_from_model(load_world_model(path), name), name, prepare)
 
     @classmethod
-    def loads(cls, text: str, path: str = "<text>") -> Simulation:
+    def loads(cls, text: str, path: str = "<text>", prepare: Prepare = None) -> Simulation:
         """From world-file text whose nets are carried by content (as ``dumps`` writes them)."""
         m = parse_world_text(text, path)
         for i, a in enumerate(m.agents):
@@ -167,7 +179,7 @@ class Simulation:
                 raise WorldFileError(
                     path, f"$.agents[{i}].mind.net", "a net named by path needs the world's file"
                 )
-        return cls(world_from_model(m, path), path)
+        return cls(world_from_model(m, path), path, prepare)
 
     # ------------------------------------------------------------------ running
     def controllers(self) -> list[Controller]:
@@ -183,7 +195,7 @@ class Simulation:
         had then. With ``seed`` the run is seeded anew: the world's generator from ``seed``, and
         each agent's own (its net's and a motivated agent's) from ``(seed, agent id)``."""
         self.world.reset(seed)
-        fresh = Simulation(self.world, self.path)
+        fresh = Simulation(self.world, self.path, self.prepare)
         self.members = fresh.members
         if seed is None:
             return
@@ -201,7 +213,8 @@ class Simulation:
         """Give body ``aid`` the controller of ``mind`` (replacing any it had)."""
         with self.world.lock:
             k = self.world._row(aid)  # noqa: SLF001 - raises WorldError for unknown agents
-            member = build_member(self.world, aid, mind, f"$.agents[{k}].mind", self.path)
+            where = f"$.agents[{k}].mind"
+            member = build_member(self.world, aid, mind, where, self.path, self.prepare)
             self.members[aid] = member
             self.world.minds[aid] = mind
             return member

@@ -18,6 +18,7 @@ import numpy as np
 
 from .actions import DATATARGETS, FAILURE, WHEELS, ActionResult
 from .agents import GRID, LEVEL_NAMES, WHEELED, Agents, BodyState
+from .codec import world_from_model, world_to_model
 from .config import WorldConfig
 from .contract import WorldSpec
 from .editing import WorldEditing, finite
@@ -80,9 +81,7 @@ class World(WorldEditing):
         Objects holding the world (adapters, agents) keep working with it."""
         with self.lock:
             if self._start is not None:
-                from .persistence import world_from_model
-
-                fresh = world_from_model(self._start, f"<start of {self.name}>")
+                fresh = world_from_model(self._start, f"<start of {self.name}>", type(self))
                 # The lock, the tick condition and a replaced growth component (a Ray actor)
                 # belong to this object, not to its state.
                 for key, value in vars(fresh).items():
@@ -247,8 +246,6 @@ class World(WorldEditing):
     def _begin_run(self) -> None:
         """Remember the start of the run (for ``reset``) at its first act, wheels or step."""
         if self._start is None:
-            from .persistence import world_to_model
-
             self._start = world_to_model(self)
 
     def _step(self) -> None:
