@@ -36,7 +36,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--world",
         type=Path,
-        default=DEFAULT_WORLD,
+        default=None,
         help="a world file with its agents (default: saved_worlds/island.json)",
     )
     ap.add_argument("--worlds-dir", type=Path, default=None, help="folder of saved worlds")
@@ -55,8 +55,16 @@ def build_panels(args: argparse.Namespace, natives: Any = None) -> list[Any]:
     if not args.no_world:  # --- world view (app/worldview): its own tab ---
         from .worldview import attach as attach_world
 
-        attach_world(panels, args.world, args.worlds_dir)
+        attach_world(panels, world_file(args), args.worlds_dir)
     return panels
+
+
+def world_file(args: argparse.Namespace) -> Path | None:
+    """--world, else saved_worlds/island.json; None (the bare island of the installed package)
+    when the app runs from an installation without the repository's saved_worlds/."""
+    if args.world is not None:
+        return args.world
+    return DEFAULT_WORLD if DEFAULT_WORLD.is_file() else None
 
 
 def main(argv: list[str] | None = None) -> None:

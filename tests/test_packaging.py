@@ -103,10 +103,10 @@ def test_headless_install_runs_a_saved_net_without_the_web_stack(tmp_path: Path)
     assert done.returncode == 0 and done.stdout.startswith("usage: micropsi [-h]")
     assert "{run,validate,schema,info,sweep" in done.stdout
     shutil.copy2(ROOT / "saved_nets" / "braitenberg.json", work / "net.json")
-    run = ["run", "net.json", "--steps", "4", "--set", "light_l=0.8", "--trace", "t.csv"]
+    run = ["run", "net.json", "--steps", "4", "--set", "light.left=0.8", "--trace", "t.csv"]
     done = _run([str(venv / "bin" / "micropsi"), *run], work, env)
     assert done.returncode == 0, done.stderr
-    # the saved slot monitors of the crossed wiring: light_l reaches the right wheel a step later
+    # the saved slot monitors of the crossed wiring: light.left reaches the right wheel a step later
     assert done.stdout == (
         "ran 4 steps of 'braitenberg': now at step 4\nwheel left: 0\nwheel right: 0.8\n"
     )
@@ -120,7 +120,7 @@ def test_headless_install_runs_a_saved_net_without_the_web_stack(tmp_path: Path)
     ]
     # the same run in this checkout writes the same trace
     here = tmp_path / "here.csv"
-    run_here = [str(work / "net.json"), "--steps", "4", "--set", "light_l=0.8"]
+    run_here = [str(work / "net.json"), "--steps", "4", "--set", "light.left=0.8"]
     assert main(["run", *run_here, "--trace", str(here)], io.StringIO(), io.StringIO()) == 0
     assert here.read_text() == (work / "t.csv").read_text()
 

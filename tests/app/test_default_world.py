@@ -4,12 +4,13 @@ stand-in driver for any net (a net's sensors are fed by the world or by nothing)
 from __future__ import annotations
 
 import app.editor.demo as demo
-from app.__main__ import DEFAULT_WORLD, build_panels, parser
+from app.__main__ import DEFAULT_WORLD, build_panels, parser, world_file
 
 
 def test_the_app_opens_the_island_with_its_agents_and_installs_no_driver() -> None:
     args = parser().parse_args([])
-    assert args.world == DEFAULT_WORLD and DEFAULT_WORLD.name == "island.json"
+    assert world_file(args) == DEFAULT_WORLD and DEFAULT_WORLD.name == "island.json"
+    assert DEFAULT_WORLD.parent.name == "saved_worlds"
     editor, world = build_panels(args)
     assert editor.before_step is None and editor.controller.session.before_step is None
     assert not hasattr(demo, "pulse_driver")
