@@ -172,7 +172,8 @@ class WorldSession:
             self.nets[aid] = AgentNet(net_name, None, None)
             return
         kind = "motivated" if self.catalogue.motivated(net_name) else "net"
-        member = self.sim.add(aid, mind(kind, net, name=net_name, seed=aid))
+        self.nets[aid] = AgentNet(net_name, net, None)  # named at once; the controller follows
+        member = self.sim.add(aid, mind(kind, net, name=net_name, seed=aid), net)
         self.nets[aid] = _agent_net(member)
 
     def move_agent(self, aid: int, x: float, y: float) -> None:

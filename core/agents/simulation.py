@@ -108,10 +108,19 @@ def _load_net(
 
 
 def build_member(
-    world: World, aid: int, mind: MindModel, where: str, path: str, prepare: Prepare = None
+    world: World,
+    aid: int,
+    mind: MindModel,
+    where: str,
+    path: str,
+    prepare: Prepare = None,
+    net: Nodenet | None = None,
 ) -> Member:
-    """The controller of body ``aid`` for ``mind`` (its saved state put back)."""
-    net, monitors = _load_net(mind, where, path, prepare)
+    """The controller of body ``aid`` for ``mind`` (its saved state put back); ``net``, when
+    given, is the live net whose content the mind carries (it is not built again)."""
+    monitors: list[MonitorModel] = []
+    if net is None:
+        net, monitors = _load_net(mind, where, path, prepare)
     try:
         if mind.kind == "motivated":
             agent = Agent(
@@ -209,12 +218,13 @@ class Simulation:
         return iter(sorted(self.members.items()))
 
     # ------------------------------------------------------------------ members
-    def add(self, aid: int, mind: MindModel) -> Member:
-        """Give body ``aid`` the controller of ``mind`` (replacing any it had)."""
+    def add(self, aid: int, mind: MindModel, net: Nodenet | None = None) -> Member:
+        """Give body ``aid`` the controller of ``mind`` (replacing any it had); ``net``: the
+        live net ``mind`` was made from (``mind(kind, net)``), used as it is."""
         with self.world.lock:
             k = self.world._row(aid)  # noqa: SLF001 - raises WorldError for unknown agents
             where = f"$.agents[{k}].mind"
-            member = build_member(self.world, aid, mind, where, self.path, self.prepare)
+            member = build_member(self.world, aid, mind, where, self.path, self.prepare, net)
             self.members[aid] = member
             self.world.minds[aid] = mind
             return member
