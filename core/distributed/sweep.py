@@ -189,7 +189,7 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
     else:
         net = load_net(agent["net"])
         net.rng = np.random.default_rng(seed)
-        world.rng = np.random.default_rng(seed)
+        world.reset(seed)  # seeds the generator that places the agent
         aid = world.add_agent(locomotion=agent["locomotion"])
         adapter = WorldAdapter(world, aid, net, threshold=params.get("adapter.threshold", 0.5))
         loop = Lockstep(world, [adapter], net_steps=int(params.get("adapter.net_steps", 1)))
@@ -222,7 +222,7 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
         if world.body(aid).alive:
             survived += 1
         if world_mon:
-            values = world.sense(aid)
+            values = world.observe(aid)
             for name, series in world_mon.items():
                 series.values.append(float(values.get(name, math.nan)))
         if net is not None:
