@@ -25,7 +25,7 @@ from core.world.persistence import dumps, load_world_model, parse_world_text, wo
 from core.world.schema import MindModel
 
 from .agent import Agent
-from .state import agent_state, restore_agent_state
+from .state import NetStateModel, StateError, agent_state, parse_state, restore_agent_state
 
 
 class SensedOnly:
@@ -142,12 +142,13 @@ def build_member(
             near_slots=mind.near_slots,
             net_steps=mind.net_steps,
         )
-        state = mind.state or {}
-        adapter.set_feedback_state(state.get("seen", {}))
-        adapter.ticks = int(state.get("ticks", 0))
+        state = parse_state(NetStateModel, mind.state or {})
+        adapter.set_feedback_state(state.seen)
+        adapter.ticks = state.ticks
         return Member(mind, adapter, net, monitors)
-    except (ValueError, TypeError, AttributeError) as exc:
-        raise WorldFileError(path, f"{where}.state", str(exc)) from None
+    except StateError as exc:
+        sub = exc.where[1:] if exc.where.startswith("$") else ""
+        raise WorldFileError(path, f"{where}.state{sub}", exc.problem) from None
 
 
 class Simulation:

@@ -54,8 +54,32 @@ class LifeLog:
 
 
 # ------------------------------------------------------------------ saved form
+class StateError(ValueError):
+    """A saved state that does not fit: ``where`` is the JSON path inside the state."""
+
+    def __init__(self, where: str, problem: str) -> None:
+        self.where, self.problem = where, problem
+        super().__init__(f"at {where}: {problem}")
+
+
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class NetStateModel(_Model):
+    """A plain net's controller state: the feedback it was given and its tick count."""
+
+    seen: dict[str, Annotated[int, Field(ge=0)]] = {}
+    ticks: Annotated[int, Field(ge=0)] = 0
+
+
+def parse_state(model: type[BaseModel], state: dict[str, Any]) -> Any:
+    """Validate a saved state; StateError names the JSON path of the first problem."""
+    try:
+        return model.model_validate(state)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise StateError(json_path(err["loc"]), err["msg"]) from None
 
 
 class PendingModel(_Model):
@@ -167,38 +191,36 @@ def agent_state(agent: Agent) -> dict[str, Any]:
 
 def restore_agent_state(agent: Agent, state: dict[str, Any]) -> None:
     """Put a saved state (``agent_state``) back into an agent built on the saved net. Raises
-    ValueError naming the field of a bad or mismatched state; the agent is unchanged then."""
-    try:
-        m = AgentStateModel.model_validate(state)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        raise ValueError(f"at {json_path(err['loc'])}: {err['msg']}") from None
+    StateError naming the field of a bad or mismatched state; the agent is unchanged then."""
+    m = parse_state(AgentStateModel, state)
     net = agent.net
     trace = []
     for k, (src, gate, dst, slot) in enumerate(m.trace):
         lid = net.find_link(src, gate, dst, slot)
         if lid is None:
-            raise ValueError(f"at $.trace[{k}]: the net has no link {src}:{gate} -> {dst}:{slot}")
+            raise StateError(f"$.trace[{k}]", f"the net has no link {src}:{gate} -> {dst}:{slot}")
         trace.append(lid)
     uids = [m.sit, *(() if m.pending is None else (m.pending.sit,))]
     if m.plan is not None:
         uids += [m.plan.top, m.plan.source]
         if not net.has_nodespace(m.plan.nodespace):
-            raise ValueError(f"at $.plan.nodespace: the net has no node space {m.plan.nodespace}")
+            raise StateError("$.plan.nodespace", f"the net has no node space {m.plan.nodespace}")
         if m.plan.index >= len(m.plan.steps):
-            raise ValueError("at $.plan.index: past the plan's last step")
+            raise StateError("$.plan.index", "past the plan's last step")
     for uid in uids:
         if uid is not None and not net.has_node(uid):
-            raise ValueError(f"the saved state names node {uid!r}, which the net does not have")
+            raise StateError(
+                "$", f"the saved state names node {uid!r}, which the net does not have"
+            )
     rng = np.random.default_rng()
     try:
         rng.bit_generator.state = m.rng
     except (TypeError, ValueError, KeyError) as exc:
-        raise ValueError(f"at $.rng: not a generator state ({exc})") from None
+        raise StateError("$.rng", f"not a generator state ({exc})") from None
     try:
         log = LifeLog(**m.log)
     except TypeError as exc:
-        raise ValueError(f"at $.log: {exc}") from None
+        raise StateError("$.log", str(exc)) from None
     mm = m.motivation
     agent.alive = m.alive
     agent.rng = rng

@@ -218,7 +218,9 @@ def world_from_model(
 def _add_agent(world: World, a: AgentModel) -> None:
     if a.alive:
         # Placement checks (map, terrain, overlap) apply to living bodies only.
-        world.add_agent(a.x, a.y, a.locomotion, a.heading, a.name, aid=a.id)
+        world.add_agent(
+            a.x, a.y, a.locomotion, a.heading, a.name, aid=a.id, slack=world.contact_slack()
+        )
     else:
         if a.id in world.agents.row_of:
             raise WorldError(f"agent id {a.id} is taken")

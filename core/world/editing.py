@@ -207,9 +207,11 @@ class WorldEditing:
         heading: float = 0.0,
         name: str | None = None,
         aid: int | None = None,
+        slack: float = 0.0,
     ) -> int:
         """Add an agent; without x, y it goes to a random free passable cell (world rng).
-        Grid agents are put on the centre of their cell."""
+        Grid agents are put on the centre of their cell. ``slack``: how far the body may
+        overlap others (a saved body loads with ``contact_slack()``)."""
         with self.lock:
             if locomotion not in LOCOMOTION_NAMES:
                 raise WorldError(f"unknown locomotion {locomotion!r} (use 'grid' or 'wheels')")
@@ -223,7 +225,7 @@ class WorldEditing:
             if mode == GRID:
                 row, col, _ = self.terrain.cells(np.array([x, y]))
                 x, y = self.terrain.cell_centre(int(row), int(col))
-            problem = self._placement_problem(np.array([x, y], float))
+            problem = self._placement_problem(np.array([x, y], float), slack=slack)
             if problem:
                 raise WorldError(f"cannot place an agent at ({x}, {y}): {problem}")
             if aid is None:
@@ -284,11 +286,19 @@ class WorldEditing:
             else:
                 self.physics.set_velocity(aid, (0.0, 0.0))
 
-    def _placement_problem(self, p: np.ndarray, ignore: int = -1) -> str:
-        """Why an agent could not stand at p ('' if it can)."""
+    def contact_slack(self) -> float:
+        """How far a body already in the world may overlap what it touches: a wheeled body
+        moves up to ``max_wheel_speed`` a tick before a contact pushes it out, and two can meet
+        head on. Checks of bodies that exist (loading a saved one, painting near one) allow it;
+        placing a new body allows none."""
+        return 2.0 * self.config.max_wheel_speed
+
+    def _placement_problem(self, p: np.ndarray, ignore: int = -1, slack: float = 0.0) -> str:
+        """Why an agent could not stand at p ('' if it can); ``slack``: overlap allowed."""
         r = self.config.agent_radius
         t = self.terrain
-        if not (r <= p[0] <= t.width - r and r <= p[1] <= t.height - r):
+        edge = r - slack
+        if not (edge <= p[0] <= t.width - edge and edge <= p[1] <= t.height - edge):
             return "too close to the edge of the map"
         code = int(t.codes_at(p))
         if not t.passable[code]:
@@ -301,13 +311,13 @@ class WorldEditing:
                 if not t.passable[t.codes[row, col]]:
                     cx = np.clip(p[0], col * t.cell_size, (col + 1) * t.cell_size)
                     cy = np.clip(p[1], row * t.cell_size, (row + 1) * t.cell_size)
-                    if math.hypot(p[0] - cx, p[1] - cy) < r:
+                    if math.hypot(p[0] - cx, p[1] - cy) < r - slack:
                         return f"overlaps impassable {t.types[t.codes[row, col]].name!r}"
         ob = self.objects
         if len(ob):
             solid = ob.k_solid[ob.kind]
             d = np.hypot(*(ob.pos - p).T)
-            hit = np.flatnonzero(solid & (d < ob.radius + r))
+            hit = np.flatnonzero(solid & (d < ob.radius + r - slack))
             if len(hit):
                 k = ob.kinds[ob.kind[hit[0]]].name
                 return f"overlaps {k} {int(ob.ids[hit[0]])}"
@@ -315,7 +325,7 @@ class WorldEditing:
         others = np.flatnonzero((ag.ids != ignore) & ag.alive)
         if len(others):
             d = np.hypot(*(ag.pos[others] - p).T)
-            hit = others[d < 2 * r]
+            hit = others[d < 2 * r - slack]
             if len(hit):
                 return f"overlaps agent {int(ag.ids[hit[0]])}"
         return ""
@@ -366,7 +376,9 @@ class WorldEditing:
             t.codes[row, col] = code
             if not t.passable[code]:
                 for i in np.flatnonzero(self.agents.alive):
-                    problem = self._placement_problem(self.agents.pos[i], int(self.agents.ids[i]))
+                    problem = self._placement_problem(
+                        self.agents.pos[i], int(self.agents.ids[i]), self.contact_slack()
+                    )
                     if problem:
                         t.codes[row, col] = old
                         raise WorldError(
@@ -422,6 +434,7 @@ class WorldEditing:
     def _trapped_agent(self) -> int | None:
         """The id of a living agent that could not stand where it is, else None."""
         for i in np.flatnonzero(self.agents.alive):
-            if self._placement_problem(self.agents.pos[i], int(self.agents.ids[i])):
+            aid = int(self.agents.ids[i])
+            if self._placement_problem(self.agents.pos[i], aid, self.contact_slack()):
                 return int(self.agents.ids[i])
         return None

@@ -127,3 +127,52 @@ def test_members_are_built_from_the_world_file_kinds() -> None:
     kinds = [type(m.controller) for _, m in sim]
     assert kinds[:2] == [Agent, Agent] and all(k is WorldAdapter for k in kinds[2:])
     assert [m.controller.net_steps for _, m in list(sim)[2:]] == list(NET_STEPS[2:])
+
+
+def test_a_net_or_state_that_does_not_load_is_refused_naming_the_json_path(tmp_path) -> None:
+    import json
+
+    from core.agents.worlds import BRAITENBERG, ISLAND
+    from core.world import WorldFileError
+
+    def refused(data: dict, folder) -> str:
+        path = folder / "w.json"
+        path.write_text(json.dumps(data))
+        with pytest.raises(WorldFileError) as err:
+            Simulation.load(path)
+        assert str(path) in str(err.value) and "\n" not in str(err.value)
+        return f"{err.value.where}: {err.value.message}"
+
+    data = json.loads(BRAITENBERG.read_text())
+    net = json.loads((BRAITENBERG.parent / data["agents"][0]["mind"]["net"]).read_text())
+    net["nodes"][1]["type"] = "wizard"
+    data["agents"][0]["mind"]["net"] = net
+    msg = refused(data, tmp_path)
+    assert msg.startswith("$.agents[0].mind.net.nodes[1]: unknown node type 'wizard'")
+
+    def absolute(data: dict, world) -> dict:
+        for a in data["agents"]:  # the nets by absolute path: the copy lives in tmp_path
+            a["mind"]["net"] = str((world.parent / a["mind"]["net"]).resolve())
+        return data
+
+    data = absolute(json.loads(BRAITENBERG.read_text()), BRAITENBERG)
+    data["agents"][0]["mind"]["state"] = {"seen": {"eat": "x"}}
+    assert refused(data, tmp_path).startswith(
+        "$.agents[0].mind.state.seen.eat: Input should be a valid integer"
+    )
+    island = absolute(json.loads(ISLAND.read_text()), ISLAND)
+    island["agents"][0]["mind"]["state"] = {"rng": {}, "motivation": {}}
+    msg = refused(island, tmp_path)
+    assert msg == "$.agents[0].mind.state.motivation.levels: Field required"
+    sim = mixed()
+    sim.tick(30)
+    good = json.loads(sim.dumps())
+    good["agents"][0]["mind"]["state"]["plan"] = {
+        "steps": [["n999", "eat", None]],
+        "kind": "search",
+        "nodespace": "nowhere",
+        "top": "n1",
+        "source": "n1",
+    }
+    msg = refused(good, tmp_path)
+    assert msg == "$.agents[0].mind.state.plan.nodespace: the net has no node space nowhere"

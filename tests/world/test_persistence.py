@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -140,3 +141,24 @@ def test_nan_and_broken_json_are_refused(tmp_path: Path) -> None:
         load_world(tmp_path / "missing.json")
     with pytest.raises(WorldFileError, match="JSON object"):
         load_world(_write(tmp_path, "[1, 2]"))
+
+
+def test_a_world_saved_while_a_wheeled_body_presses_on_a_bush_loads_again(tmp_path: Path) -> None:
+    world = make_world()
+    bush = world.add_object("hazel_bush", 6.0, 5.0)
+    aid = world.add_agent(3.0, 5.0, locomotion="wheels")
+    world.set_wheels(aid, 1.0, 1.0)
+    world.step(40)  # it drove into the bush and keeps pressing on it
+    b = world.body(aid)
+    gap = math.hypot(b.x - 6.0, b.y - 5.0) - 0.6 - world.config.agent_radius
+    assert -2 * world.config.max_wheel_speed < gap < 0  # overlapping, as contacts allow
+    path = tmp_path / "w.json"
+    save_world(world, path)
+    again = load_world(path)
+    assert again.body(aid) == world.body(aid) and dumps(again) == path.read_text()
+    # A body placed deeper into the bush than any contact goes is still refused.
+    data = json.loads(path.read_text())
+    data["agents"][0]["x"] = 6.0 - 0.3  # 0.65 into it: more than 2 ticks at full speed
+    path.write_text(json.dumps(data))
+    with pytest.raises(WorldFileError, match=f"overlaps hazel_bush {bush}"):
+        load_world(path)
