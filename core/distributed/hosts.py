@@ -248,8 +248,8 @@ class AgentHost:
 
             text = dumps_net(net_to_model(self.net, (), include_state=True))
             snap = {"net": text, "agent": agent_state(self.agent), "step": self.net.step_count}
-        else:
-            snap = self.net.snapshot()
+        else:  # the net's NetState as a plain mapping, so the tick count can ride along
+            snap = dict(self.net.snapshot())
         snap["ticks"] = self.ticks
         return snap
 
