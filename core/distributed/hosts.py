@@ -17,6 +17,7 @@ import numpy as np
 
 from core.nodenet.persist import dumps as dumps_net
 from core.nodenet.persist import loads_net, net_to_model
+from core.nodenet.state import NetState
 from core.world import Mailbox, World, WorldAdapter, WorldSpec
 from core.world.growth import GrowthState, grow
 from core.world.persistence import parse_world_text, world_from_model
@@ -182,6 +183,16 @@ class WorldHost:
             return dumps(self.world)
 
 
+@dataclass(frozen=True, eq=False)
+class HostState(NetState):
+    """A net agent's NetState plus the world ticks it has lived through (a restart needs both)."""
+
+    ticks: int = 0
+
+    def __getitem__(self, key: str) -> Any:
+        return self.ticks if key == "ticks" else super().__getitem__(key)
+
+
 class AgentHost:
     """One agent's mind: it reads sensor values and answers with actuator requests.
 
@@ -225,7 +236,7 @@ class AgentHost:
             self.net = loads_net(net_text)[0]
             if snapshot is not None:
                 self.net.restore(snapshot)
-                self.ticks = int(snapshot.get("ticks", 0))
+                self.ticks = int(getattr(snapshot, "ticks", 0))
 
     def think(
         self, readings: Mapping[str, float], snapshot: bool = False, elapsed: int = 1
@@ -241,17 +252,20 @@ class AgentHost:
         self.ticks += elapsed
         return targets, (self.snapshot() if snapshot else None)
 
-    def snapshot(self) -> dict:
-        """What a restarted actor needs to go on (net state; a motivated agent's whole net)."""
-        if self.agent is not None:
-            from core.agents.state import agent_state
+    def snapshot(self) -> Mapping[str, Any]:
+        """What a restarted actor needs to go on: a net agent's ``HostState``; a motivated
+        agent's whole net and controller state."""
+        if self.agent is None:
+            return HostState(**self.net.snapshot(), ticks=self.ticks)
+        from core.agents.state import agent_state
 
-            text = dumps_net(net_to_model(self.net, (), include_state=True))
-            snap = {"net": text, "agent": agent_state(self.agent), "step": self.net.step_count}
-        else:  # the net's NetState as a plain mapping, so the tick count can ride along
-            snap = dict(self.net.snapshot())
-        snap["ticks"] = self.ticks
-        return snap
+        text = dumps_net(net_to_model(self.net, (), include_state=True))
+        return {
+            "net": text,
+            "agent": agent_state(self.agent),
+            "step": self.net.step_count,
+            "ticks": self.ticks,
+        }
 
     def step_count(self) -> int:
         return self.net.step_count
