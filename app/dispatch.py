@@ -1,4 +1,10 @@
-"""How a front end's single controller thread applies one request from a browser."""
+"""How a front end's single controller thread applies the requests browsers post.
+
+A request is a bound method (a handler) and its arguments: ``ctl.post(client_id,
+ctl.stepper.step, 3)``. Every handler takes the posting client's state (or ``None``) first,
+so a click can be followed to its handler by reading, and a misspelled handler fails when
+the UI is built, not when the user clicks.
+"""
 
 from __future__ import annotations
 
@@ -7,26 +13,40 @@ import threading
 import traceback
 from collections.abc import Callable
 from concurrent.futures import Future
-from typing import Any
+from typing import Any, Concatenate, NamedTuple, ParamSpec, TypeVar
+
+P = ParamSpec("P")
+R = TypeVar("R")
+Handler = Callable[..., Any]
+
+
+class Request(NamedTuple):
+    """One posted request: ``handler(client_state, *args, **kwargs)`` (``None``: no-op)."""
+
+    client_id: int | None
+    handler: Handler | None
+    args: tuple[Any, ...] = ()
+    kwargs: dict[str, Any] = {}  # noqa: RUF012 - never mutated; NamedTuple defaults are shared
+    future: Future[Any] | None = None
 
 
 def apply_request(
-    target: Any,
     cs: Any,
-    action: str,
+    handler: Handler,
     args: tuple[Any, ...],
+    kwargs: dict[str, Any],
     fut: Future[Any] | None,
     refused: tuple[type[BaseException], ...],
     after: Callable[[], None] | None = None,
 ) -> None:
-    """Run ``target.do_<action>(cs, *args)``.
+    """Run ``handler(cs, *args, **kwargs)``.
 
     Refused input (``refused``) is notified to the client ``cs`` and changes nothing; any other
     exception is reported too, because a bug must not kill the controller thread. ``after`` runs
     on success, before the caller's future gets the result.
     """
     try:
-        result = getattr(target, "do_" + action)(cs, *args)
+        result = handler(cs, *args, **kwargs)
         if after is not None:
             after()
     except refused as exc:
@@ -46,9 +66,6 @@ def apply_request(
         fut.set_result(result)
 
 
-Request = tuple[int | None, str, tuple[Any, ...], Future[Any] | None]
-
-
 class RequestQueue:
     """The queue and thread of a front end's single controller.
 
@@ -61,6 +78,7 @@ class RequestQueue:
     thread_name = "controller"
     refused: tuple[type[BaseException], ...] = ()
     clients: dict[int, Any]
+    call_timeout = 120.0  # seconds ``call`` waits (tests and benchmarks; generous on purpose)
 
     def _init_queue(self) -> None:
         self._q: queue.Queue[Request] = queue.Queue()
@@ -82,17 +100,37 @@ class RequestQueue:
 
     def wake(self) -> None:
         """Let the controller thread look at its state now (a no-op request)."""
-        self._q.put((None, "noop", (), None))
+        self._q.put(Request(None, None))
 
-    def post(self, client_id: int | None, action: str, *args: Any) -> Future[Any]:
-        """Queue ``action`` (a ``do_<action>`` method) for the controller thread."""
-        fut: Future[Any] = Future()
-        self._q.put((client_id, action, args, fut))
+    def post(
+        self,
+        client_id: int | None,
+        handler: Callable[Concatenate[Any, P], R],
+        /,
+        *args: P.args,
+        **kwargs: P.kwargs,
+    ) -> Future[R]:
+        """Queue ``handler(client_state, *args, **kwargs)`` for the controller thread."""
+        fut: Future[R] = Future()
+        self._q.put(Request(client_id, handler, args, kwargs, fut))
         return fut
 
-    def call(self, client_id: int | None, action: str, *args: Any, timeout: float = 30) -> Any:
+    def call(
+        self,
+        client_id: int | None,
+        handler: Callable[Concatenate[Any, P], R],
+        /,
+        *args: P.args,
+        **kwargs: P.kwargs,
+    ) -> R:
         """Post and wait for the result (tests, the benchmarks)."""
-        return self.post(client_id, action, *args).result(timeout=timeout)
+        return self.post(client_id, handler, *args, **kwargs).result(timeout=self.call_timeout)
+
+    def flush(self) -> None:
+        """Wait until every request posted before this call has been applied."""
+        fut: Future[None] = Future()
+        self._q.put(Request(None, None, future=fut))
+        fut.result(timeout=self.call_timeout)
 
     def _drain(self, timeout: float) -> None:
         """Wait up to ``timeout`` s for a request, then take what else is waiting (up to 100)
@@ -108,15 +146,20 @@ class RequestQueue:
                 return
 
     def handle(
-        self, client_id: int | None, action: str, args: tuple[Any, ...], fut: Future[Any] | None
+        self,
+        client_id: int | None,
+        handler: Handler | None,
+        args: tuple[Any, ...] = (),
+        kwargs: dict[str, Any] | None = None,
+        fut: Future[Any] | None = None,
     ) -> None:
         """Apply one request; refused input is reported to its client and changes nothing."""
-        if action == "noop":
+        if handler is None:
             if fut is not None:
                 fut.set_result(None)
             return
         cs = self.clients.get(client_id) if client_id is not None else None
-        apply_request(self, cs, action, args, fut, self.refused, after=self._after_request)
+        apply_request(cs, handler, args, kwargs or {}, fut, self.refused, after=self._after_request)
 
     def _after_request(self) -> None:
         """Runs after every successful request (before its future is resolved)."""

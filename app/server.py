@@ -1,7 +1,9 @@
 """The app's viser server: owns the ViserServer, the shared scene settings and the tabs.
 
-Each feature (the node-net editor now, the world view later) is a ``Panel``: on every
-browser connection the server makes one tab per panel and lets the panel fill it.
+Each feature (the node-net editor, the world view) is a ``Panel``: on every browser
+connection the server makes one tab per panel and lets the panel fill it. Every browser has
+one 3D canvas, so the tabs share it: each panel gets a ``TabView`` per browser that knows
+whether its tab is the one shown and keeps that tab's camera (see ``app.tabs``).
 """
 
 from __future__ import annotations
@@ -14,6 +16,10 @@ from typing import Any, Protocol
 import numpy as np
 import viser
 
+from .tabs import BrowserTabs, TabView
+
+__all__ = ["AppServer", "Panel", "TabView", "is_loopback"]
+
 
 class Panel(Protocol):
     """A part of the app shown in its own tab of every browser."""
@@ -22,7 +28,7 @@ class Panel(Protocol):
     icon: Any
 
     def start(self, server: AppServer) -> None: ...
-    def attach(self, client: viser.ClientHandle, tab: Any) -> None: ...
+    def attach(self, client: viser.ClientHandle, tab: Any, view: TabView) -> None: ...
     def detach(self, client: viser.ClientHandle) -> None: ...
     def stop(self) -> None: ...
 
@@ -52,6 +58,7 @@ class AppServer:
         self.viser = viser.ViserServer(host=host, port=port, label=label, verbose=False)
         self.loopback = is_loopback(host)  # Python-running features only then
         self._lock = threading.Lock()
+        self.tabs: dict[int, BrowserTabs] = {}  # client id -> its tabs
         self._configure_scene()
         for p in self.panels:
             p.start(self)
@@ -82,14 +89,18 @@ class AppServer:
 
     def _connect(self, client: viser.ClientHandle) -> None:
         with self._lock:
+            titles = [p.title for p in self.panels]
+            tabs = BrowserTabs(client, titles)
+            self.tabs[client.client_id] = tabs
             if len(self.panels) == 1:
-                self.panels[0].attach(client, None)
+                self.panels[0].attach(client, None, tabs.views[titles[0]])
                 return
-            tabs = client.gui.add_tab_group()
+            group = client.gui.add_tab_group()
             for p in self.panels:
-                p.attach(client, tabs.add_tab(p.title, p.icon))
+                p.attach(client, group.add_tab(p.title, p.icon), tabs.views[p.title])
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
+        self.tabs.pop(client.client_id, None)
         for p in self.panels:
             p.detach(client)
 

@@ -176,9 +176,9 @@ def _rate(ctl: Any, rate: float | None, seconds: float = 3.0) -> float:
     if rate is None:
         ctl.runner.run(None)
     else:
-        ctl.call(None, "run", rate)
+        ctl.call(None, ctl.stepper.run, rate)
     time.sleep(seconds)
-    ctl.call(None, "pause")
+    ctl.call(None, ctl.stepper.pause)
     return (ctl.net.step_count - n0) / (time.perf_counter() - t)
 
 
@@ -263,9 +263,9 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
             n0 = net.step_count
             r0, g0 = page.evaluate("() => window.__renders"), _gpu_cpu_s()
             t1 = time.perf_counter()
-            ctl.call(None, "run", 20)
+            ctl.call(None, ctl.stepper.run, 20)
             time.sleep(seconds)
-            ctl.call(None, "pause")
+            ctl.call(None, ctl.stepper.pause)
             renders = page.evaluate("() => window.__renders") - r0
             g1, dt = _gpu_cpu_s(), time.perf_counter() - t1
             # (seconds after the run started when the benchmark received the console message,

@@ -143,9 +143,9 @@ def run_server_only(seconds: float = 6.0) -> dict[str, Any]:
     ctl.rate, ctl.max_fps = RATE, RATE
     try:
         tick0, t0 = session.world.tick, time.perf_counter()
-        ctl.call(None, "run")
+        ctl.call(None, ctl.run)
         time.sleep(seconds)
-        ctl.call(None, "pause")
+        ctl.call(None, ctl.pause)
         wall = time.perf_counter() - t0
     finally:
         server.stop()
@@ -168,7 +168,7 @@ def _user_setup(page: Any, panel: Any) -> None:
     except Exception:  # noqa: BLE001 - no notice (hardware WebGL): nothing to close
         pass
     for cid in list(panel.uis):
-        panel.controller.call(cid, "look_world")
+        panel.controller.call(cid, panel.controller.look_world)
 
 
 def run_browser(nice: int = 0) -> dict[str, Any]:
@@ -214,9 +214,9 @@ def run_browser(nice: int = 0) -> dict[str, Any]:
             load0 = [round(x, 2) for x in os.getloadavg()]
             tick0, t0, cpu0 = session.world.tick, time.perf_counter(), time.process_time()
             chrome0 = chromium_cpu()
-            ctl.call(None, "run")
+            ctl.call(None, ctl.run)
             time.sleep(SECONDS)
-            ctl.call(None, "pause")
+            ctl.call(None, ctl.pause)
             wall = time.perf_counter() - t0
             cpu = time.process_time() - cpu0
             chrome = {k: v - chrome0.get(k, 0.0) for k, v in chromium_cpu().items()}

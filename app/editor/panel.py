@@ -76,11 +76,11 @@ class EditorPanel:
         loaded = ", ".join(n for names in report.loaded.values() for n in names) or "nothing"
         if report.errors:
             files = ", ".join(Path(f).name for f in report.errors)
-            self.controller.post(
-                None, "native_reloaded", f"Failed: {files} (their old types stay active)", "red"
-            )
+            body = f"Failed: {files} (their old types stay active)"
+            self.controller.post(None, self.controller.native_reloaded, body, "red")
         else:
-            self.controller.post(None, "native_reloaded", f"Reloaded: {loaded}", "green")
+            body = f"Reloaded: {loaded}"
+            self.controller.post(None, self.controller.native_reloaded, body, "green")
 
     def start(self, server: Any) -> None:
         self.server = server
@@ -90,18 +90,23 @@ class EditorPanel:
         self.controller.set_allow_python(allow)
         self.controller.start()
 
-    def attach(self, client: viser.ClientHandle, tab: Any) -> None:
+    def attach(self, client: viser.ClientHandle, tab: Any, view: Any = None) -> None:
         from .ui import ClientUI
 
-        ui = ClientUI(client, self.controller, tab)
+        ctl = self.controller
+        ui = ClientUI(client, ctl, tab, view)
         self.uis[client.client_id] = ui
-        self.controller.post(None, "connect", client.client_id, ui)  # draws the net now
+        ctl.post(None, ctl.connect, client.client_id, ui)  # draws the net now
         ui.build_gui()
-        self.controller.post(None, "noop")  # publish the panel's contents
+        ctl.wake()  # publish the panel's contents
 
     def detach(self, client: viser.ClientHandle) -> None:
         self.uis.pop(client.client_id, None)
-        self.controller.post(client.client_id, "disconnect")
+        self.controller.post(client.client_id, self.controller.disconnect)
+
+    def frame(self, client_id: int) -> Any:
+        """Fit browser ``client_id``'s Node net camera to its node space (thread-safe)."""
+        return self.controller.frame(client_id)
 
     def stop(self) -> None:
         self.controller.stop()

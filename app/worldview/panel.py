@@ -49,20 +49,26 @@ class WorldViewPanel:
         from .ui import WorldScene
 
         self.server = server
-        self.scene = WorldScene(server.viser, self.controller)
+        self.scene = WorldScene(server.viser, self.controller, self._shown)
         self.controller.scene = self.scene
         self.controller.start()
 
-    def attach(self, client: viser.ClientHandle, tab: Any) -> None:
+    def _shown(self, client_id: int) -> bool:
+        """Whether browser ``client_id`` shows the World tab."""
+        ui = self.uis.get(client_id)
+        return ui is not None and ui.view.shown
+
+    def attach(self, client: viser.ClientHandle, tab: Any, view: Any = None) -> None:
         from .ui import ClientUI
 
-        ui = ClientUI(client, self.controller, tab, open_net=self.open_net)
+        ctl = self.controller
+        ui = ClientUI(client, ctl, tab, open_net=self.open_net, view=view)
         self.uis[client.client_id] = ui
-        self.controller.post(None, "connect", client.client_id, ui)
+        ctl.post(None, ctl.connect, client.client_id, ui)
 
     def detach(self, client: viser.ClientHandle) -> None:
         self.uis.pop(client.client_id, None)
-        self.controller.post(client.client_id, "disconnect")
+        self.controller.post(client.client_id, self.controller.disconnect)
 
     def stop(self) -> None:
         self.controller.stop()
@@ -70,7 +76,9 @@ class WorldViewPanel:
     def open_net(self, client_id: int, aid: int | None) -> None:
         """Show agent ``aid``'s net in the editor tab (posted from a viser callback)."""
 
-        def go(ctl: WorldController) -> str:
+        ctl = self.controller
+
+        def go(_cs: Any) -> str:
             if self.link is None:
                 raise ValueError("this app has no node-net editor to open the net in")
             a = ctl.session.nets.get(int(aid or 0))
@@ -87,7 +95,7 @@ class WorldViewPanel:
                 )
             return a.name
 
-        self.controller.post(client_id, "call", go)
+        ctl.post(client_id, go)
 
 
 def attach(

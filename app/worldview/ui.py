@@ -10,10 +10,14 @@ from __future__ import annotations
 
 import html
 import re
+from collections.abc import Callable
+from concurrent.futures import Future
 from typing import Any
 
 import numpy as np
 import viser
+
+from app.tabs import CameraPose, TabView
 
 from .controller import TOOLS, Inspector, Status, WorldController
 from .view import (
@@ -109,8 +113,14 @@ def markdown_table_html(text: str) -> str:
 class WorldScene:
     """The world on the shared scene: terrain image, objects by Gestalt, agents and bars."""
 
-    def __init__(self, server: viser.ViserServer, controller: WorldController) -> None:
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        controller: WorldController,
+        shown: Callable[[int], bool] = lambda _cid: True,
+    ) -> None:
         self.server = server
+        self.shown = shown  # whether a browser shows the World tab (drags count only then)
         self.scene = server.scene
         self.ctl = controller
         self._terrain: Any = None
@@ -124,8 +134,10 @@ class WorldScene:
 
     # ------------------------------------------------------------------ callbacks
     def _drag(self, phase: str, client_id: int, oid: int | None, end: Any) -> None:
+        if not self.shown(client_id):
+            return
         x, y = from_scene(float(end[0]), float(end[1]))
-        self.ctl.post(client_id, "drag", phase, oid, x, y)
+        self.ctl.post(client_id, self.ctl.drag, phase, oid, x, y)
 
     def _bind_terrain(self, h: Any) -> None:
         @h.on_drag("left")
@@ -139,8 +151,10 @@ class WorldScene:
             aid = None
             if e.instance_index is not None and e.instance_index < len(ids):
                 aid = int(ids[e.instance_index])
+            if not self.shown(e.client_id):
+                return
             x, y = from_scene(float(e.end_position[0]), float(e.end_position[1]))
-            self.ctl.post(e.client_id, "drag", e.phase, aid, x, y, "agent")
+            self.ctl.post(e.client_id, self.ctl.drag, e.phase, aid, x, y, "agent")
 
     def _bind_objects(self, key: tuple[int, float], h: Any) -> None:
         @h.on_drag("left")
@@ -271,11 +285,13 @@ class ClientUI:
         controller: WorldController,
         container: Any = None,
         open_net: Any = None,
+        view: TabView | None = None,
     ) -> None:
         self.client = client
         self.ctl = controller
         self.cid = client.client_id
         self._open_net = open_net
+        self.view = view or TabView(client, "World", shown=True)
         self._halo: Any = None
         self._label: Any = None
         self._mini_panel: Any = None
@@ -284,15 +300,15 @@ class ClientUI:
         self._build_gui(container)
         self._bind_scene()
 
-    def _post(self, action: str, *args: Any) -> None:
-        self.ctl.post(self.cid, action, *args)
+    def _post(self, handler: Any, *args: Any) -> Future[Any]:
+        return self.ctl.post(self.cid, handler, *args)
 
     def _bind_scene(self) -> None:
         @self.client.scene.on_click()
         def _(e: viser.SceneClickEvent) -> None:
             p = ground_point(e.ray_origin, e.ray_direction)
-            if p is not None:
-                self._post("click", p[0], p[1])
+            if p is not None and self.view.shown:
+                self._post(self.ctl.click, p[0], p[1])
 
     # ------------------------------------------------------------------ gui
     def _build_gui(self, container: Any) -> None:
@@ -303,7 +319,13 @@ class ClientUI:
         else:
             self._build(gui)
 
+    def _rate_refused(self, fut: Future[Any]) -> None:
+        """A refused rate: the field shows the rate in force again."""
+        if fut.exception() is not None:
+            self.rate.value = f"{self.ctl.rate:g}"
+
     def _build(self, gui: Any) -> None:
+        ctl = self.ctl
         # Status and agents table change 4 times per second while running: HTML, not
         # markdown (see markdown_table_html).
         self.status = gui.add_html("<b>World clock: tick 0</b>")
@@ -312,20 +334,22 @@ class ClientUI:
         @run.on_click
         def _(e: Any) -> None:
             v = e.target.value
-            self._post("run" if v == "Run" else "pause" if v == "Pause" else "step", *())
+            self._post(ctl.run if v == "Run" else ctl.pause if v == "Pause" else ctl.step)
 
-        self.rate = gui.add_text("Ticks per second", "20")
+        # The rate is validated when committed (Enter, or leaving the field), not per
+        # keystroke: typing "0.5" passes through "0", which alone would be refused.
+        with gui.add_form(None) as rate_form:
+            self.rate = gui.add_text("Ticks per second", "20")
 
-        @self.rate.on_update
-        def _(e: Any) -> None:
-            if e.client is not None:
-                self._post("set_rate", self.rate.value)
+        @rate_form.on_submit
+        def _(_e: Any) -> None:
+            self._post(ctl.set_rate, self.rate.value).add_done_callback(self._rate_refused)
 
         look = gui.add_button("Look at world", icon=viser.Icon.MAP)
 
         @look.on_click
         def _(_e: Any) -> None:
-            self._post("look_world")
+            self._post(ctl.look_world)
 
         with gui.add_folder("Tools", expand_by_default=True):
             self.tool = gui.add_dropdown(
@@ -367,27 +391,27 @@ class ClientUI:
         def _(_e: Any) -> None:
             f = {k: h.value for k, h in self.fields.items()}
             if self._insp.kind == "object":
-                self._post("set_object", f["x"], f["y"], f["amount"])
+                self._post(ctl.set_object, f["x"], f["y"], f["amount"])
             elif self._insp.kind == "agent":
-                self._post("set_levels", f["food"], f["water"], f["integrity"])
+                self._post(ctl.set_levels, f["food"], f["water"], f["integrity"])
 
         @self.set_kind.on_click
         def _(_e: Any) -> None:
-            self._post("set_kind", self.sel_kind.value)
+            self._post(ctl.set_kind, self.sel_kind.value)
 
         @self.set_net.on_click
         def _(_e: Any) -> None:
-            self._post("set_net", self.sel_net.value)
+            self._post(ctl.set_net, self.sel_net.value)
 
         @self.follow.on_update
         def _(e: Any) -> None:
             if e.client is not None:
-                self._post("set_follow", self.follow.value)
+                self._post(ctl.set_follow, self.follow.value)
 
         @self.minimap.on_update
         def _(e: Any) -> None:
             if e.client is not None:
-                self._post("set_minimap", self.minimap.value)
+                self._post(ctl.set_minimap, self.minimap.value)
 
         @self.open.on_click
         def _(_e: Any) -> None:
@@ -396,7 +420,7 @@ class ClientUI:
 
         @self.delete.on_click
         def _(_e: Any) -> None:
-            self._post("delete")
+            self._post(ctl.delete)
 
         with gui.add_folder("World file", expand_by_default=True):
             self.file = gui.add_text("World name", "world")
@@ -410,11 +434,11 @@ class ClientUI:
 
         @save.on_click
         def _(_e: Any) -> None:
-            self._post("save", self.file.value)
+            self._post(ctl.save, self.file.value)
 
         @load.on_click
         def _(_e: Any) -> None:
-            self._post("load", self.file.value)
+            self._post(ctl.load, self.file.value)
 
         with gui.add_folder("Agents", expand_by_default=False):
             self.table = gui.add_html("")
@@ -427,7 +451,7 @@ class ClientUI:
         if self.kind.value != "-":
             kw["kind"] = self.kind.value
         kw["net"], kw["locomotion"] = self.net.value, self.locomotion.value
-        self._post("set_tool", kw.pop("tool"), kw)
+        self._post(self.ctl.set_tool, kw.pop("tool"), kw)
 
     # ------------------------------------------------------------------ ClientPort
     def show_status(self, status: Status) -> None:
@@ -517,6 +541,7 @@ class ClientUI:
             self._halo.visible = True
 
     def look_at(self, x: float, y: float, height: float | None) -> None:
+        """Point the World tab's camera down at world (x, y) from ``height`` (None: the map)."""
         t = self.ctl.session.world.terrain
         if height is None:
             h, shift = fit_view(t.width, t.height, FOV)
@@ -524,12 +549,9 @@ class ClientUI:
             h = height
             shift = 0.16 * (2 * h * np.tan(FOV / 2)) * 16 / 9
         sx, sy = float(ORIGIN[0] + x + shift), float(ORIGIN[1] + y)
-        cam = self.client.camera
-        cam.fov = FOV
-        cam.up_direction = (0.0, 1.0, 0.0)
-        cam.far = 10 * h
-        cam.position = (sx, sy, h)
-        cam.look_at = (sx, sy, 0.0)
+        self.view.frame(
+            CameraPose((sx, sy, float(h)), (sx, sy, 0.0), (0.0, 1.0, 0.0), FOV, float(10 * h))
+        )
 
     def show_minimap(self, image: np.ndarray | None) -> None:
         if image is None:

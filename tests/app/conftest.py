@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import tempfile
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -12,6 +11,10 @@ from typing import Any
 import pytest
 
 from bench.chromium import ARGS, CHROMIUM
+from tests.app.browser import open_page
+from tests.waiting import wait_until
+
+__all__ = ["open_page", "start_editor", "wait_until"]
 
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 
@@ -60,45 +63,3 @@ def start_editor(net: Any, nets_dir: Path, before_step: Any = None) -> tuple[Any
     panel = EditorPanel(Session(net), nets_dir, before_step=before_step)
     server = AppServer([panel], host="127.0.0.1", port=0)
     return server, panel
-
-
-DISMISS_SOFTWARE_GL_NOTICE = """
-new MutationObserver(() => {
-  for (const el of document.querySelectorAll('.mantine-Notification-root')) {
-    if (el.innerText.includes('Software WebGL')) {
-      const b = el.querySelector('button');
-      if (b) b.click(); else el.remove();
-    }
-  }
-}).observe(document, {childList: true, subtree: true});
-"""
-
-
-def open_page(browser: Any, url: str, width: int = 1280, height: int = 720) -> Any:
-    """A new page on the editor, connected, with the software-GL notice dismissed."""
-    ctx = browser.new_context(viewport={"width": width, "height": height}, accept_downloads=True)
-    page = ctx.new_page()
-    # The software-GL notice can appear late (after the FPS check) and then covers the canvas
-    # where tests click; close it whenever it shows up, not just once.
-    page.add_init_script(DISMISS_SOFTWARE_GL_NOTICE)
-    page.goto(url + "?fixedDpr=1&hideViserLogo")
-    page.wait_for_function(
-        "() => !document.body.innerText.includes('Connecting...')", timeout=30000
-    )
-    note = page.locator(".mantine-Notification-root", has_text="Software WebGL")
-    try:
-        note.wait_for(timeout=5000)
-        note.locator("button").click()
-    except Exception:  # noqa: BLE001 - the notice does not appear with hardware GL
-        pass
-    return page
-
-
-def wait_until(cond: Any, timeout: float = 15.0, what: str = "condition") -> None:
-    """Poll ``cond()`` until true (browser round trips have no fixed duration)."""
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")

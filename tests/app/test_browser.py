@@ -6,18 +6,17 @@ Screenshots go to test-artifacts/.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
-from app.editor.view import project
 from core.nodenet import Nodenet
 from core.world.png import read_png
 
-from .conftest import open_page, start_editor, wait_until
+from .browser import open_page, point_colours, screen_point, wait_drawn, wait_framed, wait_scene
+from .conftest import start_editor, wait_until
 from .drivers import pulse_driver
 
 pytestmark = pytest.mark.browser
@@ -49,9 +48,9 @@ def editor(nets_dir: Path) -> Any:
 def page(browser: Any, editor: Any) -> Any:
     server, panel = editor
     pg = open_page(browser, server.url, W, H)
-    pg.wait_for_function("(n) => !!window.__viserSceneTree?.getState()[n]", arg="/net/act/nodes")
+    wait_scene(pg, "/net/act/nodes")
     wait_until(lambda: panel.controller.clients, what="client registered")
-    time.sleep(1.5)  # shader compile and camera settle
+    _framed(pg, editor)
     yield pg
     pg.context.close()
 
@@ -64,11 +63,23 @@ def _net_of(editor: Any) -> Nodenet:
     return _ctl(editor).net
 
 
-def _px(editor: Any, xy: tuple[float, float]) -> tuple[float, float]:
-    """World point -> page pixel, using the camera the browser reported."""
-    cam = next(iter(editor[1].uis.values())).client.camera
-    uv = project(np.array([xy]), tuple(cam.wxyz), tuple(cam.position), cam.fov, cam.aspect)[0]
-    return float(uv[0] * W), float(uv[1] * H)
+def _ui(editor: Any) -> Any:
+    return next(iter(editor[1].uis.values()))
+
+
+def _framed(page: Any, editor: Any) -> None:
+    """Until the browser shows the net where the editor framed it, and has drawn it.
+
+    Publishing (where a new node space is framed) runs as a request, so once it returns
+    every camera move it makes has been sent."""
+    ctl = _ctl(editor)
+    ctl.call(None, lambda _cs: ctl.publish())
+    wait_framed(page, _ui(editor).view, what="the Node net tab")
+
+
+def _px(page: Any, xy: tuple[float, float]) -> tuple[float, float]:
+    """Net point -> page pixel, through the browser's own camera."""
+    return screen_point(page, (float(xy[0]), float(xy[1]), 0.0))
 
 
 def _uid(editor: Any, name: str) -> str:
@@ -76,7 +87,9 @@ def _uid(editor: Any, name: str) -> str:
 
 
 def _click_world(page: Any, editor: Any, xy: tuple[float, float], **kw: Any) -> None:
-    x, y = _px(editor, xy)
+    """Click a net point once the browser's camera is where the editor framed it."""
+    _framed(page, editor)
+    x, y = _px(page, xy)
     page.mouse.click(x, y, **kw)
 
 
@@ -105,8 +118,9 @@ def _type(page: Any, editor: Any, label: str, attr: str, text: str) -> None:
     f = _field(page, label)
     f.fill(text)
     f.press("Tab")
-    ui = next(iter(editor[1].uis.values()))
-    wait_until(lambda: getattr(ui, attr).value == text, what=f"{label} = {text!r} on the server")
+    ui = _ui(editor)
+    # number fields hold numbers: 3 for "3"
+    wait_until(lambda: str(getattr(ui, attr).value) == text, what=f"{label} = {text!r} on the server")
 
 
 def _choose(page: Any, label: str, option: str) -> None:
@@ -132,8 +146,9 @@ def test_create_node_at_clicked_point(page: Any, editor: Any, artifacts: Path) -
     new = net.nodes()[-1]
     x, y = net.node(new).position
     assert abs(x - 8.0) < 0.3 and abs(y - 5.0) < 0.3
-    _ctl(editor).call(None, "noop")
-    _ctl(editor).post(next(iter(_ctl(editor).clients)), "rename", "new")
+    ctl = _ctl(editor)
+    ctl.flush()
+    ctl.post(next(iter(ctl.clients)), ctl.edits.rename, "new")
     wait_until(lambda: net.node(new).name == "new", what="rename")
     page.wait_for_function(
         "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/n_{new}"
@@ -158,19 +173,28 @@ def test_step_changes_activation_colours(page: Any, editor: Any, artifacts: Path
     net = _net_of(editor)
     s, r1 = _uid(editor, "light"), _uid(editor, "r1")
     _click_world(page, editor, (0.0, 7.0))  # empty space: clear the selection halo
-    time.sleep(0.5)
+    cs = next(iter(_ctl(editor).clients.values()))
+    wait_until(lambda: not cs.selection and not cs.ns_selection, what="selection cleared")
+    page.wait_for_function("() => !window.__viserSceneTree.getState()['/net/halo']")
+    wait_drawn(page)
     before = _shot(page, artifacts, "editor-04-before-step.png")
-    c_s0 = _colour_at(before, _px(editor, net.node(s).position))
-    c_r0 = _colour_at(before, _px(editor, net.node(r1).position))
+    c_s0 = _colour_at(before, _px(page, net.node(s).position))
+    c_r0 = _colour_at(before, _px(page, net.node(r1).position))
     _type(page, editor, "N steps", "n_steps", "3")
     page.get_by_role("button", name="Step N", exact=True).click()
     wait_until(lambda: net.step_count == 3 and _ctl(editor).published_step == 3, what="3 steps")
     page.wait_for_function("() => document.body.innerText.includes('step 3')")
-    time.sleep(1.0)  # let the browser draw the new colours
+    # The browser's scene holds the colours of step 3 (as sent), then draws them.
+    sent = _ui(editor)._handles["act/nodes"].colors
+    wait_until(
+        lambda: np.array_equal(point_colours(page, "/net/act/nodes"), sent),
+        what="step 3's colours in the browser's scene",
+    )
+    wait_drawn(page)
     after = _shot(page, artifacts, "editor-05-after-step.png")
     assert net.activation(s) == 1.0 and net.activation(r1) == 1.0
-    c_s1 = _colour_at(after, _px(editor, net.node(s).position))
-    c_r1 = _colour_at(after, _px(editor, net.node(r1).position))
+    c_s1 = _colour_at(after, _px(page, net.node(s).position))
+    c_r1 = _colour_at(after, _px(page, net.node(r1).position))
     assert np.abs(c_s1 - c_s0).sum() > 60, (c_s0, c_s1)
     assert np.abs(c_r1 - c_r0).sum() > 60, (c_r0, c_r1)
 
@@ -184,10 +208,10 @@ def test_bad_gate_input_is_refused(page: Any, editor: Any, artifacts: Path) -> N
     _type(page, editor, "θ (theta)", "f_theta", "abc")
     page.get_by_role("button", name="Apply gate").click()
     note = page.locator(".mantine-Notification-root", has_text="Refused")
-    note.first.wait_for(timeout=10000)
+    note.first.wait_for()
     assert "not a number" in note.first.inner_text()
     _shot(page, artifacts, "editor-06-refused.png")
-    _ctl(editor).call(None, "noop")
+    _ctl(editor).flush()
     assert net.gate_params(r1, "gen") == before
     _type(page, editor, "θ (theta)", "f_theta", "0.25")
     page.get_by_role("button", name="Apply gate").click()
@@ -204,7 +228,7 @@ def test_save_delete_undo_reopen(page: Any, editor: Any, artifacts: Path, nets_d
     r1 = _uid(editor, "r1")
     _click_world(page, editor, net.node(r1).position)
     wait_until(lambda: next(iter(_ctl(editor).clients.values())).selection == [r1])
-    page.mouse.move(*_px(editor, (0.0, 7.0)))
+    page.mouse.move(*_px(page, (0.0, 7.0)))
     page.keyboard.press("Delete")
     wait_until(lambda: not net.has_node(r1), what="node deleted")
     assert net.node_count == n0 - 1
@@ -238,7 +262,8 @@ def test_second_browser_sees_edits_live(
     try:
         wait_until(lambda: len(panel.controller.clients) == 2, what="second client")
         cid2 = max(panel.controller.clients)
-        uid = panel.controller.call(cid2, "create", "concept", -4.0, 6.0, "from-second")
+        ctl = panel.controller
+        uid = ctl.call(cid2, ctl.edits.create, "concept", -4.0, 6.0, "from-second")
         page.wait_for_function(
             "(n) => !!window.__viserSceneTree.getState()[n]", arg=f"/net/labels/n_{uid}"
         )
@@ -261,21 +286,20 @@ def test_python_monitor_and_links_into_node_spaces(page: Any, editor: Any, artif
     page.get_by_role("button", name="Add Python monitor").click()
     wait_until(lambda: any(m.model.kind == "custom" for m in ctl.runner.monitors), what="monitor")
     mem = _net_of(editor).find_nodes("m")[0]
-    ctl.call(cid, "enter", _net_of(editor).node(mem).nodespace)
-    page.wait_for_function(
-        "() => !!window.__viserSceneTree.getState()['/net/portals']"
-        " && !!window.__viserSceneTree.getState()['/net/labels/p_root']"
-    )
-    time.sleep(1.0)
+    ctl.call(cid, ctl.edits.enter, _net_of(editor).node(mem).nodespace)
+    wait_scene(page, "/net/portals", "/net/labels/p_root")
+    _framed(page, editor)  # entering a node space frames it
     _shot(page, artifacts, "editor-10-link-from-portal.png")
-    ctl.call(cid, "enter", "root")
+    ctl.call(cid, ctl.edits.enter, "root")
     page.wait_for_function("() => !window.__viserSceneTree.getState()['/net/portals']")
+    _framed(page, editor)
 
 
 def _drag_world(page: Any, editor: Any, a: tuple[float, float], b: tuple[float, float]) -> None:
-    page.mouse.move(*_px(editor, a))
+    _framed(page, editor)
+    page.mouse.move(*_px(page, a))
     page.mouse.down()
-    page.mouse.move(*_px(editor, b), steps=15)
+    page.mouse.move(*_px(page, b), steps=15)
     page.mouse.up()
 
 
@@ -300,9 +324,9 @@ def test_drag_node_space_with_the_selection(page: Any, editor: Any, artifacts: P
     cx, cy = net.node(c1).position  # the selected node moved by the same amount
     assert abs((cx - c0[0]) - (x - ns0[0])) < 1e-9 and abs((cy - c0[1]) - (y - ns0[1])) < 1e-9
     wait_until(lambda: cs.layout is not None and cs.layout.ns_pos.tolist() == [[x, y]])
-    time.sleep(0.5)
+    wait_drawn(page)
     _shot(page, artifacts, "editor-11-dragged-node-space.png")
-    page.mouse.move(*_px(editor, (0.0, 9.0)))
+    page.mouse.move(*_px(page, (0.0, 9.0)))
     page.keyboard.press("Control+z")
     wait_until(lambda: net.nodespace(mem).position == ns0, what="undo moves the space back")
     assert net.node(c1).position == c0

@@ -27,9 +27,13 @@ class FakePort:
         self.activity: list[Any] = []
         self.status: Any = None
         self.downloads: list[tuple[str, bytes]] = []
+        self.framed: list[str] = []
 
     def show_layout(self, lay: Any) -> None:
         self.layouts.append(lay)
+
+    def frame(self, lay: Any) -> None:
+        self.framed.append(lay.nodespace)
 
     def show_positions(self, lay: Any, pos: Any) -> None:
         pass
@@ -69,18 +73,14 @@ def _net() -> Nodenet:
 def ctl(tmp_path: Path) -> tuple[Controller, FakePort]:
     c = Controller(Session(_net()), tmp_path)
     port = FakePort()
-    do(c, None, "connect", 1, port)
+    do(c, None, c.connect, 1, port)
     return c, port
 
 
-def do(c: Controller, cid: int | None, action: str, *args: Any, **kw: Any) -> Any:
+def do(c: Controller, cid: int | None, handler: Any, *args: Any, **kw: Any) -> Any:
     """Apply one request synchronously, then publish, as the controller thread would."""
     fut: Future[Any] = Future()
-    if kw:  # keyword requests travel as a bound call, as the UI sends them
-        fn = getattr(c, "do_" + action)
-        c.handle(cid, "call_kw", (lambda cs: fn(cs, *args, **kw),), fut)
-    else:
-        c.handle(cid, action, args, fut)
+    c.handle(cid, handler, args, kw, fut)
     c.publish()
     return fut.result() if fut.exception() is None else fut.exception()
 
@@ -91,17 +91,17 @@ def uid(c: Controller, name: str) -> str:
 
 def test_create_at_point_and_select(ctl: Any) -> None:
     c, port = ctl
-    do(c, 1, "set_place", "register")
-    assert do(c, 1, "click", 20.0, 20.0) == "create"
+    do(c, 1, c.edits.set_place, "register")
+    assert do(c, 1, c.edits.click, 20.0, 20.0) == "create"
     new = c.clients[1].selection[0]
     assert c.net.node(new).position == (20.0, 20.0)
-    assert do(c, 1, "click", 30.0, 30.0) == "none"  # one node per choice of type
+    assert do(c, 1, c.edits.click, 30.0, 30.0) == "none"  # one node per choice of type
     assert c.net.node_count == 4
     assert port.layouts[-1].uids[-1] == new
-    do(c, 1, "click", 0.0, 0.0)
-    do(c, 1, "click", 10.0, 0.0, "shift")
+    do(c, 1, c.edits.click, 0.0, 0.0)
+    do(c, 1, c.edits.click, 10.0, 0.0, "shift")
     assert c.clients[1].selection == [uid(c, "a"), uid(c, "b")]
-    do(c, 1, "click", 10.0, 0.0, "shift")
+    do(c, 1, c.edits.click, 10.0, 0.0, "shift")
     assert c.clients[1].selection == [uid(c, "a")]
 
 
@@ -115,16 +115,16 @@ def test_link_from_gate_creates_reciprocal_pair(ctl: Any) -> None:
         i for i in range(len(lay.gate_name)) if lay.gate_node[i] == k and lay.gate_name[i] == "por"
     ]
     gx, gy = lay.gate_pos()[gk[0]]
-    assert do(c, 1, "click", gx, gy) == "gate"
-    assert do(c, 1, "click", 10.0, 0.0) == "link"
+    assert do(c, 1, c.edits.click, gx, gy) == "gate"
+    assert do(c, 1, c.edits.click, 10.0, 0.0) == "link"
     assert net.find_link(a, "por", b, "gen") is not None
     assert net.find_link(b, "ret", a, "gen") is not None
-    do(c, 1, "undo")
+    do(c, 1, c.edits.undo)
     assert net.find_link(a, "por", b, "gen") is None and net.find_link(b, "ret", a, "gen") is None
     # a register has no ret gate: the reciprocal cannot be made, so nothing is created
-    do(c, 1, "click", gx, gy)
+    do(c, 1, c.edits.click, gx, gy)
     n_links = net.link_count
-    do(c, 1, "click", 0.0, 10.0)
+    do(c, 1, c.edits.click, 0.0, 10.0)
     assert net.link_count == n_links and c.clients[1].link_source is not None
     assert "reciprocal" in c.clients[1].port.notes[-1][1]
     assert r
@@ -134,15 +134,15 @@ def test_drag_moves_selection_in_one_undo_step(ctl: Any) -> None:
     c, _ = ctl
     net = c.net
     a, b = uid(c, "a"), uid(c, "b")
-    do(c, 1, "select", [a, b])
-    do(c, 1, "drag", "start", a, 0.0, 0.0)
-    do(c, 1, "drag", "update", a, 1.0, 1.0)
+    do(c, 1, c.edits.select, [a, b])
+    do(c, 1, c.edits.drag, "start", a, 0.0, 0.0)
+    do(c, 1, c.edits.drag, "update", a, 1.0, 1.0)
     assert net.node(a).position == (0.0, 0.0)  # nothing is committed while dragging
-    do(c, 1, "drag", "end", a, 2.0, 3.0)
+    do(c, 1, c.edits.drag, "end", a, 2.0, 3.0)
     assert net.node(a).position == (2.0, 3.0) and net.node(b).position == (12.0, 3.0)
-    do(c, 1, "undo")
+    do(c, 1, c.edits.undo)
     assert net.node(a).position == (0.0, 0.0) and net.node(b).position == (10.0, 0.0)
-    do(c, 1, "redo")
+    do(c, 1, c.edits.redo)
     assert net.node(b).position == (12.0, 3.0)
 
 
@@ -165,21 +165,21 @@ def test_drag_moves_nodes_and_node_spaces_in_one_undo_step(tmp_path: Path) -> No
     net.create_link(a, "gen", inside, "gen", 1.0)  # drawn from a to the node space's square
     c = Controller(Session(net), tmp_path)
     port = PositionsPort()
-    do(c, None, "connect", 1, port)
-    do(c, 1, "select", [a], [ns])
-    do(c, 1, "drag", "start", ns, 5.0, 5.0, "nodespace")
-    do(c, 1, "drag", "update", ns, 6.0, 7.0, "nodespace")
+    do(c, None, c.connect, 1, port)
+    do(c, 1, c.edits.select, [a], [ns])
+    do(c, 1, c.edits.drag, "start", ns, 5.0, 5.0, "nodespace")
+    do(c, 1, c.edits.drag, "update", ns, 6.0, 7.0, "nodespace")
     assert net.nodespace(ns).position == (5.0, 5.0)  # nothing is committed while dragging
     lay, pos = port.previews[-1]
     assert lay.ns_pos.tolist() == [[6.0, 7.0]]
     assert lay.x_end.tolist() == [[6.0, 7.0]]  # the border-crossing link follows the square
     assert pos[lay.uids.index(a)].tolist() == [1.0, 2.0]
-    do(c, 1, "drag", "end", ns, 7.0, 9.0, "nodespace")
+    do(c, 1, c.edits.drag, "end", ns, 7.0, 9.0, "nodespace")
     assert net.nodespace(ns).position == (7.0, 9.0) and net.node(a).position == (2.0, 4.0)
     assert net.node(b).position == (10.0, 0.0) and net.node(inside).position == (1.0, 1.0)
-    do(c, 1, "undo")  # one step for the whole selection
+    do(c, 1, c.edits.undo)  # one step for the whole selection
     assert net.nodespace(ns).position == (5.0, 5.0) and net.node(a).position == (0.0, 0.0)
-    do(c, 1, "redo")
+    do(c, 1, c.edits.redo)
     assert net.nodespace(ns).position == (7.0, 9.0) and net.node(a).position == (2.0, 4.0)
 
 
@@ -188,14 +188,14 @@ def test_dragging_an_unselected_node_space_selects_it_alone(tmp_path: Path) -> N
     a = net.find_nodes("a")[0]
     ns = net.create_nodespace(net.root, "inner", position=(5, 5))
     c = Controller(Session(net), tmp_path)
-    do(c, None, "connect", 1, FakePort())
-    do(c, 1, "select", [a])
-    do(c, 1, "drag", "start", ns, 5.0, 5.0, "nodespace")
+    do(c, None, c.connect, 1, FakePort())
+    do(c, 1, c.edits.select, [a])
+    do(c, 1, c.edits.drag, "start", ns, 5.0, 5.0, "nodespace")
     assert c.clients[1].selection == [] and c.clients[1].ns_selection == [ns]
-    do(c, 1, "drag", "end", ns, 5.0, 5.0, "nodespace")  # no movement: no edit
+    do(c, 1, c.edits.drag, "end", ns, 5.0, 5.0, "nodespace")  # no movement: no edit
     assert net.nodespace(ns).position == (5.0, 5.0) and not c.runner.history.can_undo
-    do(c, 1, "drag", "start", "nope", 5.0, 5.0, "nodespace")  # unknown: ignored
-    do(c, 1, "drag", "end", "nope", 9.0, 9.0, "nodespace")
+    do(c, 1, c.edits.drag, "start", "nope", 5.0, 5.0, "nodespace")  # unknown: ignored
+    do(c, 1, c.edits.drag, "end", "nope", 9.0, 9.0, "nodespace")
     assert net.nodespace(ns).position == (5.0, 5.0) and net.node(a).position == (0.0, 0.0)
 
 
@@ -203,11 +203,11 @@ def test_delete_undo_restores_links_and_gate_parameters(ctl: Any) -> None:
     c, _ = ctl
     net = c.net
     a, b = uid(c, "a"), uid(c, "b")
-    do(c, 1, "select", [b])
-    do(c, 1, "set_gate", "gen", theta="0.3", minimum="-0.5", maximum="2", amp="1.5", fact="sigmoid")
-    do(c, 1, "delete")
+    do(c, 1, c.edits.select, [b])
+    do(c, 1, c.edits.set_gate, "gen", theta="0.3", minimum="-0.5", maximum="2", amp="1.5", fact="sigmoid")
+    do(c, 1, c.edits.delete)
     assert not net.has_node(b) and net.link_count == 0
-    do(c, 1, "undo")
+    do(c, 1, c.edits.undo)
     assert net.has_node(b) and net.find_link(a, "gen", b, "gen") is not None
     assert net.gate_params(b, "gen") == {
         "theta": 0.3,
@@ -222,27 +222,29 @@ def test_delete_undo_restores_links_and_gate_parameters(ctl: Any) -> None:
 @pytest.mark.parametrize(
     "action,args",
     [
-        ("set_gate", ("gen",)),
-        ("step", ("0",)),
-        ("step", ("2.5",)),
-        ("set_rate", ("-1",)),
-        ("rename", ("",)),
-        ("set_params", ('{"nope": 1}',)),
-        ("save_as", ("../evil",)),
-        ("set_link", ("nan", "0,0,0,0")),
+        ("edits.set_gate", ("gen",)),
+        ("stepper.step", ("0",)),
+        ("stepper.step", ("2.5",)),
+        ("stepper.set_rate", ("-1",)),
+        ("edits.rename", ("",)),
+        ("edits.set_params", ('{"nope": 1}',)),
+        ("files.save_as", ("../evil",)),
+        ("edits.set_link", ("nan", "0,0,0,0")),
     ],
 )
 def test_bad_input_is_refused_and_changes_nothing(ctl: Any, action: str, args: tuple) -> None:
     c, port = ctl
+    role, name = action.split(".")
+    handler = getattr(getattr(c, role), name)
     net = c.net
-    do(c, 1, "select", [uid(c, "a")])
-    if action == "set_link":
+    do(c, 1, c.edits.select, [uid(c, "a")])
+    if action == "edits.set_link":
         c.clients[1].link = net.links()[0]
     before = (net.version, net.step_count, c.rate, c.runner.history.can_undo)
-    if action == "set_gate":
-        res = do(c, 1, action, *args, theta="abc", minimum="0", maximum="1", amp="1", fact="relu")
+    if action == "edits.set_gate":
+        res = do(c, 1, handler, *args, theta="abc", minimum="0", maximum="1", amp="1", fact="relu")
     else:
-        res = do(c, 1, action, *args)
+        res = do(c, 1, handler, *args)
     assert isinstance(res, Exception)
     assert port.notes[-1][0] == "Refused" and port.notes[-1][2] == "red"
     assert (net.version, net.step_count, c.rate, c.runner.history.can_undo) == before
@@ -251,9 +253,9 @@ def test_bad_input_is_refused_and_changes_nothing(ctl: Any, action: str, args: t
 def test_min_above_max_is_refused(ctl: Any) -> None:
     c, port = ctl
     a = uid(c, "a")
-    do(c, 1, "select", [a])
+    do(c, 1, c.edits.select, [a])
     old = c.net.gate_params(a, "gen")
-    do(c, 1, "set_gate", "gen", theta="0", minimum="2", maximum="1", amp="1", fact="relu")
+    do(c, 1, c.edits.set_gate, "gen", theta="0", minimum="2", maximum="1", amp="1", fact="relu")
     assert "above maximum" in port.notes[-1][1]
     assert c.net.gate_params(a, "gen") == old
 
@@ -263,16 +265,16 @@ def test_step_back_monitors_and_csv(ctl: Any) -> None:
     net = c.net
     a = uid(c, "a")
     net.set_gate_output(a, "gen", 1.0)
-    do(c, 1, "select", [a])
-    mid = do(c, 1, "add_monitor", "slot", "gen")
-    do(c, 1, "step", "3")
+    do(c, 1, c.edits.select, [a])
+    mid = do(c, 1, c.monitors.add, "slot", "gen")
+    do(c, 1, c.stepper.step, "3")
     assert net.step_count == 3 and port.status.step == 3
     assert port.activity[-1].step == 3
-    do(c, 1, "step_back", 2)
+    do(c, 1, c.stepper.step_back, 2)
     assert net.step_count == 1
     assert c.runner.monitors.get(mid).steps == [1]  # core records after each step
     assert c.runner.can_step_back == 1
-    text = do(c, 1, "export_csv")
+    text = do(c, 1, c.monitors.export_csv)
     assert text.splitlines()[0] == "step,a.gen" and port.downloads[-1][0] == "monitors.csv"
 
 
@@ -281,33 +283,28 @@ def test_reset_clears_step_back_history(ctl: Any) -> None:
     net = c.net
     a = uid(c, "a")
     net.set_gate_output(a, "gen", 1.0)
-    do(c, 1, "step", "4")
+    do(c, 1, c.stepper.step, "4")
     assert net.step_count == 4 and c.runner.can_step_back == 4
-    do(c, 1, "reset")
+    do(c, 1, c.stepper.reset)
     assert net.step_count == 0 and c.runner.can_step_back == 0
-    refused = do(c, 1, "step_back", 1)
+    refused = do(c, 1, c.stepper.step_back, 1)
     assert str(refused) == "no earlier step is stored"
     assert net.step_count == 0 and net.gate(a) == 0.0  # not back to the steps before Reset
     assert port.notes[-1][1] == "no earlier step is stored"
-    do(c, 1, "step", "2")
-    assert do(c, 1, "step_back", 5) == 2 and net.step_count == 0
+    do(c, 1, c.stepper.step, "2")
+    assert do(c, 1, c.stepper.step_back, 5) == 2 and net.step_count == 0
 
 
 def test_run_until_monitor_condition_stops(ctl: Any) -> None:
     c, port = ctl
     net = c.net
     b = uid(c, "b")
-    do(c, 1, "select", [b])
-    mid = do(c, 1, "add_monitor", "gate", "gen")
+    do(c, 1, c.edits.select, [b])
+    mid = do(c, 1, c.monitors.add, "gate", "gen")
     c.session.before_step = lambda n: n.set_gate_output(uid(c, "a"), "gen", 1.0)
-    do(
-        c,
-        1,
-        "call_kw",
-        lambda cs: c.do_set_condition(cs, kind="monitor crosses up", monitor=mid, value="0.5"),
-    )
+    do(c, 1, c.stepper.set_condition, kind="monitor crosses up", monitor=mid, value="0.5")
     assert c.runner.conditions and c.runner.conditions[0].monitor == mid
-    done = do(c, 1, "step", "50")
+    done = do(c, 1, c.stepper.step, "50")
     # the monitor reads 0 after step 1 and 0.5 after step 2: it crossed 0.5 upwards there
     assert done == 2 and net.gate(b, "gen") == 0.5  # stopped at the crossing, not after 50
     assert port.notes[-1][0] == "Condition met" and "crossed 0.5" in port.notes[-1][1]
@@ -315,28 +312,28 @@ def test_run_until_monitor_condition_stops(ctl: Any) -> None:
 
 def test_nodespaces_enter_leave_and_breadcrumb(ctl: Any) -> None:
     c, port = ctl
-    do(c, 1, "create", "node space", 5.0, 5.0, "inner")
+    do(c, 1, c.edits.create, "node space", 5.0, 5.0, "inner")
     ns = c.clients[1].ns_selection[0]
-    do(c, 1, "enter")
+    do(c, 1, c.edits.enter)
     assert port.status.breadcrumb == [("root", "root"), (ns, "inner")]
-    do(c, 1, "create", "register", 0.0, 0.0, "deep")
+    do(c, 1, c.edits.create, "register", 0.0, 0.0, "deep")
     assert c.net.node(uid(c, "deep")).nodespace == ns
-    do(c, 1, "leave")
+    do(c, 1, c.edits.leave)
     assert port.status.breadcrumb == [("root", "root")] and c.clients[1].ns_selection == [ns]
-    do(c, 1, "set_activator", "por", "0.5")
+    do(c, 1, c.edits.set_activator, "por", "0.5")
     assert c.net.activators("root") == {"por": 0.5}
 
 
 def test_files_save_open_new(ctl: Any, tmp_path: Path) -> None:
     c, port = ctl
-    do(c, 1, "save_as", "one")
+    do(c, 1, c.files.save_as, "one")
     assert (tmp_path / "one.json").is_file() and not c.dirty
-    do(c, 1, "create", "register", 3.0, 3.0, "extra")
+    do(c, 1, c.edits.create, "register", 3.0, 3.0, "extra")
     assert c.dirty and port.status.dirty
-    do(c, 1, "open", "one")
+    do(c, 1, c.files.open, "one")
     assert not c.net.find_nodes("extra") and c.net.node_count == 3
     assert port.status.nets == ["one.json"]
-    do(c, 1, "new")
+    do(c, 1, c.files.new)
     assert c.net.node_count == 0 and c.session.path is None
 
 
@@ -344,18 +341,18 @@ def test_concurrent_posts_are_all_applied_in_one_thread(tmp_path: Path) -> None:
     c = Controller(Session(Nodenet()), tmp_path)
     c.start()
     try:
-        c.call(None, "connect", 1, FakePort())
+        c.call(None, c.connect, 1, FakePort())
 
         def worker(k: int) -> None:
             for j in range(25):
-                c.post(1, "create", "register", float(k), float(j))
+                c.post(1, c.edits.create, "register", float(k), float(j))
 
         threads = [threading.Thread(target=worker, args=(k,)) for k in range(8)]
         for t in threads:
             t.start()
         for t in threads:
             t.join()
-        c.call(None, "noop")
+        c.flush()
         net = c.net
         assert net.node_count == 200
         assert len({net.node(u).position for u in net.nodes()}) == 200
@@ -400,8 +397,8 @@ def test_native_module_types_and_reload_notice(tmp_path: Path) -> None:
     panel = EditorPanel(Session(Nodenet()), tmp_path, natives=natives)
     c = panel.controller
     port = FakePort()
-    do(c, None, "connect", 1, port)
-    uid_ = do(c, 1, "create", "Doubler", 1.0, 2.0)
+    do(c, None, c.connect, 1, port)
+    uid_ = do(c, 1, c.edits.create, "Doubler", 1.0, 2.0)
     assert c.net.node(uid_).type == "Doubler"
     (folder / "doubler.py").write_text(src.replace("2 *", "3 *"))
     natives.load()  # what the watcher does on a change
@@ -420,31 +417,31 @@ def test_edits_are_core_commands_in_one_shared_history(ctl: Any) -> None:
 
     c, _ = ctl
     net = c.net
-    do(c, 1, "create", "register", 1.0, 1.0, "ui-made")
+    do(c, 1, c.edits.create, "register", 1.0, 1.0, "ui-made")
     # another front end edits the same net through the same runner
     other = c.runner.edit(commands.CreateNode("register", "root", "api-made", (2.0, 2.0)))
     assert c.runner.history.can_undo
-    assert do(c, 1, "undo") == "create node"  # the UI undoes the API's edit first: one history
+    assert do(c, 1, c.edits.undo) == "create node"  # the UI undoes the API's edit first: one history
     assert not net.has_node(other) and net.find_nodes("ui-made")
     assert c.runner.undo() == "create node"  # and the API undoes the UI's
     assert not net.find_nodes("ui-made")
-    do(c, 1, "redo")
+    do(c, 1, c.edits.redo)
     assert net.find_nodes("ui-made")
 
 
 def test_delete_node_and_node_space_is_one_undo_step(ctl: Any) -> None:
     c, _ = ctl
     net = c.net
-    ns = do(c, 1, "create", "node space", 5.0, 5.0, "inner")
-    do(c, 1, "enter", ns)
-    inner = do(c, 1, "create", "register", 0.0, 0.0, "deep")
-    do(c, 1, "leave")
+    ns = do(c, 1, c.edits.create, "node space", 5.0, 5.0, "inner")
+    do(c, 1, c.edits.enter, ns)
+    inner = do(c, 1, c.edits.create, "register", 0.0, 0.0, "deep")
+    do(c, 1, c.edits.leave)
     a = uid(c, "a")
-    do(c, 1, "link", a, "gen", inner, "gen", "0.7")
-    do(c, 1, "select", [a], [ns])
-    assert do(c, 1, "delete") == 2
+    do(c, 1, c.edits.link, a, "gen", inner, "gen", "0.7")
+    do(c, 1, c.edits.select, [a], [ns])
+    assert do(c, 1, c.edits.delete) == 2
     assert not net.has_node(a) and not net.has_nodespace(ns) and not net.has_node(inner)
-    do(c, 1, "undo")
+    do(c, 1, c.edits.undo)
     assert net.has_nodespace(ns) and net.node(inner).nodespace == ns
     lid = net.find_link(a, "gen", inner, "gen")
     assert lid is not None and net.link_info(lid).weight == 0.7
@@ -455,21 +452,21 @@ def test_run_steps_in_the_runner_thread_and_stops_at_condition(tmp_path: Path) -
     c.start()
     port = FakePort()
     try:
-        c.call(None, "connect", 1, port)
-        c.call(1, "call_kw", lambda cs: c.do_set_condition(cs, kind="at step", step="5"))
-        c.call(1, "run", 200)
+        c.call(None, c.connect, 1, port)
+        c.call(1, c.stepper.set_condition, kind="at step", step="5")
+        c.call(1, c.stepper.run, 200)
         assert c.runner.wait(10)  # the runner's own thread stopped at the condition
         assert c.net.step_count == 5 and c.runner.stop_reason == "reached step 5"
-        c.call(None, "noop")
+        c.flush()
         _wait(lambda: any(n[0] == "Condition met" for n in port.notes))
         _wait(lambda: c.published_step == 5)  # the controller published the last step
-        c.call(1, "call_kw", lambda cs: c.do_set_condition(cs, kind="none"))
-        c.call(1, "run", 50)
+        c.call(1, c.stepper.set_condition, kind="none")
+        c.call(1, c.stepper.run, 50)
         _wait(lambda: c.net.step_count >= 8)
-        c.call(1, "pause")
+        c.call(1, c.stepper.pause)
         assert not c.runner.running
         n = c.net.step_count
-        assert c.call(1, "step_back", 2) == 2 and c.net.step_count == n - 2
+        assert c.call(1, c.stepper.step_back, 2) == 2 and c.net.step_count == n - 2
     finally:
         c.stop()
 
@@ -487,35 +484,35 @@ def test_monitors_are_saved_with_the_net_and_restored_on_open(ctl: Any, tmp_path
     from core.nodenet.persist import load_net_file
 
     c, port = ctl
-    do(c, 1, "select", [uid(c, "b")])
-    do(c, 1, "add_monitor", "gate", "gen")
-    do(c, 1, "add_monitor", "slot", "gen")
-    do(c, 1, "save_as", "with_monitors")
+    do(c, 1, c.edits.select, [uid(c, "b")])
+    do(c, 1, c.monitors.add, "gate", "gen")
+    do(c, 1, c.monitors.add, "slot", "gen")
+    do(c, 1, c.files.save_as, "with_monitors")
     _, models = load_net_file(tmp_path / "with_monitors.json")
     assert [(m.kind, m.name) for m in models] == [("gate", "b.gen"), ("slot", "b.gen")]
-    do(c, 1, "new")
+    do(c, 1, c.files.new)
     assert len(c.runner.monitors) == 0
-    do(c, 1, "open", "with_monitors")
+    do(c, 1, c.files.open, "with_monitors")
     assert [m.name for m in c.runner.monitors] == ["b.gen", "b.gen"]
     assert port.status.monitors == [(m.id, m.name) for m in c.runner.monitors]
-    do(c, 1, "step", "2")
+    do(c, 1, c.stepper.step, "2")
     assert all(len(m.values) == 2 for m in c.runner.monitors)
 
 
 def test_python_monitor_on_loopback(tmp_path: Path) -> None:
     c = Controller(Session(_net()), tmp_path, allow_python=True)
     port = FakePort()
-    do(c, None, "connect", 1, port)
+    do(c, None, c.connect, 1, port)
     assert port.status.python_monitors
-    mid = do(c, 1, "add_custom_monitor", "net.step_count * 2 + net.gate(net.find_nodes('a')[0])")
-    do(c, 1, "step", "3")
+    mid = do(c, 1, c.monitors.add_custom, "net.step_count * 2 + net.gate(net.find_nodes('a')[0])")
+    do(c, 1, c.stepper.step, "3")
     assert c.runner.monitors.get(mid).values == [2.0, 4.0, 6.0]
-    bad = do(c, 1, "add_custom_monitor", "1 +")
+    bad = do(c, 1, c.monitors.add_custom, "1 +")
     assert isinstance(bad, Exception) and "not valid Python" in port.notes[-1][1]
-    do(c, 1, "save_as", "py")
+    do(c, 1, c.files.save_as, "py")
     c2 = Controller(Session(Nodenet()), tmp_path, allow_python=True)
-    do(c2, None, "connect", 1, FakePort())
-    do(c2, 1, "open", "py")
+    do(c2, None, c2.connect, 1, FakePort())
+    do(c2, 1, c2.files.open, "py")
     assert [m.model.kind for m in c2.runner.monitors] == ["custom"]
 
 
@@ -536,18 +533,18 @@ def test_python_monitor_refused_when_not_on_loopback(tmp_path: Path) -> None:
     try:
         assert not c.allow_python and not c.runner.monitors.allow_python
         port = FakePort()
-        c.call(None, "connect", 1, port)
+        c.call(None, c.connect, 1, port)
         with pytest.raises(Exception, match="loopback"):
-            c.call(1, "add_custom_monitor", "net.step_count")
+            c.call(1, c.monitors.add_custom, "net.step_count")
         _wait(lambda: bool(port.notes))
         assert port.notes[-1][0] == "Refused" and len(c.runner.monitors) == 0
         assert port.status is not None and not port.status.python_monitors
         # core refuses it too, whatever the UI does
         with pytest.raises(Exception, match="disabled"):
             c.runner.monitors.add_custom(c.net, "net.step_count")
-        c.call(1, "open", "py")  # the file's custom monitor is kept, not evaluated ...
+        c.call(1, c.files.open, "py")  # the file's custom monitor is kept, not evaluated ...
         assert len(c.runner.monitors) == 0 and port.notes[-1][0] == "Monitor not loaded"
-        c.call(1, "save")  # ... and saving writes it back unchanged
+        c.call(1, c.files.save)  # ... and saving writes it back unchanged
         assert [m.kind for m in load_net_file(tmp_path / "py.json")[1]] == ["custom"]
     finally:
         panel.stop()
@@ -604,11 +601,11 @@ def test_click_on_portal_enters_its_node_space(tmp_path: Path) -> None:
     net.create_link(uid_of(net, "a"), "gen", o, "gen", 1.0)
     c = Controller(Session(net), tmp_path)
     port = FakePort()
-    do(c, None, "connect", 1, port)
-    do(c, 1, "enter", other)
+    do(c, None, c.connect, 1, port)
+    do(c, 1, c.edits.enter, other)
     lay = c.clients[1].layout
     assert lay.portal_uids == ["root"]
-    assert do(c, 1, "click", *map(float, lay.portal_pos[0])) == "portal"
+    assert do(c, 1, c.edits.click, *map(float, lay.portal_pos[0])) == "portal"
     assert c.clients[1].nodespace == "root"
 
 

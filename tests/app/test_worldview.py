@@ -80,14 +80,14 @@ def ctl(tmp_path: Path) -> Any:
     c = WorldController(WorldSession(small_world(), NetCatalogue(None)), tmp_path)
     c.scene = FakeScene()
     port = FakePort()
-    c.handle(None, "connect", (7, port), None)
+    c.handle(None, c.connect, (7, port))
     yield c, c.clients[7], port
 
 
-def do(c: WorldController, action: str, *args: Any) -> Any:
+def do(c: WorldController, handler: Any, *args: Any) -> Any:
     """Apply one request as the controller thread would; return its result or raise."""
     fut: Future[Any] = Future()
-    c.handle(7, action, args, fut)
+    c.handle(7, handler, args, {}, fut)
     c.publish(force=True)
     return fut.result(timeout=0)
 
@@ -95,31 +95,31 @@ def do(c: WorldController, action: str, *args: Any) -> Any:
 def test_paint_brush_and_refusals(ctl: Any) -> None:
     c, _cs, port = ctl
     w = c.session.world
-    do(c, "set_tool", "paint", {"terrain": "swamp", "brush": 2})
-    do(c, "click", 5.5, 5.5)
+    do(c, c.set_tool, "paint", {"terrain": "swamp", "brush": 2})
+    do(c, c.click, 5.5, 5.5)
     assert (w.terrain.codes[4:7, 4:7] == w.terrain.code_of("swamp")).all()
     with pytest.raises(WorldError):
-        do(c, "set_tool", "paint", {"terrain": "lava"})
+        do(c, c.set_tool, "paint", {"terrain": "lava"})
     assert port.notes[-1][0] == "Refused"
     aid = c.session.add_agent(2.5, 2.5)
-    do(c, "set_tool", "paint", {"terrain": "cliff", "brush": 1})
+    do(c, c.set_tool, "paint", {"terrain": "cliff", "brush": 1})
     with pytest.raises(WorldError, match="trap"):
-        do(c, "click", 2.5, 2.5)
+        do(c, c.click, 2.5, 2.5)
     assert w.body(aid).alive and w.terrain.codes[2, 2] == 0
 
 
 def test_place_move_edit_delete_objects(ctl: Any) -> None:
     c, cs, port = ctl
     w = c.session.world
-    do(c, "set_tool", "object", {"kind": "hazel_bush"})
-    do(c, "click", 5.5, 5.5)
+    do(c, c.set_tool, "object", {"kind": "hazel_bush"})
+    do(c, c.click, 5.5, 5.5)
     oid = cs.selection[1]
     parts = [int(i) for i in w.objects.ids if i != oid]
     assert len(parts) == 3
     w.objects.amount[w.objects.row_of[parts[0]]] = 0.0  # one nut eaten
-    do(c, "set_tool", "select", {})
-    do(c, "drag", "start", oid, 8.0, 6.0)
-    do(c, "drag", "end", oid, 9.0, 7.0)
+    do(c, c.set_tool, "select", {})
+    do(c, c.drag, "start", oid, 8.0, 6.0)
+    do(c, c.drag, "end", oid, 9.0, 7.0)
     assert tuple(w.objects.pos[w.objects.row_of[oid]]) == (9.0, 7.0)
     assert sorted(int(i) for i in w.objects.ids) == sorted([oid, *parts])  # same ids
     assert w.objects.amount[w.objects.row_of[parts[0]]] == 0.0  # amounts kept
@@ -127,15 +127,15 @@ def test_place_move_edit_delete_objects(ctl: Any) -> None:
         c.session.move_object(oid, 15.9, 7.0)
     assert tuple(w.objects.pos[w.objects.row_of[oid]]) == (9.0, 7.0)
     nut = parts[1]
-    do(c, "select", "object", nut)
+    do(c, c.select, "object", nut)
     assert port.inspector.kind == "object"
     for bad in (("x", "nan", "1"), ("1", "1", "-1"), ("1", "1", "5")):
         with pytest.raises((FormError, WorldError)):
-            do(c, "set_object", *bad)
-    do(c, "set_object", "9.5", "7.0", "0.5")
+            do(c, c.set_object, *bad)
+    do(c, c.set_object, "9.5", "7.0", "0.5")
     assert w.objects.amount[w.objects.row_of[nut]] == 0.5
-    do(c, "select", "object", oid)
-    assert do(c, "delete") == f"object {oid}"
+    do(c, c.select, "object", oid)
+    assert do(c, c.delete) == f"object {oid}"
     assert len(w.objects.ids) == 0 and cs.selection is None
 
 
@@ -143,13 +143,13 @@ def test_agent_with_forager_walks_eats_and_shows_steps(ctl: Any) -> None:
     c, cs, port = ctl
     w = c.session.world
     w.add_object("champignon", 8.5, 3.5)
-    do(c, "set_tool", "agent", {"net": "forager:mushroom", "locomotion": "grid"})
-    do(c, "click", 3.5, 3.5)
+    do(c, c.set_tool, "agent", {"net": "forager:mushroom", "locomotion": "grid"})
+    do(c, c.click, 3.5, 3.5)
     aid = cs.selection[1]
     with pytest.raises(FormError):
-        do(c, "set_levels", "2", "1", "1")
-    do(c, "set_levels", "0.5", "1", "1")
-    do(c, "step", 40)
+        do(c, c.set_levels, "2", "1", "1")
+    do(c, c.set_levels, "0.5", "1", "1")
+    do(c, c.step, 40)
     b = w.body(aid)
     assert b.x == 8.5 and b.food > 0.7
     assert c.session.net_steps(aid) == 40 and w.tick == 40
@@ -157,10 +157,10 @@ def test_agent_with_forager_walks_eats_and_shows_steps(ctl: Any) -> None:
     assert "40 net steps" in port.inspector.text
     assert port.status.tick == 40
     assert "forager:mushroom" in port.table
-    do(c, "set_follow", True)
+    do(c, c.set_follow, True)
     assert port.camera[:2] == (8.5, 3.5)
     with pytest.raises(FormError):
-        do(c, "set_tool", "agent", {"net": "nonsense"})
+        do(c, c.set_tool, "agent", {"net": "nonsense"})
 
 
 def test_save_and_load_keeps_world_and_nets(ctl: Any, tmp_path: Path) -> None:
@@ -168,22 +168,22 @@ def test_save_and_load_keeps_world_and_nets(ctl: Any, tmp_path: Path) -> None:
     w = c.session.world
     c.session.add_agent(2.5, 2.5, "forager:nut")
     c.session.paint(6.5, 6.5, "sand")
-    do(c, "step", 5)
-    path = Path(do(c, "save", "my world"))
+    do(c, c.step, 5)
+    path = Path(do(c, c.save, "my world"))
     assert path.is_file() and not sidecar(path).exists()  # the world file names the nets
     saved = json.loads(path.read_text())["agents"][0]["mind"]
     assert saved["name"] == "forager:nut" and saved["net"]["nodes"]  # the net by content
     assert "my world" in port.choices[0]
     for bad in ("../x", "", "a/b"):
         with pytest.raises(FormError):
-            do(c, "save", bad)
+            do(c, c.save, bad)
     with pytest.raises(FormError):
-        do(c, "load", "missing")
+        do(c, c.load, "missing")
     (tmp_path / "broken.json").write_text("{not json")
     with pytest.raises(Exception, match="broken"):
-        do(c, "load", "broken")
+        do(c, c.load, "broken")
     assert c.session.world is w  # a refused load changes nothing
-    do(c, "load", "my world")
+    do(c, c.load, "my world")
     w2 = c.session.world
     assert w2 is not w and w2.tick == 5
     assert (w2.terrain.codes == w.terrain.codes).all()
@@ -221,15 +221,15 @@ def test_views_terrain_objects_agents_hits() -> None:
 def test_motivated_agent_urges_modulators_bars_and_files(ctl: Any, tmp_path: Path) -> None:
     c, cs, port = ctl
     w = c.session.world
-    assert "motivated:default" in c._net_names()
-    do(c, "set_tool", "agent", {"net": "motivated:default"})
-    do(c, "click", 3.5, 3.5)
+    assert "motivated:default" in c.net_names()
+    do(c, c.set_tool, "agent", {"net": "motivated:default"})
+    do(c, c.click, 3.5, 3.5)
     mid = cs.selection[1]
-    do(c, "set_tool", "agent", {"net": "forager:mushroom"})
-    do(c, "click", 9.5, 3.5)
+    do(c, c.set_tool, "agent", {"net": "forager:mushroom"})
+    do(c, c.click, 9.5, 3.5)
     fid = cs.selection[1]
-    do(c, "select", "agent", mid)
-    do(c, "step", 30)
+    do(c, c.select, "agent", mid)
+    do(c, c.step, 30)
     assert w.tick == 30 and c.session.net_steps(mid) == 30 and c.session.net_steps(fid) == 30
     insp = port.inspector
     for name in ("urge competence", "urge certainty", "urge affiliation", "urge food"):
@@ -245,8 +245,8 @@ def test_motivated_agent_urges_modulators_bars_and_files(ctl: Any, tmp_path: Pat
     fr = c.scene.agents
     assert len(fr.bar_positions) == 3 + 10
     # The motivated agent keeps its kind of net over save and load (fresh memory).
-    do(c, "save", "mot")
-    do(c, "load", "mot")
+    do(c, c.save, "mot")
+    do(c, c.load, "mot")
     a = c.session.nets[mid]
     assert a.name == "motivated:default" and a.agent is not None
     assert c.session.nets[fid].agent is None
@@ -255,25 +255,25 @@ def test_motivated_agent_urges_modulators_bars_and_files(ctl: Any, tmp_path: Pat
 def test_drag_agents_and_drags_follow_the_active_tool(ctl: Any) -> None:
     c, cs, port = ctl
     w = c.session.world
-    do(c, "set_tool", "agent", {"net": "forager:mushroom"})
-    do(c, "click", 3.5, 3.5)
+    do(c, c.set_tool, "agent", {"net": "forager:mushroom"})
+    do(c, c.click, 3.5, 3.5)
     aid = cs.selection[1]
-    oid = do(c, "call", lambda k: k.session.add_object("champignon", 8.5, 5.5))
-    do(c, "set_tool", "select", {})
-    do(c, "drag", "start", aid, 3.5, 3.5, "agent")
-    do(c, "drag", "end", aid, 6.2, 4.4, "agent")
+    oid = do(c, lambda _cs: c.session.add_object("champignon", 8.5, 5.5))
+    do(c, c.set_tool, "select", {})
+    do(c, c.drag, "start", aid, 3.5, 3.5, "agent")
+    do(c, c.drag, "end", aid, 6.2, 4.4, "agent")
     b = w.body(aid)
     assert (b.x, b.y) == (6.5, 4.5) and cs.selection == ("agent", aid)  # grid: cell centre
     # Onto deep water: refused with a notification, the agent stays.
     with pytest.raises(WorldError):
-        do(c, "drag", "start", aid, 6.5, 4.5, "agent")
-        do(c, "drag", "end", aid, 6.5, 11.5, "agent")
+        do(c, c.drag, "start", aid, 6.5, 4.5, "agent")
+        do(c, c.drag, "end", aid, 6.5, 11.5, "agent")
     assert (w.body(aid).x, w.body(aid).y) == (6.5, 4.5)
     assert port.notes[-1][2] == "red"
     # With the paint tool a drag that starts on an object paints; the object stays.
-    do(c, "set_tool", "paint", {"terrain": "sand"})
-    do(c, "drag", "start", oid, 8.5, 5.5, "object")
-    do(c, "drag", "end", oid, 9.5, 5.5, "object")
+    do(c, c.set_tool, "paint", {"terrain": "sand"})
+    do(c, c.drag, "start", oid, 8.5, 5.5, "object")
+    do(c, c.drag, "end", oid, 9.5, 5.5, "object")
     sand = w.terrain.code_of("sand")
     assert w.terrain.codes[5, 8] == sand and w.terrain.codes[5, 9] == sand
     assert tuple(w.objects.pos[w.objects.row_of[oid]]) == (8.5, 5.5)
@@ -282,17 +282,17 @@ def test_drag_agents_and_drags_follow_the_active_tool(ctl: Any) -> None:
 def test_change_object_kind(ctl: Any) -> None:
     c, cs, port = ctl
     w = c.session.world
-    do(c, "set_tool", "object", {"kind": "champignon"})
-    do(c, "click", 5.5, 5.5)
+    do(c, c.set_tool, "object", {"kind": "champignon"})
+    do(c, c.click, 5.5, 5.5)
     oid = cs.selection[1]
     assert port.inspector.object_kind == "champignon"
-    do(c, "set_kind", "fly_agaric")
+    do(c, c.set_kind, "fly_agaric")
     r = w.objects.row_of[oid]
     assert w.objects.kinds[int(w.objects.kind[r])].name == "fly_agaric"
     assert tuple(w.objects.pos[r]) == (5.5, 5.5)
     assert port.inspector.object_kind == "fly_agaric"
     with pytest.raises(WorldError):
-        do(c, "set_kind", "dragon")
+        do(c, c.set_kind, "dragon")
     assert w.objects.kinds[int(w.objects.kind[w.objects.row_of[oid]])].name == "fly_agaric"
 
 
@@ -309,45 +309,48 @@ def test_editor_link_uses_show_net_and_reframes_only_the_asking_browser() -> Non
         def __init__(self) -> None:
             self.session = SimpleNamespace(net=None, before_step="demo driver")
             self.calls: list[str] = []
+            self.framed: list[int] = []
+            self.edits = SimpleNamespace(enter=lambda _cs, uid: None)
 
-        def _run(self, fn: Any, fut: Future[Any]) -> None:
+        def _run(self, fn: Any, *args: Any) -> Future[Any]:
+            fut: Future[Any] = Future()
+
             def go() -> None:
-                fut.set_result(fn(None))
+                fut.set_result(fn(None, *args))
 
             t = threading.Thread(target=go)
             t.start()
             t.join()
+            return fut
 
         def show_net(self, net: Any) -> Future[Any]:
             self.calls.append("show_net")
-            fut: Future[Any] = Future()
 
             def swap(_cs: Any) -> None:
                 self.session = SimpleNamespace(net=net, before_step="demo driver")
 
-            self._run(swap, fut)
-            return fut
+            return self._run(swap)
 
-        def post(self, _cid: Any, action: str, fn: Any = None) -> Future[Any]:
-            self.calls.append(action)
-            fut: Future[Any] = Future()
-            if action == "enter":
-                self.entered = (_cid, fn)
-            if action == "call_kw":
-                self._run(fn, fut)
-            else:
-                fut.set_result(None)
-            return fut
+        def post(self, cid: Any, handler: Any, *args: Any) -> Future[Any]:
+            self.calls.append("enter" if handler is self.edits.enter else "post")
+            if handler is self.edits.enter:
+                self.entered = (cid, args[0])
+            return self._run(handler, *args)
+
+        def frame(self, cid: int) -> Future[Any]:
+            self.calls.append("frame")
+            self.framed.append(cid)
+            return self._run(lambda _cs: None)
 
     ctl = FakeEditorController()
-    uis = {1: SimpleNamespace(_fitted_ns="root"), 2: SimpleNamespace(_fitted_ns="root")}
-    link = EditorLink(SimpleNamespace(controller=ctl, uis=uis))
+    link = EditorLink(SimpleNamespace(controller=ctl))
     net = forager_net("mushroom")
     link.open(net, client_id=1).result(timeout=5)
     assert ctl.calls[0] == "show_net"
     assert ctl.session.net is net and ctl.session.before_step is None
-    assert uis[1]._fitted_ns is None and uis[2]._fitted_ns == "root"
+    assert ctl.framed == [1]  # only the asking browser is framed
     assert link.showing(net)
     # A motivated agent's running plan: its node space is entered in the asking browser.
     link.open(net, client_id=2, nodespace="plan-space").result(timeout=5)
     assert ctl.entered == (2, "plan-space")
+    assert ctl.calls.count("show_net") == 1 and ctl.framed == [1, 2]  # shown once, framed

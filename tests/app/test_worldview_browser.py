@@ -7,7 +7,6 @@ modulator bars) and drag it. Screenshots go to test-artifacts/.
 from __future__ import annotations
 
 import tempfile
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -17,14 +16,17 @@ import pytest
 
 from core.world.png import read_png
 
-from .conftest import open_page, wait_until
+from .browser import open_page, wait_drawn, wait_framed, wait_scene
+from .conftest import wait_until
 from .worldview_helpers import (
+    agents_drawn,
     button,
     choose,
     field,
     start_app,
     visible,
-    wait_camera_on_world,
+    wait_world_framed,
+    world_frames,
     world_px,
 )
 
@@ -56,9 +58,10 @@ def page(browser: Any, app: tuple[Any, ...]) -> Iterator[Any]:
     pg = open_page(browser, server.url, W, H)
     wait_until(lambda: wv.controller.clients, what="world client registered")
     pg.get_by_role("tab", name="World").click()
+    n = world_frames(wv)
     button(pg, "Look at world").click()
-    wait_camera_on_world(wv)
-    time.sleep(1.5)  # shader compile and the terrain texture upload
+    wait_world_framed(pg, wv, after=n)
+    wait_scene(pg, "/world/terrain")
     yield pg
     pg.context.close()
 
@@ -68,7 +71,9 @@ def _world(app: tuple[Any, ...]) -> Any:
 
 
 def _click(page: Any, app: tuple[Any, ...], xy: tuple[float, float]) -> None:
-    page.mouse.click(*world_px(app[2], xy, W, H))
+    """Click a world point once the browser's camera is where the World tab put it."""
+    wait_world_framed(page, app[2])
+    page.mouse.click(*world_px(page, xy))
 
 
 def _shot(page: Any, artifacts: Path, name: str) -> np.ndarray:
@@ -89,7 +94,7 @@ def _tool(page: Any, app: tuple[Any, ...], label: str, tool: str, **choices: str
 
 def _refused(page: Any, text: str) -> None:
     note = page.locator(".mantine-Notification-root", has_text=text)
-    note.first.wait_for(timeout=10000)
+    note.first.wait_for()
 
 
 def test_paint_terrain_with_click_and_stroke(page: Any, app: Any, artifacts: Path) -> None:
@@ -98,19 +103,27 @@ def test_paint_terrain_with_click_and_stroke(page: Any, app: Any, artifacts: Pat
     _tool(page, app, "Paint terrain", "paint", Terrain="sand")
     _click(page, app, (5.5, 8.5))
     wait_until(lambda: w.terrain.codes[8, 5] == sand, what="cell (8, 5) painted")
-    a, b = world_px(app[2], (2.5, 2.5), W, H), world_px(app[2], (9.5, 2.5), W, H)
+    a, b = world_px(page, (2.5, 2.5)), world_px(page, (9.5, 2.5))
     page.mouse.move(*a)
     page.mouse.down()
     page.mouse.move(*b, steps=30)
     page.mouse.up()
     wait_until(lambda: (w.terrain.codes[2, 2:10] == sand).sum() >= 5, what="stroke painted")
-    time.sleep(0.5)
-    img = _shot(page, artifacts, "worldview_1_painted.png")
-    # The painted cell shows the sand colour, crisply (terrain is an unlit image).
+    # The painted cell shows the sand colour, crisply (terrain is an unlit image): the new
+    # terrain image reaches the browser and is drawn.
     want = np.round(np.array(w.terrain.types[sand].colour) * 255)
-    px = world_px(app[2], (5.5, 8.5), W, H)
-    got = img[int(px[1]) - 3 : int(px[1]) + 4, int(px[0]) - 3 : int(px[0]) + 4].reshape(-1, 3)
-    assert np.abs(got.mean(axis=0) - want).max() < 12
+    px = world_px(page, (5.5, 8.5))
+
+    def cell() -> np.ndarray:
+        wait_drawn(page)
+        img = _shot(page, artifacts, "worldview_1_painted.png")
+        return img[int(px[1]) - 3 : int(px[1]) + 4, int(px[0]) - 3 : int(px[0]) + 4]
+
+    wait_until(
+        lambda: np.abs(cell().reshape(-1, 3).mean(axis=0) - want).max() < 12,
+        what="the painted cell drawn in sand",
+        interval=0.2,
+    )
 
 
 def test_place_food_and_agent_refusing_bad_input(page: Any, app: Any, artifacts: Path) -> None:
@@ -135,7 +148,8 @@ def test_place_food_and_agent_refusing_bad_input(page: Any, app: Any, artifacts:
     assert w.body(aid).food == 1.0
     field(page, "food").fill("0.5")
     field(page, "food").press("Tab")
-    time.sleep(0.3)  # the text value reaches the server asynchronously
+    ui = next(iter(app[2].uis.values()))
+    wait_until(lambda: ui.fields["food"].value == "0.5", what="food 0.5 on the server")
     button(page, "Apply").click()
     wait_until(lambda: w.body(aid).food == 0.5, what="food set to 0.5")
     _shot(page, artifacts, "worldview_2_placed.png")
@@ -148,7 +162,7 @@ def test_run_agent_walks_to_food_and_eats(page: Any, app: Any, artifacts: Path) 
     button(page, "Run").click()
     wait_until(lambda: w.body(aid).x > start_x + 2, what="agent walking east")
     moving = _shot(page, artifacts, "worldview_3_running.png")
-    wait_until(lambda: w.body(aid).food > 0.7, timeout=30, what="agent ate the mushroom")
+    wait_until(lambda: w.body(aid).food > 0.7, what="agent ate the mushroom")
     button(page, "Pause").click()
     wait_until(lambda: not ctl.running, what="paused")
     b = w.body(aid)
@@ -156,9 +170,11 @@ def test_run_agent_walks_to_food_and_eats(page: Any, app: Any, artifacts: Path) 
     assert app[2].controller.session.net_steps(aid) >= w.tick - 1
     # The browser shows the world clock and the agent where the world has it.
     visible(page, page.get_by_text(f"World clock: tick {w.tick}")).wait_for()
-    time.sleep(0.5)
+    ctl.flush()
+    wait_until(lambda: agents_drawn(page, app[2]), what="the agent where it ate, in the browser")
+    wait_drawn(page)
     img = _shot(page, artifacts, "worldview_4_ate.png")
-    px = world_px(app[2], (b.x, b.y), W, H)
+    px = world_px(page, (b.x, b.y))
     centre = img[int(px[1]) - 2 : int(px[1]) + 3, int(px[0]) - 2 : int(px[0]) + 3]
     assert centre.reshape(-1, 3).mean(axis=0).min() > 200  # the white agent body
     assert moving.shape == img.shape
@@ -169,7 +185,8 @@ def test_save_delete_and_reload_world(page: Any, app: Any, artifacts: Path, dirs
     tick, food = w.tick, w.body(int(w.agents.ids[0])).food
     field(page, "World name").fill("e2e world")
     field(page, "World name").press("Tab")
-    time.sleep(0.3)
+    ui = next(iter(app[2].uis.values()))
+    wait_until(lambda: ui.file.value == "e2e world", what="the world name on the server")
     button(page, "Save").click()
     wait_until(lambda: (dirs[0] / "e2e world.json").is_file(), what="world saved")
     button(page, "Delete").click()  # the agent is still selected
@@ -181,7 +198,9 @@ def test_save_delete_and_reload_world(page: Any, app: Any, artifacts: Path, dirs
     assert w2.tick == tick and w2.body(aid).food == food
     assert ctl.session.nets[aid].name == "forager:mushroom"
     assert (w2.terrain.codes == w.terrain.codes).all()
-    time.sleep(0.8)
+    ctl.flush()
+    wait_until(lambda: agents_drawn(page, app[2]), what="the reloaded agent in the browser")
+    wait_drawn(page)
     _shot(page, artifacts, "worldview_5_reloaded.png")
 
 
@@ -199,7 +218,8 @@ def test_click_agent_opens_its_net_in_the_editor(page: Any, app: Any, artifacts:
     button(page, "Step").click()  # the world steps the net the editor shows
     wait_until(lambda: editor.controller.published_step == net.step_count, what="editor redrew")
     page.get_by_role("tab", name="Node net").click()
-    time.sleep(1.0)
+    wait_framed(page, next(iter(editor.uis.values())).view, what="the Node net tab")
+    wait_scene(page, "/net/act/nodes")
     _shot(page, artifacts, "worldview_6_agent_net_in_editor.png")
 
 
@@ -207,9 +227,9 @@ def test_motivated_agent_bars_and_dragging_it(page: Any, app: Any, artifacts: Pa
     wv = app[2]
     w, ctl = _world(app), wv.controller
     page.get_by_role("tab", name="World", exact=True).click()
+    n = world_frames(wv)
     button(page, "Look at world").click()
-    wait_camera_on_world(wv)
-    time.sleep(0.8)
+    wait_world_framed(page, wv, after=n)
     _tool(page, app, "Place agent", "agent", Agent_net="motivated:default")
     start = (3.5, 9.5)
     _click(page, app, start)
@@ -224,14 +244,22 @@ def test_motivated_agent_bars_and_dragging_it(page: Any, app: Any, artifacts: Pa
     securing.wait_for()
     securing.scroll_into_view_if_needed()
     _shot(page, artifacts, "worldview_7_motivated_bars.png")
-    # Drag it with the select tool: it moves to the cell under the pointer.
+    # Drag it with the select tool: it moves to the cell under the pointer. The drag starts
+    # on the agent as the browser draws it (where the step left it).
     _tool(page, app, "Select / move", "select")
-    a, b = world_px(wv, start, W, H), world_px(wv, (7.5, 9.5), W, H)
+    ctl.flush()
+    wait_until(lambda: agents_drawn(page, wv), what="the agents where the server has them")
+    wait_world_framed(page, wv)
+    wait_drawn(page)
+    here = w.body(aid)
+    a, b = world_px(page, (here.x, here.y)), world_px(page, (7.5, 9.5))
     page.mouse.move(*a)
     page.mouse.down()
     page.mouse.move(*b, steps=20)
     page.mouse.up()
     wait_until(lambda: w.body(aid).x == 7.5, what="agent dragged east")
     assert w.body(aid).y == 9.5
-    time.sleep(0.5)
+    ctl.flush()
+    wait_until(lambda: agents_drawn(page, wv), what="the dragged agent in the browser")
+    wait_drawn(page)
     _shot(page, artifacts, "worldview_8_agent_dragged.png")

@@ -12,7 +12,7 @@ from app.worldview.nets import NetCatalogue
 from app.worldview.view import ORIGIN
 from core.world import DEFAULT_KINDS, DEFAULT_TERRAIN_TYPES, Terrain, World
 
-from .conftest import wait_until
+from .browser import scene_floats, screen_point, wait_framed
 
 
 def small_world(rows: int = 12, cols: int = 16) -> World:
@@ -37,27 +37,28 @@ def start_app(worlds_dir: Path, nets_dir: Path, world: World | None = None) -> t
     return server, editor, wv
 
 
-def world_px(wv: Any, xy: tuple[float, float], width: int, height: int) -> tuple[float, float]:
-    """World point -> page pixel for the top-down camera the browser reported."""
-    cam = next(iter(wv.uis.values())).client.camera
-    cx, cy, h = (float(v) for v in cam.position)
-    ppu = (height / 2) / (h * np.tan(cam.fov / 2))
-    sx, sy = xy[0] + ORIGIN[0], xy[1] + ORIGIN[1]
-    return width / 2 + (sx - cx) * ppu, height / 2 - (sy - cy) * ppu
+def world_px(page: Any, xy: tuple[float, float]) -> tuple[float, float]:
+    """World point -> page pixel, through the browser's own camera."""
+    return screen_point(page, (float(xy[0] + ORIGIN[0]), float(xy[1] + ORIGIN[1]), 0.0))
 
 
-def wait_camera_on_world(wv: Any) -> None:
-    """Until the browser reports a top-down camera over the world (after Look at world)."""
+def wait_world_framed(page: Any, wv: Any, after: int = 0) -> None:
+    """Until the browser's camera is where the World tab put it last (after ``after`` moves)."""
+    wait_framed(page, next(iter(wv.uis.values())).view, after, what="the World tab")
 
-    def ok() -> bool:
-        uis = list(wv.uis.values())
-        if not uis:
-            return False
-        cam = uis[0].client.camera
-        p, t = np.asarray(cam.position), np.asarray(cam.look_at)
-        return p[0] < ORIGIN[0] / 2 and abs(p[0] - t[0]) < 1e-3 and abs(p[1] - t[1]) < 1e-3
 
-    wait_until(ok, what="camera over the world")
+def world_frames(wv: Any) -> int:
+    """How many camera moves the World tab has sent so far."""
+    return next(iter(wv.uis.values())).view.frames
+
+
+def agents_drawn(page: Any, wv: Any) -> bool:
+    """Whether the browser's scene has the agents where the server last sent them."""
+    h = wv.scene._bars.get("agents")
+    got = scene_floats(page, "/world/agents", "batched_positions")
+    if h is None or got is None:
+        return False
+    return bool(np.array_equal(got, np.asarray(h.batched_positions, np.float32).ravel()))
 
 
 def visible(page: Any, locator: Any) -> Any:

@@ -1,0 +1,152 @@
+"""One browser's tabs: which one is shown, and a camera of its own for each.
+
+A browser has one 3D canvas, and the editor and the world view draw on it side by side (the
+world is shifted far from the nets, see ``app.worldview.view.ORIGIN``). So that the tabs do
+not disturb each other, each panel sees the browser through a ``TabView``: pointer events
+and hotkeys are the panel's only while its tab is shown, and the panel's camera moves
+(``TabView.frame``) only reach the browser while its tab is shown; otherwise they are kept
+and applied when the user opens the tab. Leaving a tab keeps its camera as the user left it.
+
+viser 1.1.1 does not tell the server which tab a browser shows. A short script sent to each
+browser (``TAB_SCRIPT``) watches the tab strip and reports the shown tab through a hidden
+text field. The same script makes every number field inside a form commit when it loses
+focus (viser forms commit on Enter). These are the only places the app relies on viser
+internals (``RunJavascriptMessage``, ``window.__viserMutable``); the browser tests cover them.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import viser
+from viser import _messages
+
+FOV = float(np.deg2rad(40))
+
+TAB_SCRIPT = """
+(() => {
+  const uuid = %(uuid)s, titles = new Set(%(titles)s);
+  const send = (title) => {
+    const m = window.__viserMutable;
+    if (m && m.sendMessage) {
+      m.sendMessage({type: "GuiUpdateMessage", uuid: uuid, updates: {value: title}});
+    } else {
+      setTimeout(() => send(title), 100);
+    }
+  };
+  let shown = new Set();
+  const look = () => {
+    const now = new Set();
+    for (const el of document.querySelectorAll('[role="tab"][aria-selected="true"]')) {
+      const t = el.getAttribute("title");
+      if (titles.has(t)) now.add(t);
+    }
+    for (const t of now) if (!shown.has(t)) send(t);
+    shown = now;
+  };
+  if (window.__micropsiTabs) window.__micropsiTabs.disconnect();
+  const obs = new MutationObserver(look);
+  obs.observe(document.body, {subtree: true, childList: true, attributes: true,
+                              attributeFilter: ["aria-selected"]});
+  window.__micropsiTabs = obs;
+  look();
+  if (!window.__micropsiCommitOnBlur) {
+    window.__micropsiCommitOnBlur = true;
+    document.addEventListener("focusout", (e) => {
+      const el = e.target;
+      if (el instanceof HTMLInputElement && el.form) el.form.requestSubmit();
+    }, true);
+  }
+})();
+"""
+
+
+@dataclass(frozen=True)
+class CameraPose:
+    """A camera in scene coordinates: where it is, what it looks at, its up and lens."""
+
+    position: tuple[float, float, float]
+    look_at: tuple[float, float, float]
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    fov: float = FOV
+    far: float | None = None
+
+
+class TabView:
+    """One panel's part of one browser: whether its tab is shown, and its camera."""
+
+    def __init__(self, client: viser.ClientHandle, title: str, shown: bool) -> None:
+        self.client = client
+        self.title = title
+        self.shown = shown
+        self.pose: CameraPose | None = None  # this tab's camera (applied while shown)
+        self.requested: CameraPose | None = None  # the pose last sent to the browser
+        self.frames = 0  # how many poses were sent (tests wait for the browser to match)
+        self._lock = threading.Lock()
+
+    def frame(self, pose: CameraPose) -> None:
+        """Move this tab's camera to ``pose``: now if the tab is shown, else when it is."""
+        with self._lock:
+            self.pose = pose
+            if self.shown:
+                self._apply(pose)
+
+    def _apply(self, pose: CameraPose) -> None:
+        cam = self.client.camera
+        with self.client.atomic():  # the browser applies the whole pose at once
+            cam.fov = pose.fov
+            cam.up_direction = pose.up
+            cam.position = pose.position
+            cam.look_at = pose.look_at
+            if pose.far is not None:
+                cam.far = pose.far
+        self.requested = pose
+        self.frames += 1
+
+    def _hide(self) -> None:
+        with self._lock:
+            self.shown = False
+            cam = self.client.camera
+            try:
+                self.pose = CameraPose(
+                    tuple(float(v) for v in cam.position),  # type: ignore[arg-type]
+                    tuple(float(v) for v in cam.look_at),  # type: ignore[arg-type]
+                    tuple(float(v) for v in cam.up_direction),  # type: ignore[arg-type]
+                    float(cam.fov),
+                    self.pose.far if self.pose is not None else None,
+                )
+            except AssertionError:  # the browser has not reported a camera yet
+                pass
+
+    def _show(self) -> None:
+        with self._lock:
+            self.shown = True
+            if self.pose is not None:
+                self._apply(self.pose)
+
+
+class BrowserTabs:
+    """The tabs of one browser: a view per panel, the first one shown at the start."""
+
+    def __init__(self, client: viser.ClientHandle, titles: Sequence[str]) -> None:
+        self.client = client
+        self.views = {t: TabView(client, t, shown=(k == 0)) for k, t in enumerate(titles)}
+        self.shown = titles[0]
+        self._lock = threading.Lock()
+        field = client.gui.add_text("Shown tab", titles[0], visible=False)
+        field.on_update(lambda e: self.show(str(e.target.value)))
+        script = TAB_SCRIPT % {"uuid": json.dumps(field._impl.uuid), "titles": json.dumps(titles)}
+        client._websock_connection.queue_message(_messages.RunJavascriptMessage(source=script))
+
+    def show(self, title: str) -> None:
+        """The user opened tab ``title``: keep the old tab's camera, restore the new one's."""
+        with self._lock:
+            if title not in self.views or title == self.shown:
+                return
+            self.views[self.shown]._hide()
+            self.shown = title
+            self.views[title]._show()
