@@ -120,7 +120,9 @@ def _type(page: Any, editor: Any, label: str, attr: str, text: str) -> None:
     f.press("Tab")
     ui = _ui(editor)
     # number fields hold numbers: 3 for "3"
-    wait_until(lambda: str(getattr(ui, attr).value) == text, what=f"{label} = {text!r} on the server")
+    wait_until(
+        lambda: str(getattr(ui, attr).value) == text, what=f"{label} = {text!r} on the server"
+    )
 
 
 def _choose(page: Any, label: str, option: str) -> None:

@@ -204,7 +204,8 @@ def test_delete_undo_restores_links_and_gate_parameters(ctl: Any) -> None:
     net = c.net
     a, b = uid(c, "a"), uid(c, "b")
     do(c, 1, c.edits.select, [b])
-    do(c, 1, c.edits.set_gate, "gen", theta="0.3", minimum="-0.5", maximum="2", amp="1.5", fact="sigmoid")
+    gate = dict(theta="0.3", minimum="-0.5", maximum="2", amp="1.5", fact="sigmoid")
+    do(c, 1, c.edits.set_gate, "gen", **gate)
     do(c, 1, c.edits.delete)
     assert not net.has_node(b) and net.link_count == 0
     do(c, 1, c.edits.undo)
@@ -421,7 +422,8 @@ def test_edits_are_core_commands_in_one_shared_history(ctl: Any) -> None:
     # another front end edits the same net through the same runner
     other = c.runner.edit(commands.CreateNode("register", "root", "api-made", (2.0, 2.0)))
     assert c.runner.history.can_undo
-    assert do(c, 1, c.edits.undo) == "create node"  # the UI undoes the API's edit first: one history
+    # the UI undoes the API's edit first: one history
+    assert do(c, 1, c.edits.undo) == "create node"
     assert not net.has_node(other) and net.find_nodes("ui-made")
     assert c.runner.undo() == "create node"  # and the API undoes the UI's
     assert not net.find_nodes("ui-made")
