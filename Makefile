@@ -4,7 +4,7 @@ STAMP := $(VENV)/.installed
 # Ray (optional extra) must never send usage statistics out of this machine.
 export RAY_USAGE_STATS_ENABLED := 0
 
-.PHONY: run test bench lint format clean
+.PHONY: run test test-load bench lint format clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -17,6 +17,18 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q
+
+# The whole suite with two CPU-bound processes beside it (a busy shared CI machine). The
+# target starts them and stops them by process id, whatever the outcome. Time limits in the
+# tests scale with TEST_TIMEOUT_SCALE (default 1).
+test-load: $(STAMP)
+	@$(PY) -c 'while True: pass' & hog1=$$!; \
+	$(PY) -c 'while True: pass' & hog2=$$!; \
+	trap 'kill $$hog1 $$hog2 2>/dev/null' EXIT INT TERM; \
+	echo "test-load: CPU-bound processes $$hog1 $$hog2; load average $$(cut -d' ' -f1-3 /proc/loadavg)"; \
+	start=$$(date +%s); $(PY) -m pytest -q; status=$$?; \
+	echo "test-load: $$(($$(date +%s) - start)) s; load average $$(cut -d' ' -f1-3 /proc/loadavg)"; \
+	exit $$status
 
 bench: $(STAMP)
 	$(PY) -m bench

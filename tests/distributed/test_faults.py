@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import time
-
 from core.distributed.demo import demo_world, seeker_net
 from core.distributed.sim import AgentSpec, AsyncSimulation, DistributedLockstep, world_text
+from tests.waiting import wait_until
 
 
 def two_seekers(seed: int = 0) -> tuple[str, list[AgentSpec]]:
@@ -39,31 +38,30 @@ def test_lockstep_world_goes_on_without_a_killed_agent_and_it_restarts(ray_sessi
 
 
 def test_async_world_clock_survives_a_killed_agent(ray_session) -> None:
+    """Each phase waits for what it needs (a snapshot of a stepped net, the failure noticed,
+    the clock ticking on), however long the machine takes; the limits only end a hung run."""
     text, specs = two_seekers(seed=1)
     victim = specs[0].agent_id
     with AsyncSimulation(text, specs, rate=100.0, agent_rate=None, snapshot_every=5) as sim:
         sim.start(ticks=100_000)  # stopped below
-        deadline = time.monotonic() + 30
-        while sim.world_tick() < 20 and time.monotonic() < deadline:
-            sim.poll()
-            time.sleep(0.05)
-        sim.poll()  # takes a snapshot
+
+        def stepped_snapshot() -> bool:
+            sim.poll()  # takes a snapshot every 5 world ticks
+            snap = sim._agents[victim].snapshot
+            return snap is not None and snap["step"] > 0
+
+        wait_until(stepped_snapshot, what="a snapshot of the victim's net after it stepped")
         sim.kill_agent(victim)
-        found = []
-        while not found and time.monotonic() < deadline:
-            found = sim.poll()
-            time.sleep(0.05)
+        found = wait_until(sim.poll, what="the killed agent reported")
         assert [f.agent_id for f in found] == [victim]
         tick_at_failure = sim.world_tick()
-        while sim.world_tick() < tick_at_failure + 10 and time.monotonic() < deadline:
-            time.sleep(0.05)
+        wait_until(lambda: sim.world_tick() >= tick_at_failure + 10, what="10 more world ticks")
         assert sim.world_tick() >= tick_at_failure + 10  # the world's clock kept going
         snapshot = sim._agents[victim].snapshot
         assert snapshot is not None and snapshot["step"] > 0
         assert sim.restart_agent(victim) == snapshot["step"]
         before = sim.world_tick()
-        while sim.world_tick() < before + 10 and time.monotonic() < deadline:
-            time.sleep(0.05)
+        wait_until(lambda: sim.world_tick() >= before + 10, what="10 ticks after the restart")
         assert sim.ray.get(sim.agent_actor(victim).step_count.remote()) > 0
         assert sim.down() == []
         assert sim.stop() > before
