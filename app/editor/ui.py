@@ -69,43 +69,48 @@ class ClientUI(Canvas):
     def _post(self, handler: Any, *args: Any, **kwargs: Any) -> None:
         self.ctl.post(self.cid, handler, *args, **kwargs)
 
+    def _on_click(self, button: Any, handler: Any, *args: Any) -> Any:
+        """Post ``handler(*args)`` when ``button`` is clicked; an argument that is an input
+        widget is read at the click. The handler is looked up now, so a misspelled one fails
+        while the panel is built, not when the user clicks."""
+
+        def click(_e: Any) -> None:
+            self._post(handler, *(_read(a) for a in args))
+
+        button.on_click(click)
+        return button
+
+    def _on_change(self, widget: Any, handler: Any) -> Any:
+        """Post ``handler(value)`` when the user changes ``widget`` (not when the server sets it)."""
+
+        def changed(e: Any) -> None:
+            if e.client is not None:
+                self._post(handler, e.target.value)
+
+        widget.on_update(changed)
+        return widget
+
     # ================================================================== GUI
     def _build(self, gui: Any) -> None:
-        ctl = self.ctl
+        ctl, click, change = self.ctl, self._on_click, self._on_change
         run, edits, mons, files = ctl.stepper, ctl.edits, ctl.monitors, ctl.files
         self.status_md = gui.add_markdown("…")
         self.crumbs = gui.add_button_group("Node space", ["root"])
         self.crumbs.on_click(lambda e: self._crumb(e.target.value))
         fit = gui.add_button("Fit", icon=viser.Icon.FOCUS_CENTERED, hint="Frame the node space")
-        fit.on_click(lambda _: self._post(ctl.publisher.fit))
+        click(fit, ctl.publisher.fit)
         with gui.add_folder("Run"):
             self.step_md = gui.add_markdown("step 0")
-            gui.add_button("Step", icon=viser.Icon.PLAYER_TRACK_NEXT).on_click(
-                lambda _: self._post(run.step, 1)
-            )
+            click(gui.add_button("Step", icon=viser.Icon.PLAYER_TRACK_NEXT), run.step, 1)
             self.n_steps = gui.add_number("N steps", 10, min=1, step=1)
-
-            @gui.add_button("Step N").on_click
-            def _(_: Any) -> None:
-                self._post(run.step, self.n_steps.value)
-
+            click(gui.add_button("Step N"), run.step, self.n_steps)
             self.run_btn = gui.add_button("Run", icon=viser.Icon.PLAYER_PLAY, color="green")
-            self.run_btn.on_click(lambda _: self._post(run.run))
-            self.pause_btn = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
-            self.pause_btn.on_click(lambda _: self._post(run.pause))
+            click(self.run_btn, run.run)
+            self.pause_btn = click(gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE), run.pause)
             self.speed = gui.add_slider("Steps/s", min=1, max=100, step=1, initial_value=20)
-
-            @self.speed.on_update
-            def _(e: Any) -> None:
-                if e.client is not None:
-                    self._post(run.set_rate, e.target.value)
-
-            gui.add_button("Step back", icon=viser.Icon.PLAYER_TRACK_PREV).on_click(
-                lambda _: self._post(run.step_back, 1)
-            )
-            gui.add_button("Reset", icon=viser.Icon.REFRESH).on_click(
-                lambda _: self._post(run.reset)
-            )
+            change(self.speed, run.set_rate)
+            click(gui.add_button("Step back", icon=viser.Icon.PLAYER_TRACK_PREV), run.step_back, 1)
+            click(gui.add_button("Reset", icon=viser.Icon.REFRESH), run.reset)
         with gui.add_folder("Run until", expand_by_default=False):
             self.cond_kind = gui.add_dropdown("Condition", CONDITION_KINDS)
             self.cond_monitor = gui.add_dropdown("Monitor", ("(none)",))
@@ -116,41 +121,25 @@ class ClientUI(Canvas):
             gui.add_button("Set condition").on_click(lambda _: self._set_condition())
             self.cond_md = gui.add_markdown("condition: none")
         with gui.add_folder("Edit"):
-            self.place = gui.add_dropdown("Create", (NO_TYPE,))
-
-            @self.place.on_update
-            def _(e: Any) -> None:
-                if e.client is not None:
-                    self._post(edits.set_place, e.target.value)
-
+            self.place = change(gui.add_dropdown("Create", (NO_TYPE,)), edits.set_place)
             self.place_md = gui.add_markdown(PLACE_HELP)
-            self.recip = gui.add_checkbox("Reciprocal links", True)
-
-            @self.recip.on_update
-            def _(e: Any) -> None:
-                if e.client is not None:
-                    self._post(edits.set_reciprocal, e.target.value)
-
-            gui.add_button("Delete selected", icon=viser.Icon.TRASH, color="red").on_click(
-                lambda _: self._post(edits.delete)
-            )
-            self.undo_btn = gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP)
-            self.undo_btn.on_click(lambda _: self._post(edits.undo))
+            self.recip = change(gui.add_checkbox("Reciprocal links", True), edits.set_reciprocal)
+            delete = gui.add_button("Delete selected", icon=viser.Icon.TRASH, color="red")
+            click(delete, edits.delete)
+            self.undo_btn = click(gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP), edits.undo)
             self.redo_btn = gui.add_button("Redo", icon=viser.Icon.ARROW_FORWARD_UP)
-            self.redo_btn.on_click(lambda _: self._post(edits.redo))
-            gui.add_button("Up (leave node space)", icon=viser.Icon.ARROW_UP).on_click(
-                lambda _: self._post(edits.leave)
-            )
+            click(self.redo_btn, edits.redo)
+            click(gui.add_button("Up (leave node space)", icon=viser.Icon.ARROW_UP), edits.leave)
         with gui.add_folder("Inspector"):
             self.insp_md = gui.add_markdown("Nothing selected")
             self.f_name = gui.add_text("Name", "")
-            self.b_name = gui.add_button("Rename")
-            self.b_name.on_click(lambda _: self._post(edits.rename, self.f_name.value))
+            self.b_name = click(gui.add_button("Rename"), edits.rename, self.f_name)
             self.b_enter = gui.add_button("Enter node space", icon=viser.Icon.ARROW_DOWN)
-            self.b_enter.on_click(lambda _: self._post(edits.enter))
+            click(self.b_enter, edits.enter)
             self.f_params = gui.add_text("Parameters", "{}")
-            self.b_params = gui.add_button("Apply parameters")
-            self.b_params.on_click(lambda _: self._post(edits.set_params, self.f_params.value))
+            self.b_params = click(
+                gui.add_button("Apply parameters"), edits.set_params, self.f_params
+            )
             self.f_gate = gui.add_dropdown("Gate", ("gen",))
             self.f_gate.on_update(lambda e: e.client is not None and self._fill_gate())
             # Gate parameters stay text: what was typed reaches the form, which names the
@@ -163,27 +152,24 @@ class ClientUI(Canvas):
             self.b_gate = gui.add_button("Apply gate")
             self.b_gate.on_click(lambda _: self._post_gate())
             self.b_mgate = gui.add_button("Monitor gate", icon=viser.Icon.CHART_LINE)
-            self.b_mgate.on_click(lambda _: self._post(mons.add, "gate", self.f_gate.value))
+            click(self.b_mgate, mons.add, "gate", self.f_gate)
             self.f_slot = gui.add_dropdown("Slot", ("gen",))
             self.b_mslot = gui.add_button("Monitor slot", icon=viser.Icon.CHART_LINE)
-            self.b_mslot.on_click(lambda _: self._post(mons.add, "slot", self.f_slot.value))
+            click(self.b_mslot, mons.add, "slot", self.f_slot)
             self.f_weight = gui.add_text("Weight", "1")
             self.f_st = gui.add_text("st (x, y, z, t)", "0, 0, 0, 0")
-            self.b_link = gui.add_button("Apply link")
-            self.b_link.on_click(
-                lambda _: self._post(edits.set_link, self.f_weight.value, self.f_st.value)
+            self.b_link = click(
+                gui.add_button("Apply link"), edits.set_link, self.f_weight, self.f_st
             )
             self.b_mlink = gui.add_button("Monitor link", icon=viser.Icon.CHART_LINE)
-            self.b_mlink.on_click(lambda _: self._post(mons.add, "link"))
+            click(self.b_mlink, mons.add, "link")
         with gui.add_folder("Activators", expand_by_default=False):
             self.act_md = gui.add_markdown("")
             self.act_gate = gui.add_dropdown("Gate type", ("gen",))
             self.act_value = gui.add_text("Activator", "1")
-
-            @gui.add_button("Set activator").on_click
-            def _(_: Any) -> None:
-                self._post(edits.set_activator, self.act_gate.value, self.act_value.value)
-
+            click(
+                gui.add_button("Set activator"), edits.set_activator, self.act_gate, self.act_value
+            )
         with gui.add_folder("Monitors"):
             self.plot = gui.add_uplot(*_empty_plot(), title="monitors", aspect=1.6)
             self.mon_md = gui.add_markdown("no monitors")
@@ -191,29 +177,17 @@ class ClientUI(Canvas):
             self.py_expr = gui.add_text("Python expression", "", visible=False)
             self.py_name = gui.add_text("Monitor name", "", visible=False)
             self.py_btn = gui.add_button("Add Python monitor", icon=viser.Icon.CODE, visible=False)
-            self.py_btn.on_click(
-                lambda _: self._post(mons.add_custom, self.py_expr.value, self.py_name.value)
-            )
+            click(self.py_btn, mons.add_custom, self.py_expr, self.py_name)
             self.mon_remove = gui.add_dropdown("Monitor", ("(none)",))
             gui.add_button("Remove monitor").on_click(lambda _: self._remove_monitor())
-            gui.add_button("Export CSV", icon=viser.Icon.DOWNLOAD).on_click(
-                lambda _: self._post(mons.export_csv)
-            )
+            click(gui.add_button("Export CSV", icon=viser.Icon.DOWNLOAD), mons.export_csv)
         with gui.add_folder("Files"):
             self.f_open = gui.add_dropdown("Net", ("(none)",))
-            gui.add_button("Open", icon=viser.Icon.FOLDER_OPEN).on_click(
-                lambda _: self._post(files.open, self.f_open.value)
-            )
-            gui.add_button("New", icon=viser.Icon.FILE_PLUS).on_click(
-                lambda _: self._post(files.new)
-            )
-            gui.add_button("Save", icon=viser.Icon.DEVICE_FLOPPY).on_click(
-                lambda _: self._post(files.save)
-            )
+            click(gui.add_button("Open", icon=viser.Icon.FOLDER_OPEN), files.open, self.f_open)
+            click(gui.add_button("New", icon=viser.Icon.FILE_PLUS), files.new)
+            click(gui.add_button("Save", icon=viser.Icon.DEVICE_FLOPPY), files.save)
             self.f_saveas = gui.add_text("File name", "my_net")
-            gui.add_button("Save as").on_click(
-                lambda _: self._post(files.save_as, self.f_saveas.value)
-            )
+            click(gui.add_button("Save as"), files.save_as, self.f_saveas)
         # Hotkeys are the browser's, whatever tab it shows: they act only on the Node net tab.
         for label, key, mod, handler in (
             ("Delete selected", "delete", None, edits.delete),
@@ -413,6 +387,12 @@ class ClientUI(Canvas):
 
 def _crumb_label(uid: str, name: str) -> str:
     return name if name == uid else f"{name} ({uid})"
+
+
+def _read(arg: Any) -> Any:
+    """An input widget's value now (a widget is what has a value and an on_update), or
+    ``arg`` itself."""
+    return arg.value if hasattr(arg, "on_update") and hasattr(arg, "value") else arg
 
 
 def _empty_plot() -> tuple[tuple[np.ndarray, np.ndarray], tuple[Any, ...]]:

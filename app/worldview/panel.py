@@ -75,7 +75,6 @@ class WorldViewPanel:
 
     def open_net(self, client_id: int, aid: int | None) -> None:
         """Show agent ``aid``'s net in the editor tab (posted from a viser callback)."""
-
         ctl = self.controller
 
         def go(_cs: Any) -> str:

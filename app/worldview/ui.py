@@ -326,6 +326,28 @@ class ClientUI:
 
     def _build(self, gui: Any) -> None:
         ctl = self.ctl
+        # The handlers the callbacks post, looked up now: a misspelled one fails while the
+        # panel is built, not when the user clicks.
+        run_, pause, step, set_rate, look_world = (
+            ctl.run,
+            ctl.pause,
+            ctl.step,
+            ctl.set_rate,
+            ctl.look_world,
+        )
+        set_object, set_levels, set_kind, set_net = (
+            ctl.set_object,
+            ctl.set_levels,
+            ctl.set_kind,
+            ctl.set_net,
+        )
+        set_follow, set_minimap, delete, save_world, load_world = (
+            ctl.set_follow,
+            ctl.set_minimap,
+            ctl.delete,
+            ctl.save,
+            ctl.load,
+        )
         # Status and agents table change 4 times per second while running: HTML, not
         # markdown (see markdown_table_html).
         self.status = gui.add_html("<b>World clock: tick 0</b>")
@@ -334,7 +356,7 @@ class ClientUI:
         @run.on_click
         def _(e: Any) -> None:
             v = e.target.value
-            self._post(ctl.run if v == "Run" else ctl.pause if v == "Pause" else ctl.step)
+            self._post(run_ if v == "Run" else pause if v == "Pause" else step)
 
         # The rate is validated when committed (Enter, or leaving the field), not per
         # keystroke: typing "0.5" passes through "0", which alone would be refused.
@@ -343,13 +365,13 @@ class ClientUI:
 
         @rate_form.on_submit
         def _(_e: Any) -> None:
-            self._post(ctl.set_rate, self.rate.value).add_done_callback(self._rate_refused)
+            self._post(set_rate, self.rate.value).add_done_callback(self._rate_refused)
 
         look = gui.add_button("Look at world", icon=viser.Icon.MAP)
 
         @look.on_click
         def _(_e: Any) -> None:
-            self._post(ctl.look_world)
+            self._post(look_world)
 
         with gui.add_folder("Tools", expand_by_default=True):
             self.tool = gui.add_dropdown(
@@ -391,27 +413,27 @@ class ClientUI:
         def _(_e: Any) -> None:
             f = {k: h.value for k, h in self.fields.items()}
             if self._insp.kind == "object":
-                self._post(ctl.set_object, f["x"], f["y"], f["amount"])
+                self._post(set_object, f["x"], f["y"], f["amount"])
             elif self._insp.kind == "agent":
-                self._post(ctl.set_levels, f["food"], f["water"], f["integrity"])
+                self._post(set_levels, f["food"], f["water"], f["integrity"])
 
         @self.set_kind.on_click
         def _(_e: Any) -> None:
-            self._post(ctl.set_kind, self.sel_kind.value)
+            self._post(set_kind, self.sel_kind.value)
 
         @self.set_net.on_click
         def _(_e: Any) -> None:
-            self._post(ctl.set_net, self.sel_net.value)
+            self._post(set_net, self.sel_net.value)
 
         @self.follow.on_update
         def _(e: Any) -> None:
             if e.client is not None:
-                self._post(ctl.set_follow, self.follow.value)
+                self._post(set_follow, self.follow.value)
 
         @self.minimap.on_update
         def _(e: Any) -> None:
             if e.client is not None:
-                self._post(ctl.set_minimap, self.minimap.value)
+                self._post(set_minimap, self.minimap.value)
 
         @self.open.on_click
         def _(_e: Any) -> None:
@@ -420,7 +442,7 @@ class ClientUI:
 
         @self.delete.on_click
         def _(_e: Any) -> None:
-            self._post(ctl.delete)
+            self._post(delete)
 
         with gui.add_folder("World file", expand_by_default=True):
             self.file = gui.add_text("World name", "world")
@@ -434,11 +456,11 @@ class ClientUI:
 
         @save.on_click
         def _(_e: Any) -> None:
-            self._post(ctl.save, self.file.value)
+            self._post(save_world, self.file.value)
 
         @load.on_click
         def _(_e: Any) -> None:
-            self._post(ctl.load, self.file.value)
+            self._post(load_world, self.file.value)
 
         with gui.add_folder("Agents", expand_by_default=False):
             self.table = gui.add_html("")

@@ -37,7 +37,7 @@ from .worldview_helpers import (
     button,
     choose,
     field,
-    start_app,
+    running_app,
     visible,
     wait_world_framed,
     world_px,
@@ -75,11 +75,8 @@ def dirs() -> Iterator[tuple[Path, Path]]:
 
 @pytest.fixture(scope="module")
 def app(dirs: tuple[Path, Path]) -> Iterator[tuple[Any, ...]]:
-    server, editor, wv = start_app(*dirs)
-    try:
-        yield server, editor, wv
-    finally:
-        server.stop()
+    with running_app(*dirs) as started:
+        yield started
 
 
 @pytest.fixture(scope="module")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +37,16 @@ def start_app(worlds_dir: Path, nets_dir: Path, world: World | None = None) -> t
     wv = WorldViewPanel(session, worlds_dir, editor)
     server = AppServer([editor, wv], host="127.0.0.1", port=0)
     return server, editor, wv
+
+
+@contextmanager
+def running_app(worlds_dir: Path, nets_dir: Path) -> Iterator[tuple[Any, ...]]:
+    """``start_app`` for a test module: (server, editor panel, world panel), stopped after."""
+    server, editor, wv = start_app(worlds_dir, nets_dir)
+    try:
+        yield server, editor, wv
+    finally:
+        server.stop()
 
 
 def world_px(page: Any, xy: tuple[float, float]) -> tuple[float, float]:
