@@ -214,7 +214,10 @@ class Controller(RequestQueue):
             timeout = pub.colours_due_in() if self.stepped.is_set() else 0.5
             self._drain(timeout)
             self._check_run_end()
-            pub.publish()
+            try:
+                pub.publish()
+            except Exception:  # noqa: BLE001 - a drawing bug must not stop the editor
+                traceback.print_exc()
 
     def _check_run_end(self) -> None:
         """Tell everyone why a background run ended by itself (condition met, error)."""
