@@ -328,26 +328,12 @@ class ClientUI:
         ctl = self.ctl
         # The handlers the callbacks post, looked up now: a misspelled one fails while the
         # panel is built, not when the user clicks.
-        run_, pause, step, set_rate, look_world = (
-            ctl.run,
-            ctl.pause,
-            ctl.step,
-            ctl.set_rate,
-            ctl.look_world,
-        )
-        set_object, set_levels, set_kind, set_net = (
-            ctl.set_object,
-            ctl.set_levels,
-            ctl.set_kind,
-            ctl.set_net,
-        )
-        set_follow, set_minimap, delete, save_world, load_world = (
-            ctl.set_follow,
-            ctl.set_minimap,
-            ctl.delete,
-            ctl.save,
-            ctl.load,
-        )
+        run_, pause, step = ctl.run, ctl.pause, ctl.step
+        set_rate, look_world, delete = ctl.set_rate, ctl.look_world, ctl.delete
+        set_object, set_levels = ctl.set_object, ctl.set_levels
+        set_kind, set_net = ctl.set_kind, ctl.set_net
+        set_follow, set_minimap = ctl.set_follow, ctl.set_minimap
+        save_world, load_world = ctl.save, ctl.load
         # Status and agents table change 4 times per second while running: HTML, not
         # markdown (see markdown_table_html).
         self.status = gui.add_html("<b>World clock: tick 0</b>")
