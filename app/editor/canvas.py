@@ -91,7 +91,7 @@ class Canvas:
 
     def _bind_scene(self) -> None:
         sc = self.scene
-        edits = self.ctl.edits
+        click, rect_select = self.ctl.edits.click, self.ctl.edits.rect_select  # looked up now
 
         for mod in (None, "shift"):
 
@@ -99,7 +99,7 @@ class Canvas:
             def _(e: viser.SceneClickEvent, mod: str | None = mod) -> None:
                 p = ground_point(e.ray_origin, e.ray_direction)
                 if p is not None and self.view.shown:
-                    self.ctl.post(self.cid, edits.click, p[0], p[1], mod)
+                    self.ctl.post(self.cid, click, p[0], p[1], mod)
 
             @sc.on_rect_select(modifier=mod)
             def _(e: viser.SceneRectSelectEvent, mod: str | None = mod) -> None:
@@ -113,7 +113,7 @@ class Canvas:
                     aspect=cam.aspect,
                 )
                 lo, hi = tuple(e.screen_min), tuple(e.screen_max)
-                self.ctl.post(self.cid, edits.rect_select, camera, lo, hi, mod == "shift")
+                self.ctl.post(self.cid, rect_select, camera, lo, hi, mod == "shift")
 
     def frame(self, lay: Layout) -> None:
         """Fit the Node net tab's camera to the node space (applied when the tab is shown)."""
