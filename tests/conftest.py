@@ -1,8 +1,12 @@
-"""Suite-wide: every test's hard time limit (pytest-timeout) scales with TEST_TIMEOUT_SCALE.
+"""Suite-wide time limits: none that judge speed, and the rest scaled by TEST_TIMEOUT_SCALE.
 
-pyproject.toml sets ``timeout`` (seconds per test, a backstop against a hung test); a test
-may set its own with ``@pytest.mark.timeout(s)``. Both are multiplied by the scale, as the
-waits in ``tests/waiting.py`` are.
+* pyproject.toml sets ``timeout`` (seconds per test, a backstop against a hung test); a test
+  may set its own with ``@pytest.mark.timeout(s)``. Both are multiplied by the scale, as the
+  waits in ``tests/waiting.py`` are.
+* Hypothesis judges no example by its duration (``deadline=None``) and does not fail a test
+  because generating its data was slow (``HealthCheck.too_slow``): on a busy machine an example
+  took 430 ms against the default 200 ms deadline. Speed is the benchmarks' business; a test's
+  own ``@settings`` still override this.
 """
 
 from __future__ import annotations
@@ -10,8 +14,12 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from tests.waiting import SCALE
+
+settings.register_profile("suite", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("suite")
 
 
 def pytest_collection_modifyitems(config: Any, items: list[pytest.Item]) -> None:
