@@ -80,12 +80,12 @@ def test_cli_run(path: Path) -> None:
 
 
 def _editor_open(nets_dir: Path, name: str) -> Any:
-    """The code path of the editor's Files → Open (``Controller.do_open``)."""
+    """The code path of the editor's Files → Open (``Controller.files.open``)."""
     from app.editor.controller import Controller
     from app.editor.session import Session
 
     c = Controller(Session(Nodenet(name="blank")), nets_dir)
-    c.do_open(None, name)
+    c.files.open(None, name)
     return c
 
 
