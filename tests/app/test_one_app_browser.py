@@ -202,6 +202,7 @@ def test_create_and_hotkeys_stay_on_their_tab(page: Any, app: Any, artifacts: Pa
     wait_world_framed(page, app[2])
     page.mouse.click(*world_px(page, (4.5, 4.5)))
     wait_until(lambda: len(wctl.session.world.objects.ids) == 1, what="a mushroom placed")
+    wctl.flush()
     page.mouse.move(*world_px(page, (8.5, 8.5)))
     page.keyboard.press("Delete")  # the editor's hotkey: not on this tab
     page.mouse.click(*world_px(page, (8.5, 4.5)))
@@ -315,6 +316,7 @@ def test_agent_net_opens_framed_and_follows_the_running_world(
     wait_world_framed(page, wv)
     page.mouse.click(*world_px(page, (1.5, 4.5)))
     wait_until(lambda: len(w.agents.ids) == 1, what="agent placed")
+    wctl.flush()  # the body exists before the request has bound its net
     aid = int(w.agents.ids[0])
     visible(page, page.get_by_text(f"Agent {aid} · agent{aid}")).wait_for()  # selected
     n = _editor_ui(app).view.frames

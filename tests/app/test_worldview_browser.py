@@ -128,6 +128,7 @@ def test_place_food_and_agent_refusing_bad_input(page: Any, app: Any, artifacts:
     _tool(page, app, "Place object", "object", Object="champignon")
     _click(page, app, FOOD_AT)
     wait_until(lambda: len(w.objects.ids) == 1, what="mushroom placed")
+    app[2].controller.flush()  # the placing request has finished (kind set, selected)
     assert w.objects.kinds[int(w.objects.kind[0])].name == "champignon"
     _tool(page, app, "Place agent", "agent", Agent_net="forager:mushroom")
     _click(page, app, (6.5, 11.5))  # the deep-water strip: refused
@@ -135,6 +136,7 @@ def test_place_food_and_agent_refusing_bad_input(page: Any, app: Any, artifacts:
     assert len(w.agents.ids) == 0
     _click(page, app, AGENT_AT)
     wait_until(lambda: len(w.agents.ids) == 1, what="agent placed")
+    app[2].controller.flush()  # the placing request has finished (its net bound)
     aid = int(w.agents.ids[0])
     assert app[2].controller.session.nets[aid].name == "forager:mushroom"
     # The new agent is selected: make it hungry through the inspector; "abc" is refused.
@@ -188,6 +190,7 @@ def test_save_delete_and_reload_world(page: Any, app: Any, artifacts: Path, dirs
     wait_until(lambda: (dirs[0] / "e2e world.json").is_file(), what="world saved")
     button(page, "Delete").click()  # the agent is still selected
     wait_until(lambda: len(w.agents.ids) == 0, what="agent deleted")
+    ctl.flush()
     button(page, "Load").click()
     wait_until(lambda: ctl.session.world is not w, what="world reloaded")
     w2 = ctl.session.world
@@ -231,6 +234,8 @@ def test_motivated_agent_bars_and_dragging_it(page: Any, app: Any, artifacts: Pa
     start = (3.5, 9.5)
     _click(page, app, start)
     wait_until(lambda: len(w.agents.ids) == 2, what="motivated agent placed")
+    # The body exists before the request has bound its motivated mind: wait for the request.
+    ctl.flush()
     aid = int(w.agents.ids[-1])
     assert ctl.session.nets[aid].agent is not None
     button(page, "Step").click()
