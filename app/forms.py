@@ -7,8 +7,10 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict
 
+from core.errors import ProjectError
 
-class FormError(ValueError):
+
+class FormError(ProjectError, ValueError):
     """A refused input; the message is shown to the user."""
 
 

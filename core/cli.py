@@ -13,8 +13,9 @@ from typing import TextIO
 
 import numpy as np
 
-from .console import CliError, OneLineParser, progress_bar
+from .console import CliError, OneLineParser, count_arg, progress_bar, seed_arg
 from .distributed.sweep import add_sweep_parser
+from .errors import ProjectError, one_line
 from .inputs import parse_assignments, read_schedule, unread
 from .nodenet import NodenetError
 from .nodenet.monitors import Monitors, parse_monitor
@@ -36,8 +37,12 @@ def _json_value(v: float) -> float | None:
 
 def cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``run NET --steps N``: step a saved net, print the monitors' last values, write a trace."""
-    if args.steps < 0:
-        raise CliError("--steps must be >= 0")
+    fmt = "csv"
+    if args.trace:
+        suffix = Path(args.trace).suffix
+        if suffix not in (".csv", ".jsonl"):
+            raise CliError(f"--trace {args.trace}: the file name must end in .csv or .jsonl")
+        fmt = suffix[1:]
     natives = NativeModules(args.native_modules)
     report = natives.load()
     for path, tb in report.errors.items():
@@ -61,9 +66,10 @@ def cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     writer = None
     items = list(monitors)
     if args.trace:
-        trace_path = Path(args.trace)
-        fmt = "jsonl" if trace_path.suffix == ".jsonl" else "csv"
-        trace_fh = trace_path.open("w", encoding="utf-8", newline="")
+        try:
+            trace_fh = Path(args.trace).open("w", encoding="utf-8", newline="")  # noqa: SIM115
+        except OSError as exc:
+            raise CliError(f"--trace {args.trace}: cannot write ({exc.strerror or exc})") from None
         if fmt == "csv":
             writer = csv.writer(trace_fh, lineterminator="\n")
             writer.writerow(["step", *(m.name for m in items)])
@@ -142,8 +148,8 @@ def build_parser(prog: str = "python -m core") -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     r = sub.add_parser("run", help="step a saved net")
     r.add_argument("net")
-    r.add_argument("--steps", type=int, required=True)
-    r.add_argument("--seed", type=int)
+    r.add_argument("--steps", type=count_arg, required=True, help="net steps to run (>= 0)")
+    r.add_argument("--seed", type=seed_arg, help="reseed the net's generator (0 .. 2**63-1)")
     r.add_argument("--monitor", action="append", default=[], metavar="SPEC")
     r.add_argument(
         "--set",
@@ -190,8 +196,12 @@ def main(
         args = build_parser(prog).parse_args(argv)
         fn = COMMANDS.get(args.command) or getattr(args, "func", None)
         return fn(args, out, err)
-    except (CliError, NodenetError, OSError) as exc:
+    except (CliError, NodenetError, ProjectError) as exc:
         err.write(f"error: {exc}\n")
+        return 2
+    except OSError as exc:  # a file the command reads or writes
+        where = f"{exc.filename}: " if exc.filename else ""
+        err.write(f"error: {one_line(where + (exc.strerror or str(exc)))}\n")
         return 2
     except SystemExit as exc:  # --help
         return int(exc.code or 0)

@@ -6,13 +6,15 @@ import os
 from types import ModuleType
 from typing import Any
 
+from core.errors import ProjectError
+
 INSTALL_HINT = "Ray is not installed; install the extra with: pip install .[distributed]"
 
 
 _LOOPBACK_SWITCH = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 
 
-class RayMissing(ImportError):
+class RayMissing(ProjectError, ImportError):
     """Ray is needed for this and is not installed."""
 
 

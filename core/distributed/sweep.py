@@ -11,35 +11,77 @@ import argparse
 import csv
 import io
 import itertools
-import json
 import math
-import tomllib
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Literal, TextIO
+from typing import Annotated, Any, Literal, TextIO
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
-from core.console import CliError, progress_bar
-from core.files import json_path
+from core.console import CliError, positive_arg, progress_bar
+from core.errors import ProjectError
+from core.validation import (
+    DocumentError,
+    Seed,
+    Text,
+    describe,
+    problem_of,
+    read_json,
+    read_toml,
+)
 from core.world.config import WorldConfig
 
-Scalar = bool | int | float | str
+
+def _parameter_value(v: Any) -> Any:
+    if isinstance(v, bool | int | str) or (isinstance(v, float) and math.isfinite(v)):
+        return v
+    raise ValueError(
+        f"a parameter value must be a finite number, true/false or a string, got {describe(v)}"
+    )
+
+
+Scalar = Annotated[bool | int | float | str, BeforeValidator(_parameter_value)]
 ADAPTER_PARAMETERS = ("adapter.threshold", "adapter.net_steps")
+#: The most world ticks one run may ask for (a run of the island does about 10,000 a second).
+MAX_STEPS = 10_000_000
+MAX_RETRIES = 100
+MAX_NET_STEPS = 1000  # net steps per world tick, as a world file's mind allows
+
+
+class SweepSpecError(ProjectError, ValueError):
+    """A sweep file that cannot be run: names the file and the JSON path of the problem."""
+
+    def __init__(self, path: str, where: str, problem: str) -> None:
+        super().__init__(path, where, problem)
+        self.path = path
+        self.where = where
+        self.problem = problem
+
+    def _message(self) -> str:
+        return f"{self.path}: at {self.where}: {self.problem}"
 
 
 class AgentEntry(BaseModel):
     """One kind of agent in a sweep."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
-    name: str = Field(min_length=1)
+    name: Text = Field(min_length=1)
     kind: Literal["motivated", "net", "random"] = Field(
         "motivated",
         description="motivated: core.agents.Agent on the net; net: a saved net driven through "
         "the WorldAdapter in lock-step; random: the random-action baseline",
     )
-    net: str | None = Field(
+    net: Text | None = Field(
         None, description="saved net, relative to the spec file (motivated: default agent net)"
     )
     locomotion: Literal["grid", "wheels"] = Field("grid", description="body of a 'net' agent")
@@ -55,23 +97,25 @@ class SweepSpec(BaseModel):
     """A sweep file (JSON or TOML). Every combination of ``parameters`` values is run for
     every agent and every seed, ``steps`` world ticks each (less if the agent dies)."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
-    name: str = "sweep"
+    name: Text = "sweep"
     agents: list[AgentEntry] = Field(min_length=1)
-    world: str | None = Field(None, description="world file; default: the shipped island")
-    parameters: dict[str, list[Scalar]] = Field(
+    world: Text | None = Field(None, description="world file; default: the shipped island")
+    parameters: dict[Text, list[Scalar]] = Field(
         default_factory=dict,
         description="grid: 'world.<WorldConfig field>', 'adapter.threshold', 'adapter.net_steps'",
     )
-    seeds: list[int] = Field(min_length=1, description="world seeds (placement, agent rng)")
-    steps: int = Field(gt=0)
-    monitors: list[str] = Field(
+    seeds: list[Seed] = Field(min_length=1, description="world seeds (placement, agent rng)")
+    steps: Annotated[int, Strict(), Field(gt=0, le=MAX_STEPS)]
+    monitors: list[Text] = Field(
         default_factory=list,
         description="a DataSource name (body.food) or a net monitor (gate:NODE[:GATE], ...)",
     )
-    retries: int = Field(1, ge=0, description="attempts after a failed one, per run")
-    output: str = Field("sweep.csv", description="CSV file, relative to the spec file")
+    retries: Annotated[int, Strict(), Field(ge=0, le=MAX_RETRIES)] = Field(
+        1, description="attempts after a failed one, per run"
+    )
+    output: Text = Field("sweep.csv", min_length=1, description="CSV file, relative to the spec")
 
     @field_validator("agents")
     @classmethod
@@ -92,8 +136,22 @@ class SweepSpec(BaseModel):
             if key.startswith("world."):
                 if key[6:] not in fields:
                     raise ValueError(f"{key!r}: WorldConfig has no field {key[6:]!r}")
-                for v in values:  # validated now, not in the middle of the sweep
-                    WorldConfig(**{key[6:]: v})
+                for i, v in enumerate(values):  # validated now, not in the middle of the sweep
+                    try:
+                        WorldConfig.model_validate({key[6:]: v}, strict=True)
+                    except ValidationError as exc:
+                        raise ValueError(problem_of(exc, name=f"{key}[{i}]").problem) from None
+            elif key == "adapter.threshold":
+                for i, v in enumerate(values):
+                    if isinstance(v, bool) or not isinstance(v, int | float) or v <= 0:
+                        raise ValueError(f"{key}[{i}] must be a positive number, got {describe(v)}")
+            elif key == "adapter.net_steps":
+                for i, v in enumerate(values):
+                    if type(v) is not int or not 1 <= v <= MAX_NET_STEPS:
+                        raise ValueError(
+                            f"{key}[{i}] must be a whole number from 1 to {MAX_NET_STEPS}, "
+                            f"got {describe(v)}"
+                        )
             elif key not in ADAPTER_PARAMETERS:
                 raise ValueError(
                     f"unknown parameter {key!r} (use world.<WorldConfig field> or one of "
@@ -102,22 +160,83 @@ class SweepSpec(BaseModel):
         return grid
 
 
-def load_spec(path: str | Path) -> SweepSpec:
-    """Read and validate a sweep file; ValueError names the file and the first problem."""
+def load_spec(path: str | Path, check: bool = True) -> SweepSpec:
+    """Read and validate a sweep file; :class:`SweepSpecError` (a ValueError) names the file,
+    the JSON path and the first problem. With ``check`` (the default) everything a run will
+    open is opened now too (:func:`check_spec`), so a bad spec fails before anything runs."""
     p = Path(path)
-    text = p.read_text(encoding="utf-8")
     try:
-        data = tomllib.loads(text) if p.suffix == ".toml" else json.loads(text)
-    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(
-            f"{p}: not valid {'TOML' if p.suffix == '.toml' else 'JSON'}: {exc}"
-        ) from None
+        text = p.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise SweepSpecError(str(p), "$", f"cannot read file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise SweepSpecError(str(p), "$", f"not UTF-8 text ({exc.reason})") from None
     try:
-        return SweepSpec.model_validate(data)
+        data = read_toml(text) if p.suffix == ".toml" else read_json(text)
+    except DocumentError as exc:
+        raise SweepSpecError(str(p), exc.where, exc.problem) from None
+    if not isinstance(data, dict):
+        raise SweepSpecError(str(p), "$", f"a sweep file is an object, got {describe(data)}")
+    try:
+        spec = SweepSpec.model_validate(data)
     except ValidationError as exc:
-        e = exc.errors()[0]
-        where = json_path(e["loc"])
-        raise ValueError(f"{p}: {where}: {e['msg']}") from None
+        problem = problem_of(exc, data)
+        raise SweepSpecError(str(p), problem.where, problem.problem) from None
+    if check:
+        check_spec(spec, p.resolve().parent, str(p))
+    return spec
+
+
+def check_spec(spec: SweepSpec, base: Path, path: str = "<spec>") -> None:
+    """Open what the runs will open: the world file, every agent's net, the monitors (each
+    must fit at least one agent's net) and every combination of world parameters with the
+    world's own settings. Raises :class:`SweepSpecError` at the first problem."""
+    from core.nodenet.errors import NetFileError
+    from core.nodenet.monitors import parse_monitor
+    from core.nodenet.persist import load_net_file
+    from core.world import WorldError, default_world, load_world
+
+    def refuse(where: str, problem: str) -> None:
+        raise SweepSpecError(path, where, problem)
+
+    try:
+        world = load_world(base / spec.world) if spec.world else default_world()
+    except (WorldError, OSError) as exc:
+        refuse("$.world", str(exc))
+    nets: list[Any] = []
+    for k, agent in enumerate(spec.agents):
+        if agent.kind == "random":
+            continue
+        if not agent.net:
+            nets.append(_default_agent_net())
+            continue
+        try:
+            nets.append(load_net_file(base / agent.net)[0])
+        except NetFileError as exc:
+            refuse(f"$.agents[{k}].net", str(exc))
+    for k, m in enumerate(spec.monitors):
+        if ":" not in m:
+            continue
+        reasons = []
+        for net in nets:
+            try:
+                parse_monitor(net, m)
+                break
+            except Exception as exc:  # noqa: BLE001 - any refusal of this monitor
+                reasons.append(str(exc))
+        else:
+            why = f": {reasons[0]}" if reasons else " (no agent of this sweep has a net)"
+            refuse(f"$.monitors[{k}]", f"the monitor {m!r} fits no agent's net{why}")
+    keys = [k for k in spec.parameters if k.startswith("world.")]
+    own = world.config.model_dump()
+    for combo in itertools.product(*(spec.parameters[k] for k in keys)):
+        try:
+            WorldConfig.model_validate(
+                {**own, **{k[6:]: v for k, v in zip(keys, combo, strict=True)}}, strict=True
+            )
+        except ValidationError as exc:
+            settings = ", ".join(f"{k}={v!r}" for k, v in zip(keys, combo, strict=True))
+            refuse("$.parameters", f"with {settings}: {problem_of(exc).problem}")
 
 
 def expand(spec: SweepSpec, base: Path) -> list[dict[str, Any]]:
@@ -280,6 +399,11 @@ def _base_row(run: dict[str, Any]) -> dict[str, Any]:
 
 
 def _short(exc: BaseException) -> str:
+    """A failed attempt's reason, ``Type: message``: the same for an error raised in this
+    process and for one that crossed from a Ray worker (its cause is unwrapped)."""
+    cause = getattr(exc, "cause", None)
+    if isinstance(cause, BaseException) and type(exc).__name__.startswith("RayTaskError"):
+        exc = cause
     lines = [ln for ln in str(exc).strip().splitlines() if ln.strip()]
     return f"{type(exc).__name__}: {lines[-1] if lines else ''}"[:300]
 
@@ -296,7 +420,10 @@ def run_sweep(
 ) -> list[dict[str, Any]]:
     """Run every run of ``spec`` (Ray tasks, or in this process with ``serial``) and return
     the rows in run order. A failed attempt (an exception, or the worker process dying) is
-    retried up to ``spec.retries`` times; ``attempts`` and ``retried_after`` say so."""
+    retried up to ``spec.retries`` times; ``attempts`` and ``retried_after`` say so.
+
+    The spec is checked first (:func:`check_spec`): a bad one raises before anything runs."""
+    check_spec(spec, base)
     runs = expand(spec, base)
     attempts = [0] * len(runs)
     errors: list[list[str]] = [[] for _ in runs]
@@ -403,10 +530,11 @@ def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         spec = load_spec(args.spec)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    if args.workers is not None and args.workers < 1:
-        raise CliError("--workers must be >= 1")
     base = Path(args.spec).resolve().parent
     output = Path(args.output) if args.output else base / spec.output
+    if not output.resolve().parent.is_dir():
+        option = f"--output {args.output}" if args.output else f"{args.spec}: at $.output"
+        raise CliError(f"{option}: no such folder {str(output.parent)!r} for the table")
     show = (err.isatty() or args.progress) and not args.quiet
     try:
         with progress_bar(len(expand(spec, base)), "runs", err, show) as bar:
@@ -441,7 +569,9 @@ def add_sweep_parser(sub: Any) -> None:
     s = sub.add_parser("sweep", help="run agents x parameters x seeds; write a CSV table")
     s.add_argument("spec", help="sweep file (.json or .toml); see docs/distributed.md")
     s.add_argument("--address", help="Ray cluster to attach to (default: start Ray locally)")
-    s.add_argument("--workers", type=int, help="local worker processes (default: CPU count)")
+    s.add_argument(
+        "--workers", type=positive_arg, help="local worker processes (default: CPU count)"
+    )
     s.add_argument("--output", help="CSV file (default: the spec's output, next to the spec)")
     s.add_argument("--serial", action="store_true", help="run in this process, without Ray")
     s.add_argument("--progress", action="store_true", help="progress bar even when not a tty")
@@ -452,6 +582,8 @@ def add_sweep_parser(sub: Any) -> None:
 __all__ = [
     "AgentEntry",
     "SweepSpec",
+    "SweepSpecError",
+    "check_spec",
     "add_sweep_parser",
     "cmd_sweep",
     "expand",

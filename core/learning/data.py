@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
+from core.errors import ProjectError
+
 #: Environment variable that overrides the data directory.
 DATA_ENV = "MICROPSI_DATA_DIR"
 
@@ -18,7 +20,7 @@ PROMOTER_POSITIONS: tuple[str, ...] = tuple(
 NUCLEOTIDES: tuple[str, ...] = ("a", "c", "g", "t")
 
 
-class DataError(ValueError):
+class DataError(ProjectError, ValueError):
     """A data file is missing or malformed."""
 
 

@@ -19,17 +19,25 @@ from collections.abc import Iterator
 
 from pydantic import BaseModel, ConfigDict
 
+from core.errors import ProjectError
+
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_\-]*")
 _VALUE = re.compile(r"[A-Za-z0-9_\-+]+")
 
 
-class TheoryError(ValueError):
-    """Malformed or inconsistent theory; names the line and column."""
+class TheoryError(ProjectError, ValueError):
+    """Malformed or inconsistent theory; names the line and column (when it has a place)."""
 
-    def __init__(self, message: str, line: int, column: int) -> None:
-        super().__init__(f"line {line}, column {column}: {message}")
+    def __init__(self, message: str, line: int | None = None, column: int | None = None) -> None:
+        super().__init__(message, line, column)
+        self.message = message
         self.line = line
         self.column = column
+
+    def _message(self) -> str:
+        if self.line is None:
+            return self.message
+        return f"line {self.line}, column {self.column}: {self.message}"
 
 
 class Literal(BaseModel):

@@ -65,7 +65,7 @@ def test_toml_spec_is_read_too(tmp_path: Path) -> None:
     ("over", "message"),
     [
         ({"parameters": {"world.no_such": [1]}}, "no field 'no_such'"),
-        ({"parameters": {"world.food_decay": [-1]}}, "greater than or equal"),
+        ({"parameters": {"world.food_decay": [-1]}}, "world.food_decay[0] must be at least 0"),
         ({"parameters": {"speed": [1]}}, "unknown parameter 'speed'"),
         ({"seeds": []}, "$.seeds"),
         ({"steps": 0}, "$.steps"),

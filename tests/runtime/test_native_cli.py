@@ -139,8 +139,8 @@ def test_cli_info_validate_schema(tmp_path: Path) -> None:
     ("args", "message"),
     [
         (["run", "missing.json", "--steps", "2"], "cannot read file"),
-        (["run", "NET", "--steps", "-3"], "--steps must be >= 0"),
-        (["run", "NET", "--steps", "two"], "invalid int value"),
+        (["run", "NET", "--steps", "-3"], "--steps: must be a whole number of at least 0"),
+        (["run", "NET", "--steps", "two"], "--steps: must be a whole number of at least 0"),
         (
             ["run", "NET", "--steps", "2", "--monitor", "gate:ghost"],
             "no node with uid or name 'ghost'",
