@@ -53,14 +53,31 @@ def main(spread_seeds: int = 1) -> dict:
     return result
 
 
-if __name__ == "__main__":
+def cli(argv: list[str] | None = None) -> int:
+    """``python -m bench.kbann_bench``: exit 0, or 2 with one ``error:`` line for bad input
+    (a bad ``--seeds``, a missing or malformed data file or theory; the data directory is
+    ``$MICROPSI_DATA_DIR`` when set)."""
     import argparse
+    import sys
+
+    from core.console import positive_arg
+    from core.errors import ProjectError
 
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument(
-        "--seeds", type=int, default=1, help="repeat the KBANN leave-one-out for this many seeds"
+        "--seeds",
+        type=positive_arg,
+        default=1,
+        help="repeat the KBANN leave-one-out for this many seeds",
     )
-    args = parser.parse_args()
-    if args.seeds < 1:
-        parser.error(f"--seeds must be at least 1, got {args.seeds}")
-    main(args.seeds)
+    args = parser.parse_args(argv)
+    try:
+        main(args.seeds)
+    except ProjectError as exc:  # TheoryError, DataError: the input, not the program
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(cli())

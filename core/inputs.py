@@ -10,7 +10,7 @@ the last row every DataSource keeps its last value (DataSources persist until ov
 from __future__ import annotations
 
 import csv
-import json
+import io
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -20,6 +20,7 @@ from typing import Any
 from core.console import CliError
 from core.nodenet import Nodenet, NodenetError
 from core.nodenet.monitors import datasource_address
+from core.validation import DocumentError, read_json
 
 STEP = "step"  # the optional column/key that numbers a row's step (the trace's numbering)
 
@@ -137,51 +138,60 @@ def _step_value(v: Any, where: str) -> int:
 
 
 def _csv_rows(text: str, where: str) -> list[Row]:
-    reader = csv.reader(text.splitlines())
+    # Only \n and \r\n end a row (csv's own rule; str.splitlines would also split at U+2028).
+    reader = csv.reader(io.StringIO(text, newline=""))
     header: list[str] | None = None
     rows: list[Row] = []
-    for cells in reader:
-        if not cells:
-            continue  # a blank line
-        if header is None:
-            header = [c.strip() for c in cells]
-            names = [h for h in header if h != STEP]
-            if not names or any(not h for h in header):
-                raise CliError(f"{where}: line 1: the header needs DataSource names, none empty")
-            dup = sorted({h for h in header if header.count(h) > 1})
-            if dup:
-                raise CliError(f"{where}: line 1: repeated columns {dup}")
-            continue
-        line = reader.line_num
-        if len(cells) != len(header):
-            raise CliError(
-                f"{where}: line {line}: {len(cells)} cells, the header has {len(header)}"
-            )
-        step: int | None = None
-        values: dict[str, float] = {}
-        for name, cell in zip(header, cells, strict=True):
-            cell = cell.strip()
-            if not cell:
-                continue
-            if name == STEP:
-                step = _step_value(cell, f"{where}: line {line}")
-            else:
-                values[name] = _number(cell, f"{where}: line {line}, column {name!r}")
-        rows.append((line, step, values))
+    try:
+        for cells in reader:
+            header = _csv_row(cells, reader.line_num, header, rows, where)
+    except csv.Error as exc:  # a field over csv's size limit, a NUL byte, a stray quote
+        raise CliError(f"{where}: line {reader.line_num}: not valid CSV ({exc})") from None
     if header is None:
         raise CliError(f"{where}: the file is empty")
     return rows
 
 
+def _csv_row(
+    cells: list[str], line: int, header: list[str] | None, rows: list[Row], where: str
+) -> list[str] | None:
+    """Read one CSV row (the header first); returns the header."""
+    if not cells:
+        return header  # a blank line
+    if header is None:
+        header = [c.strip() for c in cells]
+        names = [h for h in header if h != STEP]
+        if not names or any(not h for h in header):
+            raise CliError(f"{where}: line {line}: the header needs DataSource names, none empty")
+        dup = sorted({h for h in header if header.count(h) > 1})
+        if dup:
+            raise CliError(f"{where}: line {line}: repeated columns {dup}")
+        return header
+    if len(cells) != len(header):
+        raise CliError(f"{where}: line {line}: {len(cells)} cells, the header has {len(header)}")
+    step: int | None = None
+    values: dict[str, float] = {}
+    for name, cell in zip(header, cells, strict=True):
+        cell = cell.strip()
+        if not cell:
+            continue
+        if name == STEP:
+            step = _step_value(cell, f"{where}: line {line}")
+        else:
+            values[name] = _number(cell, f"{where}: line {line}, column {name!r}")
+    rows.append((line, step, values))
+    return header
+
+
 def _jsonl_rows(text: str, where: str) -> list[Row]:
     rows: list[Row] = []
-    for line, raw in enumerate(text.splitlines(), start=1):
+    for line, raw in enumerate(text.split("\n"), start=1):  # JSON Lines: only \n ends a line
         if not raw.strip():
             continue
         try:
-            obj = json.loads(raw)
-        except json.JSONDecodeError as exc:
-            raise CliError(f"{where}: line {line}: not valid JSON ({exc.msg})") from None
+            obj = read_json(raw)
+        except DocumentError as exc:
+            raise CliError(f"{where}: line {line}: {exc.problem}") from None
         if not isinstance(obj, dict):
             raise CliError(f"{where}: line {line}: expected an object of DataSource: value")
         step: int | None = None

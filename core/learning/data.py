@@ -68,7 +68,7 @@ def load_promoters(path: Path | None = None) -> Dataset:
     path = path or data_dir() / "promoters.csv"
     if not path.is_file():
         raise DataError(f"promoter data not found at {path} (set {DATA_ENV})")
-    lines = [ln for ln in path.read_text().splitlines() if ln.strip()]
+    lines = [ln for ln in _read(path).splitlines() if ln.strip()]
     if not lines or lines[0].strip().replace(" ", "") != "class,sequence":
         raise DataError(f"{path}: expected header 'class,sequence'")
     labels: list[float] = []
@@ -82,9 +82,23 @@ def load_promoters(path: Path | None = None) -> Dataset:
     return Dataset(features=promoter_features(), x=encode_sequences(seqs), y=np.array(labels))
 
 
+def promoter_theory_path() -> Path:
+    """Where the promoter theory is read from (``$MICROPSI_DATA_DIR`` or the package's)."""
+    return data_dir() / "promoters.theory"
+
+
 def promoter_theory_text(path: Path | None = None) -> str:
     """The text of promoters.theory."""
-    path = path or data_dir() / "promoters.theory"
+    path = path or promoter_theory_path()
     if not path.is_file():
         raise DataError(f"promoter theory not found at {path} (set {DATA_ENV})")
-    return path.read_text()
+    return _read(path)
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise DataError(f"{path}: not UTF-8 text ({exc.reason})") from None
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read file ({exc.strerror or exc})") from None

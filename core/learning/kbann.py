@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.special import expit
 
 from core.learning.network import LayeredNet
 from core.learning.theory import Clause, Theory, TheoryError
@@ -193,7 +194,7 @@ def guaranteed_exact(theory: Theory, omega: float = DEFAULT_OMEGA) -> bool:
     ok = True
 
     def sig(z: float) -> float:
-        return 1.0 / (1.0 + float(np.exp(-z)))
+        return float(expit(z))  # no overflow warning for the large nets of deep theories
 
     def rule_bounds(clause: Clause) -> tuple[float, float]:
         pos = [lit.atom for lit in clause.body if not lit.negated]
@@ -226,6 +227,7 @@ def sufficient_omega(theory: Theory, start: float = DEFAULT_OMEGA, limit: float 
         if guaranteed_exact(theory, omega):
             return omega
         omega *= 2
-    raise ValueError(
-        f"no omega up to {limit} makes the translation provably exact; pass omega= to translate"
+    raise TheoryError(
+        f"no omega up to {limit:g} makes the translation provably exact (the theory is too "
+        "deep or too wide); pass omega= to translate"
     )

@@ -9,11 +9,16 @@ import numpy as np
 from pydantic import BaseModel, Field, field_validator
 
 from core.learning.backprop import TrainConfig, train, train_many
-from core.learning.data import Dataset, load_promoters, promoter_theory_text
+from core.learning.data import (
+    Dataset,
+    load_promoters,
+    promoter_theory_path,
+    promoter_theory_text,
+)
 from core.learning.kbann import DEFAULT_OMEGA, extend, perceptron_net, translate
 from core.learning.netbridge import build_nodenet, read_layered, run_in_net, write_back
 from core.learning.network import LayeredNet, forward_units
-from core.learning.theory import parse_theory
+from core.learning.theory import TheoryError, parse_theory
 from core.nodenet import Nodenet
 
 
@@ -49,9 +54,13 @@ def kbann_layered(
     data: Dataset, config: PromoterConfig, seed: int | None = None, omega: float = DEFAULT_OMEGA
 ) -> LayeredNet:
     """The extended KBANN net of the promoter theory over all 228 one-hot inputs."""
-    theory = parse_theory(promoter_theory_text())
+    source = str(promoter_theory_path())
+    theory = parse_theory(promoter_theory_text(), source=source)
     rng = np.random.default_rng(config.seed if seed is None else seed)
-    base = translate(theory, data.features, omega=omega)
+    try:
+        base = translate(theory, data.features, omega=omega)
+    except TheoryError as exc:  # an antecedent the data has no feature for
+        raise TheoryError(exc.message, exc.line, exc.column, source) from None
     return extend(base, rng, hidden_per_level=config.hidden_per_level, weak=config.weak)
 
 

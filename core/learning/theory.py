@@ -7,9 +7,10 @@ Grammar (Prolog-like)::
     literal := ["not" | "\\+"] atom | "not" "(" atom ")"
     atom    := NAME ["=" VALUE]          # e.g. minus_35, p-12=t
 
-``%`` and ``#`` start comments that run to the end of the line. Several clauses with the
-same head are a disjunction. Heads may not be attribute tests and may not depend on
-themselves. Errors carry the 1-based line and column of the offending token.
+``%`` and ``#`` start comments that run to the end of the line; only ``\n`` and ``\r\n``
+end a line (a vertical tab, form feed or U+2028 is white space, as in Prolog's layout).
+Several clauses with the same head are a disjunction. Heads may not be attribute tests and may
+not depend on themselves. Errors carry the 1-based line and column of the offending token.
 """
 
 from __future__ import annotations
@@ -25,19 +26,38 @@ _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_\-]*")
 _VALUE = re.compile(r"[A-Za-z0-9_\-+]+")
 
 
-class TheoryError(ProjectError, ValueError):
-    """Malformed or inconsistent theory; names the line and column (when it has a place)."""
+_LINE_BREAK = re.compile(r"\r?\n")
 
-    def __init__(self, message: str, line: int | None = None, column: int | None = None) -> None:
-        super().__init__(message, line, column)
+
+class TheoryError(ProjectError, ValueError):
+    """Malformed or inconsistent theory; names the file (``source``, when known), the line and
+    the column (when the problem has a place)."""
+
+    def __init__(
+        self,
+        message: str,
+        line: int | None = None,
+        column: int | None = None,
+        source: str | None = None,
+    ) -> None:
+        super().__init__(message, line, column, source)
         self.message = message
         self.line = line
         self.column = column
+        self.source = source
 
     def _message(self) -> str:
-        if self.line is None:
-            return self.message
-        return f"line {self.line}, column {self.column}: {self.message}"
+        where = f"{self.source}: " if self.source else ""
+        if self.line is not None:
+            where += f"line {self.line}, column {self.column}: "
+        return where + self.message
+
+
+def theory_lines(text: str) -> list[str]:
+    """The lines of a theory: only ``\n`` and ``\r\n`` end one (str.splitlines would also
+    split at vertical tabs, form feeds and U+2028, shifting line numbers and ending comments)."""
+    lines = _LINE_BREAK.split(text)
+    return lines[:-1] if len(lines) > 1 and lines[-1] == "" else lines
 
 
 class Literal(BaseModel):
@@ -110,32 +130,42 @@ class Theory(BaseModel):
         return {h: values[h] for h in self.heads}
 
     def head_order(self) -> list[str]:
-        """Heads in dependency order (antecedents first)."""
+        """Heads in dependency order (antecedents first); depth-first with an explicit stack,
+        so a chain of thousands of clauses needs no deep recursion."""
         heads = set(self.heads)
+        rules: dict[str, list[Clause]] = {}
+        for c in self.clauses:
+            rules.setdefault(c.head, []).append(c)
         order: list[str] = []
         state: dict[str, int] = {}  # 1 = on the stack, 2 = done
-
-        def visit(head: str, at: Literal | Clause) -> None:
-            if state.get(head) == 2:
-                return
-            if state.get(head) == 1:
-                raise TheoryError(f"recursive definition of {head!r}", at.line, at.column)
-            state[head] = 1
-            for clause in self.rules_for(head):
-                for lit in clause.body:
-                    if lit.atom in heads:
-                        visit(lit.atom, lit)
-            state[head] = 2
-            order.append(head)
-
         for clause in self.clauses:
-            visit(clause.head, clause)
+            if state.get(clause.head) == 2:
+                continue
+            state[clause.head] = 1
+            # each frame: a head and the iterator over the derived antecedents still to visit
+            stack = [(clause.head, iter(self._derived(rules, clause.head, heads)))]
+            while stack:
+                head, todo = stack[-1]
+                lit = next(todo, None)
+                if lit is None:
+                    stack.pop()
+                    state[head] = 2
+                    order.append(head)
+                elif state.get(lit.atom) == 1:
+                    raise TheoryError(f"recursive definition of {lit.atom!r}", lit.line, lit.column)
+                elif state.get(lit.atom) != 2:
+                    state[lit.atom] = 1
+                    stack.append((lit.atom, iter(self._derived(rules, lit.atom, heads))))
         return order
+
+    @staticmethod
+    def _derived(rules: dict[str, list[Clause]], head: str, heads: set[str]) -> list[Literal]:
+        return [lit for c in rules[head] for lit in c.body if lit.atom in heads]
 
 
 def _tokens(text: str) -> Iterator[tuple[str, str, int, int]]:
     """Yield (kind, text, line, column); kinds: name, value, punct."""
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in enumerate(theory_lines(text), start=1):
         line = re.split(r"[%#]", raw, maxsplit=1)[0]
         col = 0
         after_eq = False
@@ -165,7 +195,7 @@ class _Parser:
     def __init__(self, text: str) -> None:
         self.toks = list(_tokens(text))
         self.pos = 0
-        lines = text.splitlines() or [""]
+        lines = theory_lines(text) or [""]
         self.end = ("eof", "", len(lines), len(lines[-1]) + 1)
 
     def peek(self) -> tuple[str, str, int, int]:
@@ -239,6 +269,12 @@ class _Parser:
         return theory
 
 
-def parse_theory(text: str) -> Theory:
-    """Parse a domain theory; raises :class:`TheoryError` with line and column."""
-    return _Parser(text).theory()
+def parse_theory(text: str, source: str | None = None) -> Theory:
+    """Parse a domain theory; raises :class:`TheoryError` with line and column (and
+    ``source``, the file's name, when given)."""
+    try:
+        return _Parser(text).theory()
+    except TheoryError as exc:
+        if source is None:
+            raise
+        raise TheoryError(exc.message, exc.line, exc.column, source) from None
