@@ -13,6 +13,9 @@ from typing import Any
 
 #: The longest value (quoted text, a run of non-space characters) a message repeats in full.
 VALUE_LIMIT = 200
+#: The longest message: a message that echoes a long value with spaces in it (a dict's repr)
+#: is cut here, however it was made.
+MESSAGE_LIMIT = 1000
 
 _N = VALUE_LIMIT
 # A quoted value ('...' or "..."), or any run of non-space characters, longer than the limit.
@@ -29,7 +32,7 @@ def cut(text: str, limit: int = VALUE_LIMIT) -> str:
 def one_line(message: str) -> str:
     """A message as one line with no value longer than :data:`VALUE_LIMIT` characters."""
     message = " ".join(message.split()) if "\n" in message or "\r" in message else message
-    return _QUOTED.sub(lambda m: cut(m.group(0)), message)
+    return cut(_QUOTED.sub(lambda m: cut(m.group(0)), message), MESSAGE_LIMIT)
 
 
 class ProjectError(Exception):

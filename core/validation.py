@@ -219,7 +219,7 @@ def read_toml(text: str, *, max_depth: int = MAX_DEPTH) -> Any:
         data = tomllib.loads(text)
     except RecursionError:
         raise DocumentError("$", f"nested deeper than {max_depth} levels") from None
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, ValueError) as exc:  # ValueError: a 5,000-digit number
         raise DocumentError("$", f"not valid TOML: {exc}") from None
     check_tree(data, max_depth=max_depth)
     return data
@@ -298,6 +298,14 @@ def _encodable(s: str) -> str:
     return s
 
 
+def _file_name(s: str) -> str:
+    if not s or "\x00" in s:
+        raise ValueError(
+            f"a file name must be non-empty text without NUL characters, got {describe(s)}"
+        )
+    return s
+
+
 def _exact_one(v: Any) -> Any:
     if type(v) is not int:
         raise ValueError(f"format_version must be the number 1, got {describe(v)}")
@@ -316,6 +324,8 @@ Float = Annotated[float, Strict()]
 Bool = Annotated[bool, Strict()]
 #: Text that can be saved (UTF-8 encodable).
 Text = Annotated[str, Strict(), AfterValidator(_encodable)]
+#: A file's name or path (non-empty; no NUL, which no file system allows).
+FileName = Annotated[str, Strict(), AfterValidator(_encodable), AfterValidator(_file_name)]
 #: ``format_version``: exactly the number 1 (pydantic's Literal[1] also takes true and 1.0).
 Version = Annotated[Literal[1], BeforeValidator(_exact_one)]
 
@@ -336,6 +346,7 @@ __all__ = [
     "Bool",
     "Count",
     "DocumentError",
+    "FileName",
     "Float",
     "Int",
     "Seed",

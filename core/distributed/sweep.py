@@ -31,6 +31,7 @@ from core.console import CliError, positive_arg, progress_bar
 from core.errors import ProjectError
 from core.validation import (
     DocumentError,
+    FileName,
     Seed,
     Text,
     describe,
@@ -81,7 +82,7 @@ class AgentEntry(BaseModel):
         description="motivated: core.agents.Agent on the net; net: a saved net driven through "
         "the WorldAdapter in lock-step; random: the random-action baseline",
     )
-    net: Text | None = Field(
+    net: FileName | None = Field(
         None, description="saved net, relative to the spec file (motivated: default agent net)"
     )
     locomotion: Literal["grid", "wheels"] = Field("grid", description="body of a 'net' agent")
@@ -101,7 +102,7 @@ class SweepSpec(BaseModel):
 
     name: Text = "sweep"
     agents: list[AgentEntry] = Field(min_length=1)
-    world: Text | None = Field(None, description="world file; default: the shipped island")
+    world: FileName | None = Field(None, description="world file; default: the shipped island")
     parameters: dict[Text, list[Scalar]] = Field(
         default_factory=dict,
         description="grid: 'world.<WorldConfig field>', 'adapter.threshold', 'adapter.net_steps'",
@@ -115,7 +116,7 @@ class SweepSpec(BaseModel):
     retries: Annotated[int, Strict(), Field(ge=0, le=MAX_RETRIES)] = Field(
         1, description="attempts after a failed one, per run"
     )
-    output: Text = Field("sweep.csv", min_length=1, description="CSV file, relative to the spec")
+    output: FileName = Field("sweep.csv", description="CSV file, relative to the spec")
 
     @field_validator("agents")
     @classmethod
