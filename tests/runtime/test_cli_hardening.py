@@ -9,11 +9,22 @@ from pathlib import Path
 
 import pytest
 
+from core.nodenet import Nodenet
+from core.nodenet.persist import save_net
 from core.validation import MAX_SEED
 
-from .test_cli_inputs import net_file, run_cli  # noqa: F401 - the fixture
+from .test_cli_inputs import run_cli
 
 ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture
+def net_file(tmp_path: Path) -> Path:
+    """A sensor reading the DataSource "light"."""
+    net = Nodenet(name="eye")
+    net.create_node("sensor", net.root, name="s", params={"datasource": "light"})
+    save_net(net, tmp_path / "eye.json")
+    return tmp_path / "eye.json"
 
 
 def refused(*args: str) -> str:
@@ -35,19 +46,19 @@ def refused(*args: str) -> str:
         ("9" * 5000, "(5,002 characters)"),
     ],
 )
-def test_seed_must_be_a_whole_number_in_range(net_file: Path, value: str, shown: str) -> None:  # noqa: F811
+def test_seed_must_be_a_whole_number_in_range(net_file: Path, value: str, shown: str) -> None:
     err = refused("run", str(net_file), "--steps", "1", "--seed", value)
     assert err.startswith(f"error: argument --seed: must be a whole number from 0 to {MAX_SEED}")
     assert shown in err and len(err) < 200
 
 
-def test_seed_at_the_bounds_runs(net_file: Path) -> None:  # noqa: F811
+def test_seed_at_the_bounds_runs(net_file: Path) -> None:
     for seed in ("0", str(MAX_SEED)):
         code, out, err = run_cli("run", str(net_file), "--steps", "1", "--seed", seed)
         assert code == 0, err
 
 
-def test_trace_problems_name_the_option_and_nothing_runs(net_file: Path, tmp_path: Path) -> None:  # noqa: F811
+def test_trace_problems_name_the_option_and_nothing_runs(net_file: Path, tmp_path: Path) -> None:
     missing = tmp_path / "no" / "t.csv"
     assert refused("run", str(net_file), "--steps", "1", "--trace", str(missing)) == (
         f"error: --trace {missing}: cannot write (No such file or directory)"
@@ -59,7 +70,7 @@ def test_trace_problems_name_the_option_and_nothing_runs(net_file: Path, tmp_pat
     assert not bad.exists()
 
 
-def test_long_values_are_cut_in_messages(net_file: Path) -> None:  # noqa: F811
+def test_long_values_are_cut_in_messages(net_file: Path) -> None:
     err = refused("run", str(net_file), "--steps", "1", "--set", "light=" + "7" * 100_067 + "x")
     assert len(err) < 700 and "characters)" in err and err.startswith("error: --set ")
     err = refused("run", str(net_file), "--steps", "1", "--monitor", "gate:" + "n" * 100_000)
@@ -83,7 +94,7 @@ def test_set_file_problems_are_one_line(
     tmp_path: Path,
     name: str,
     content: str,
-    message: str,  # noqa: F811
+    message: str,
 ) -> None:
     path = tmp_path / name
     path.write_text(content, encoding="utf-8")
@@ -91,7 +102,7 @@ def test_set_file_problems_are_one_line(
     assert err.startswith(f"error: --set-file {path}: ") and message in err
 
 
-def test_csv_rows_end_only_at_newlines(net_file: Path, tmp_path: Path) -> None:  # noqa: F811
+def test_csv_rows_end_only_at_newlines(net_file: Path, tmp_path: Path) -> None:
     # U+2028 inside a quoted cell is part of the cell, not a row break: row 3 is the bad one
     path = tmp_path / "in.csv"
     path.write_text('light,step\n"1",1\n"x\u2028y",2\n', encoding="utf-8")
