@@ -209,7 +209,8 @@ def read_json(text: str, *, max_depth: int = MAX_DEPTH) -> Any:
         raise DocumentError(
             f"line {exc.lineno} column {exc.colno}", f"not valid JSON: {exc.msg}"
         ) from None
-    check_tree(data, max_depth=max_depth, strings=bool(_SURROGATE_ESCAPE.search(text)))
+    strings = bool(_SURROGATE_ESCAPE.search(text)) or _bad_string(text) is not None
+    check_tree(data, max_depth=max_depth, strings=strings)
     return data
 
 
@@ -291,6 +292,11 @@ def _check_scalar(x: Any, loc: tuple[Any, ...]) -> None:
 
 
 # ----------------------------------------------------------------------------- field types
+def text_error(s: str) -> str | None:
+    """Why ``s`` cannot be saved (a lone surrogate), or None."""
+    return _bad_string(s)
+
+
 def _encodable(s: str) -> str:
     bad = _bad_string(s)
     if bad:
@@ -359,4 +365,5 @@ __all__ = [
     "read_json",
     "read_toml",
     "seed_error",
+    "text_error",
 ]

@@ -6,7 +6,6 @@ message meant for a notification; nothing is changed in the net until a form val
 
 from __future__ import annotations
 
-import json
 import re
 from typing import Any, Literal
 
@@ -14,6 +13,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from app.forms import Form, FormError, finite_number
 from core.nodenet.types import ACTIVATION_FUNCTIONS
+from core.validation import DocumentError, Text, read_json
 
 FactName = Literal[ACTIVATION_FUNCTIONS]  # type: ignore[valid-type]
 
@@ -67,7 +67,7 @@ def _stripped_line(v: Any, refusal: str) -> Any:
 
 
 class NameForm(_Form):
-    name: str = Field(min_length=1, max_length=200)
+    name: Text = Field(min_length=1, max_length=200)
 
     @field_validator("name", mode="before")
     @classmethod
@@ -149,8 +149,8 @@ class ConditionForm(_Form):
 class ExpressionForm(_Form):
     """A custom monitor: one Python expression over ``net`` (loopback servers only)."""
 
-    expression: str = Field(min_length=1, max_length=500)
-    name: str = Field(default="", max_length=200)
+    expression: Text = Field(min_length=1, max_length=500)
+    name: Text = Field(default="", max_length=200)
 
     @field_validator("expression", "name", mode="before")
     @classmethod
@@ -175,11 +175,12 @@ class FileNameForm(_Form):
 
 
 def parse_params(text: str, defaults: dict[str, Any]) -> dict[str, Any]:
-    """Node parameters typed as JSON; keys and value kinds must match the type's defaults."""
+    """Node parameters typed as JSON; keys and value kinds must match the type's defaults.
+    Read through the validation layer: what could not be saved is refused here."""
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FormError(f"parameters: not valid JSON ({exc.msg})") from None
+        data = read_json(text)
+    except DocumentError as exc:
+        raise FormError(f"parameters: {exc.problem}") from None
     if not isinstance(data, dict):
         raise FormError("parameters: expected a JSON object")
     out: dict[str, Any] = {}

@@ -12,6 +12,7 @@ from typing import Any, Literal
 from pydantic import Field, ValidationError, field_validator
 
 from app.forms import Form, FormError, finite_number
+from core.validation import Text
 
 _finite = finite_number
 _Form = Form
@@ -53,7 +54,7 @@ class BrushForm(_Form):
 
 class AgentForm(_Form):
     locomotion: Literal["grid", "wheels"] = "grid"
-    net: str = Field(min_length=1)
+    net: Text = Field(min_length=1)
 
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_\-. ]{0,63}$")
