@@ -383,7 +383,10 @@ class ReconKernel:
         # ret: "a successor of mine is unconfirmed". A confirmed node passes on the signal of
         # its (non-partner) successors, so a chain reports only once its last element is
         # confirmed; partners' signals are not passed on, or a clique would hold itself.
-        unsettled = (new >= REQUESTED) & ~confirmed
+        # A cut-off node (behind a blocked predecessor) can never start, so it does not hold
+        # back its other predecessors either: their chain ends before it, as in the formal
+        # rules (a converging chain whose other head is inhibited).
+        unsettled = (new >= REQUESTED) & ~confirmed & ~self.cut[gidx]
         if confirmed.any():
             pos = np.flatnonzero(confirmed)
             e, own, nb, take = _edges(s.pout_ptr, s.pout_own, A[pos], s.n)

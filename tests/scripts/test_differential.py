@@ -12,7 +12,14 @@ from core.nodenet import Nodenet
 from core.nodenet.recon import recon_states
 from core.nodenet.scripts import build_net, request
 
-from .gen import random_blocked, random_script, run_formal, run_module, run_recon
+from .gen import (
+    converging_with_blocked_head,
+    random_blocked,
+    random_script,
+    run_formal,
+    run_module,
+    run_recon,
+)
 
 
 class Drawn:
@@ -48,9 +55,28 @@ def test_module_recon_and_formal_agree(data, conj, seed):
     assert run_module(script, values, conj=conj, seed=seed, blocked=blocked) == formal
 
 
+@settings(max_examples=40, deadline=None)
+@given(data=st.data(), seed=st.integers(0, 1000))
+def test_converging_chains_with_a_blocked_head_agree(data, seed) -> None:
+    # issue 16: a join behind an inhibited head never starts; the other head ends the chain
+    script, values, blocked = converging_with_blocked_head(Drawn(data))
+    formal = run_formal(script, values, blocked=blocked)
+    assert run_recon(script, values, blocked=blocked) == formal
+    assert run_module(script, values, seed=seed, blocked=blocked) == formal
+
+
 def test_generator_covers_every_construct():
     # the differential test means little unless the scripts mix all constructs and outcomes
-    seen = {"succ": 0, "conj": 0, "alt": 0, "action": 0, "nested": 0, "success": 0, "failure": 0}
+    seen = {
+        "succ": 0,
+        "conj": 0,
+        "alt": 0,
+        "converging": 0,
+        "action": 0,
+        "nested": 0,
+        "success": 0,
+        "failure": 0,
+    }
     for seed in range(40):
         s, v = random_script(random.Random(seed))
         seen["succ"] += bool(s.succ)
@@ -59,6 +85,7 @@ def test_generator_covers_every_construct():
             len(k) > 1 and not any(a in k for p in s.succ + s.conj for a in p)
             for k in s.contains.values()
         )
+        seen["converging"] += any(len(s.preds(o)) > 1 for o in s.options)
         seen["action"] += bool(s.actions)
         seen["nested"] += any(c in s.contains for k in s.contains.values() for c in k)
         seen[run_formal(s, v)] += 1
