@@ -27,7 +27,15 @@ import tomllib
 from collections.abc import Sequence
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, BeforeValidator, Field, Strict, ValidationError
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationError,
+)
 
 from .errors import ProjectError, cut
 
@@ -39,6 +47,10 @@ MAX_DEPTH = 64
 MAX_INT_DIGITS = 100
 #: Seeds are whole numbers 0 .. 2**63 - 1 (numpy refuses negative seeds; int64 holds these).
 MAX_SEED = 2**63 - 1
+#: The largest magnitude of a number that configures a net (link weights, gate parameters,
+#: activators, node parameters, positions, DataSource values): products of three such numbers
+#: summed over millions of links stay far from float64's limit, so one step cannot overflow.
+MAX_MAGNITUDE = 1e6
 
 
 class DocumentError(ProjectError, ValueError):
@@ -61,14 +73,22 @@ def describe(value: Any) -> str:
         return "null"
     if isinstance(value, bool):
         return "true" if value else "false"
+    if isinstance(value, int) and value.bit_length() > 3000:  # repr would refuse (4,300 digits)
+        return f"an integer of about {int(value.bit_length() * 0.30103)} digits"
     if isinstance(value, int | float):
         return f"the number {cut(repr(value))}"
     if isinstance(value, str):
         return f"the string {cut(repr(value))}"
-    if isinstance(value, dict):
-        return "an object"
-    if isinstance(value, list | tuple):
-        return "a list"
+    if isinstance(value, dict | list | tuple):
+        what = "object" if isinstance(value, dict) else "list"
+        try:
+            text = repr(value) if len(value) <= 10 else ""
+        except RecursionError:
+            text = ""
+        if text and len(text) <= 60:
+            return f"the {what} {text}"
+        n = len(value)
+        return f"an object of {n} entries" if what == "object" else f"a list of {n} items"
     return cut(repr(value))
 
 
@@ -326,6 +346,8 @@ Count = Annotated[int, Strict(), Field(ge=0)]
 Seed = Annotated[int, Strict(), Field(ge=0, le=MAX_SEED)]
 #: A number (a whole number is accepted; true/false are not); the models refuse inf/NaN.
 Float = Annotated[float, Strict()]
+#: A number from -MAX_MAGNITUDE to MAX_MAGNITUDE (a whole number is accepted; true/false not).
+Magnitude = Annotated[float, Strict(), Field(ge=-MAX_MAGNITUDE, le=MAX_MAGNITUDE)]
 #: true or false only.
 Bool = Annotated[bool, Strict()]
 #: Text that can be saved (UTF-8 encodable).
@@ -334,6 +356,32 @@ Text = Annotated[str, Strict(), AfterValidator(_encodable)]
 FileName = Annotated[str, Strict(), AfterValidator(_encodable), AfterValidator(_file_name)]
 #: ``format_version``: exactly the number 1 (pydantic's Literal[1] also takes true and 1.0).
 Version = Annotated[Literal[1], BeforeValidator(_exact_one)]
+
+
+def magnitude_error(value: float) -> str | None:
+    """Why a finite number is too large to configure a net or a world with, or None."""
+    if abs(value) > MAX_MAGNITUDE:
+        return f"must be between -{MAX_MAGNITUDE:g} and {MAX_MAGNITUDE:g}, got {cut(repr(value))}"
+    return None
+
+
+class _PCG64State(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    state: Annotated[int, Strict(), Field(ge=0, lt=2**128)]
+    inc: Annotated[int, Strict(), Field(ge=0, lt=2**128)]
+
+
+class RngState(BaseModel):
+    """A numpy PCG64 generator's state (``Generator.bit_generator.state``) as the net and
+    world files save it; every number in the range numpy can set (no OverflowError)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    bit_generator: Literal["PCG64"]
+    state: _PCG64State
+    has_uint32: Annotated[int, Strict(), Field(ge=0, le=1)]
+    uinteger: Annotated[int, Strict(), Field(ge=0, lt=2**32)]
 
 
 def seed_error(value: Any) -> str | None:
@@ -348,6 +396,7 @@ def seed_error(value: Any) -> str | None:
 __all__ = [
     "MAX_DEPTH",
     "MAX_INT_DIGITS",
+    "MAX_MAGNITUDE",
     "MAX_SEED",
     "Bool",
     "Count",
@@ -355,12 +404,15 @@ __all__ = [
     "FileName",
     "Float",
     "Int",
+    "Magnitude",
+    "RngState",
     "Seed",
     "Text",
     "Version",
     "check_tree",
     "describe",
     "json_path",
+    "magnitude_error",
     "problem_of",
     "read_json",
     "read_toml",

@@ -160,11 +160,9 @@ def test_text_fields_refuse_lone_surrogates() -> None:
 
 def test_describe_and_seed_error() -> None:
     assert describe("1") == "the string '1'" and describe(None) == "null"
-    assert (
-        describe([1]) == "a list"
-        and describe({}) == "an object"
-        and describe(1.5) == "the number 1.5"
-    )
+    assert describe([1, "x"]) == "the list [1, 'x']" and describe({}) == "the object {}"
+    assert describe(list(range(20))) == "a list of 20 items" and describe(1.5) == "the number 1.5"
+    assert describe({"a": "x" * 100}) == "an object of 1 entries"
     assert len(describe("x" * 10_000)) < 260
     assert seed_error(0) is None and seed_error(MAX_SEED) is None
     assert seed_error(-1) == f"must be a whole number from 0 to {MAX_SEED}, got -1"

@@ -193,9 +193,7 @@ class Nodenet(ValueMethods, LinkMethods):
     def rename_nodespace(self, uid: str, name: str) -> None:
         with self.lock:
             i = self._t.space(uid)
-            if not isinstance(name, str):
-                raise NodenetError(f"node space name must be a string, got {name!r}")
-            self._t.spaces.name[i] = name
+            self._t.spaces.name[i] = checks.text(name, "node space name")
             self._t.version += 1
 
     def move_nodespace(self, uid: str, position: Sequence[float]) -> None:
@@ -257,8 +255,7 @@ class Nodenet(ValueMethods, LinkMethods):
                 pos = checks.floats(positions, "positions")
                 if pos.shape != (count, 2):
                     raise NodenetError(f"positions must have shape ({count}, 2), got {pos.shape}")
-                if not np.all(np.isfinite(pos)):
-                    raise NodenetError(f"positions must be finite, got {positions!r}")
+                checks.bounded(pos, "positions")
             pars = nt.check_params(None, t.gate_types.code)
             return t.add_nodes(
                 nt,
@@ -280,9 +277,7 @@ class Nodenet(ValueMethods, LinkMethods):
     def rename_node(self, uid: str, name: str) -> None:
         with self.lock:
             i = self._t.node(uid)
-            if not isinstance(name, str):
-                raise NodenetError(f"node name must be a string, got {name!r}")
-            self._t.nodes.name[i] = name
+            self._t.nodes.name[i] = checks.text(name, "node name")
             self._t.version += 1
 
     def move_node(self, uid: str, position: Sequence[float]) -> None:
@@ -295,10 +290,9 @@ class Nodenet(ValueMethods, LinkMethods):
         with self.lock:
             idx = [self._t.node(u) for u in uids]
             pos = checks.floats(positions, "positions")
-            if pos.shape != (len(idx), 2) or not np.all(np.isfinite(pos)):
-                raise NodenetError(
-                    f"positions must be {len(idx)} finite (x, y) pairs, got {positions!r}"
-                )
+            if pos.shape != (len(idx), 2):
+                raise NodenetError(f"positions must be {len(idx)} (x, y) pairs, got {pos.shape}")
+            checks.bounded(pos, "positions")
             self._t.nodes.pos[idx] = pos
             self._t.version += 1
 
@@ -322,8 +316,11 @@ class Nodenet(ValueMethods, LinkMethods):
             t.structure_changed()
 
     def set_state(self, uid: str, state: Mapping[str, Any]) -> None:
+        """Replace a node's state: JSON values only (what can be saved and read back equal)."""
         with self.lock:
-            self._t.nodes.state[self._t.node(uid)] = copy.deepcopy(dict(state))
+            i = self._t.node(uid)
+            checked = checks.state(state, f"state of node {uid}")
+            self._t.nodes.state[i] = copy.deepcopy(checked)
 
     def nodes(self, nodespace: str | None = None, type: str | None = None) -> list[str]:
         """Uids of all live nodes, optionally of one node space and/or type."""

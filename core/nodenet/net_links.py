@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from ..validation import describe
 from . import checks
 from .errors import NodenetError
 from .tables import Tables
@@ -68,14 +69,13 @@ class LinkMethods:
             w = np.ones(n) if weights is None else checks.floats(weights, "link weights")
             if w.shape != (n,):
                 raise NodenetError(f"weights must have length {n}")
-            if not np.all(np.isfinite(w)):
-                bad = int(np.nonzero(~np.isfinite(w))[0][0])
-                raise NodenetError(f"link weight must be finite, got {w[bad]!r} (link {bad})")
+            checks.bounded(w, "link weights")
             st = np.zeros((n, 4)) if sts is None else checks.floats(sts, "st annotations")
             if st.shape != (n, 4):
-                raise NodenetError(f"st annotations must be (x, y, z, t) quadruples, got {sts!r}")
-            if not np.all(np.isfinite(st)):
-                raise NodenetError(f"st annotations must be finite, got {sts!r}")
+                raise NodenetError(
+                    f"st annotations must be (x, y, z, t) quadruples, got {describe(sts)}"
+                )
+            checks.bounded(st, "st annotations")
             src_g = np.empty(n, np.int64)
             dst_s = np.empty(n, np.int64)
             cache: dict[tuple[str, str, bool], int] = {}
@@ -144,8 +144,7 @@ class LinkMethods:
             w = checks.floats(weights, "link weights")
             if w.shape != ids.shape:
                 raise NodenetError(f"{len(w)} weights given for {len(ids)} links")
-            if not np.all(np.isfinite(w)):
-                raise NodenetError(f"link weights must be finite, got {w[~np.isfinite(w)][0]!r}")
+            checks.bounded(w, "link weights")
             self._t.links.write_weights(ids, w)
             self._t.version += 1
 
@@ -158,8 +157,9 @@ class LinkMethods:
         with self.lock:
             i = self._t.link(lid)
             vals = checks.floats(st, "st")
-            if vals.shape != (4,) or not np.all(np.isfinite(vals)):
-                raise NodenetError(f"st must be four finite numbers (x, y, z, t), got {st!r}")
+            if vals.shape != (4,):
+                raise NodenetError(f"st must be four numbers (x, y, z, t), got {describe(st)}")
+            checks.bounded(vals, "st")
             self._t.links.st[i] = vals
             self._t.version += 1
 

@@ -7,6 +7,7 @@ import threading
 from collections.abc import Mapping
 from typing import Any
 
+from ..validation import describe
 from . import checks
 from .errors import NodenetError
 from .tables import ROOT, Tables
@@ -125,14 +126,14 @@ class ValueMethods:
         """Set a gate's current output directly (it is recomputed by the next step)."""
         with self.lock:
             g = self._gate(uid, gate)
-            self._t.gates.out[g] = checks.finite(value, f"gate {uid}.{gate}")
+            self._t.gates.out[g] = checks.finite(value, f"gate {uid}.{gate}", bounded=False)
 
     def set_slot_input(self, uid: str, slot: str, value: float) -> None:
         """Set a slot's current input directly (it is recomputed by the next step); loading a
         saved state uses this."""
         with self.lock:
             s = self._t.slot_index(self._t.node(uid), slot)
-            self._t.slots.inp[s] = checks.finite(value, f"slot {uid}.{slot}")
+            self._t.slots.inp[s] = checks.finite(value, f"slot {uid}.{slot}", bounded=False)
 
     # ------------------------------------------------------------------ activators
     def set_activator(self, nodespace: str | None, gate_type: str, value: float) -> None:
@@ -203,7 +204,9 @@ class ValueMethods:
             for name, v in values.items():
                 # "" means "no DataSource" (such sensors read 0), so it cannot be written
                 if not isinstance(name, str) or not name:
-                    raise NodenetError(f"DataSource names must be non-empty strings, got {name!r}")
+                    raise NodenetError(
+                        f"DataSource names must be non-empty strings, got {describe(name)}"
+                    )
                 checked.append((name, checks.finite(v, f"DataSource {name!r}")))
             io = t.io
             for name, v in checked:

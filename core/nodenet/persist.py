@@ -1,4 +1,10 @@
-"""The saved-net file format (pydantic v2 models), atomic saving and validating loading."""
+"""The saved-net file format (pydantic v2 models), atomic saving and validating loading.
+
+Loading goes through the project's validation layer (core/validation.py): the text is read
+with :func:`core.validation.read_json` (nesting at most :data:`NET_DEPTH` levels, finite
+numbers, text that can be saved), then validated strictly (no ``true`` for a number, no
+``1.0`` for a whole number) with numbers that configure the net limited to
+``MAX_MAGNITUDE``. A file that loads can be saved and loaded again to the same state."""
 
 from __future__ import annotations
 
@@ -18,13 +24,29 @@ from pydantic import (
     model_serializer,
 )
 
-from ..files import atomic_write_text, json_path
+from ..files import atomic_write_text
+from ..validation import (
+    DocumentError,
+    Float,
+    Magnitude,
+    RngState,
+    Seed,
+    Version,
+    check_tree,
+    describe,
+    problem_of,
+    read_json,
+)
 from .errors import NetFileError, NodenetError
 from .net import ROOT, Nodenet
 from .registry import NodeTypeRegistry
 from .types import ACTIVATION_FUNCTIONS
 
 FORMAT_VERSION = 1
+#: How deep a net file may nest. A world file embeds its agents' nets four levels down and
+#: allows 64 (core.validation.MAX_DEPTH), so every net that loads fits into a world too.
+NET_DEPTH = 48
+Position = tuple[Magnitude, Magnitude]
 FactName = Literal["threshold", "sigmoid", "tanh", "relu", "absolute", "step", "identity"]
 assert set(FactName.__args__) == set(ACTIVATION_FUNCTIONS)  # type: ignore[attr-defined]
 
@@ -36,10 +58,10 @@ class _Model(BaseModel):
 class GateParams(_Model):
     """Gate parameters that differ from the node type's defaults."""
 
-    theta: float | None = None
-    minimum: float | None = None
-    maximum: float | None = None
-    amp: float | None = None
+    theta: Magnitude | None = None
+    minimum: Magnitude | None = None
+    maximum: Magnitude | None = None
+    amp: Magnitude | None = None
     fact: FactName | None = None
 
 
@@ -49,9 +71,9 @@ class NodespaceModel(_Model):
     uid: str = Field(min_length=1)
     name: str
     parent: str | None
-    position: tuple[float, float] = (0.0, 0.0)
+    position: Position = (0.0, 0.0)
     own_io: bool = False
-    activators: dict[str, float] = Field(default_factory=dict)
+    activators: dict[str, Magnitude] = Field(default_factory=dict)
 
 
 class NodeModel(_Model):
@@ -61,7 +83,7 @@ class NodeModel(_Model):
     type: str
     name: str
     nodespace: str
-    position: tuple[float, float] = (0.0, 0.0)
+    position: Position = (0.0, 0.0)
     parameters: dict[str, Any] = Field(default_factory=dict)
     gates: dict[str, GateParams] = Field(default_factory=dict)
     state: dict[str, Any] = Field(default_factory=dict)
@@ -74,8 +96,8 @@ class LinkModel(_Model):
     gate: str
     target: str
     slot: str
-    weight: float
-    st: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    weight: Magnitude
+    st: tuple[Magnitude, Magnitude, Magnitude, Magnitude] = (0.0, 0.0, 0.0, 0.0)
 
 
 class MonitorModel(_Model):
@@ -99,15 +121,15 @@ class StateModel(_Model):
     are saved with the nodes; what every step recomputes (gate inputs, activators,
     DataTargets) is not saved."""
 
-    step: Annotated[int, Field(ge=0)]
-    gates: dict[str, dict[str, float]] = Field(default_factory=dict)
-    slots: dict[str, dict[str, float]] = Field(default_factory=dict)
-    datasources: dict[str, dict[str, float]] = Field(default_factory=dict)
+    step: Annotated[int, Field(ge=0, le=2**63 - 1)]
+    gates: dict[str, dict[str, Float]] = Field(default_factory=dict)
+    slots: dict[str, dict[str, Float]] = Field(default_factory=dict)
+    datasources: dict[str, dict[str, Magnitude]] = Field(default_factory=dict)
     kernels: dict[str, dict[str, dict[str, Any]]] = Field(
         default_factory=dict,
         description="per kernel node type, uid -> the node's kernel state (nodes at rest omitted)",
     )
-    rng: dict[str, Any] | None = Field(
+    rng: RngState | None = Field(
         None, description="numpy bit-generator state; absent: the generator as seeded"
     )
 
@@ -125,9 +147,9 @@ class StateModel(_Model):
 class NetFile(_Model):
     """A saved node net (``format_version`` 1)."""
 
-    format_version: Literal[1]
+    format_version: Version
     name: str
-    seed: int = 0
+    seed: Seed = 0
     nodespaces: list[NodespaceModel]
     nodes: list[NodeModel] = Field(default_factory=list)
     links: list[LinkModel] = Field(default_factory=list)
@@ -209,24 +231,50 @@ def net_to_model(
                     s_state[uid] = sv
             rng = net.rng.bit_generator.state
             fresh = np.random.default_rng(net.seed).bit_generator.state
-            state = StateModel(
-                step=net.step_count,
-                gates=g_state,
-                slots=s_state,
-                datasources=net.datasources(),
-                kernels=net.kernel_states(),
-                rng=None if rng == fresh else rng,
+            try:
+                state = StateModel(
+                    step=net.step_count,
+                    gates=g_state,
+                    slots=s_state,
+                    datasources=net.datasources(),
+                    kernels=net.kernel_states(),
+                    rng=None if rng == fresh else rng,
+                )
+            except ValidationError as exc:  # a diverged net: an activation overflowed
+                p = problem_of(exc)
+                raise NodenetError(
+                    f"cannot save the net's state at {p.where}: {p.problem}"
+                ) from None
+        try:
+            model = NetFile(
+                format_version=FORMAT_VERSION,
+                name=net.name,
+                seed=net.seed,
+                nodespaces=spaces,
+                nodes=nodes,
+                links=links,
+                monitors=list(monitors),
+                state=state,
             )
-        return NetFile(
-            format_version=FORMAT_VERSION,
-            name=net.name,
-            seed=net.seed,
-            nodespaces=spaces,
-            nodes=nodes,
-            links=links,
-            monitors=list(monitors),
-            state=state,
-        )
+        except ValidationError as exc:
+            p = problem_of(exc)
+            raise NodenetError(f"cannot save the net at {p.where}: {p.problem}") from None
+        # node and kernel states come from code (scripts, native modules): JSON values only
+        for k, n in enumerate(nodes):
+            _saveable(n.state, f"$.nodes[{k}].state", 4)
+        if state is not None:
+            _saveable(state.kernels, "$.state.kernels", 2)
+        return model
+
+
+def _saveable(value: Any, where: str, depth: int) -> None:
+    """Raise NodenetError unless ``value`` (found at ``where``, ``depth`` levels down) can be
+    written as JSON and read back equal within the file's nesting limit."""
+    try:
+        check_tree(value, max_depth=NET_DEPTH - depth)
+    except DocumentError as exc:
+        at = where + exc.where[1:]
+        raise NodenetError(f"cannot save the net: at {at}: {exc.problem}") from None
 
 
 def dumps(model: NetFile) -> str:
@@ -247,27 +295,25 @@ def save_net(
 # ---------------------------------------------------------------------- model -> net
 def parse_net_text(text: str, path: str = "<text>") -> NetFile:
     """Validate the text of a net file; raises :class:`NetFileError` with the JSON path."""
-
-    def no_constants(token: str) -> Any:
-        raise ValueError(f"{token} is not a valid number in a net file")
-
+    text = text.removeprefix("\ufeff")
     try:
-        raw = json.loads(text, parse_constant=no_constants)
-    except json.JSONDecodeError as exc:
-        raise NetFileError(path, f"line {exc.lineno} column {exc.colno}", exc.msg) from None
-    except (TypeError, ValueError) as exc:
-        raise NetFileError(path, "$", str(exc)) from None
-    if isinstance(raw, dict) and "format_version" in raw and raw["format_version"] != 1:
+        raw = read_json(text, max_depth=NET_DEPTH)
+    except DocumentError as exc:
+        raise NetFileError(path, exc.where, exc.problem) from None
+    if not isinstance(raw, dict):
+        raise NetFileError(path, "$", f"a net file is an object, got {describe(raw)}")
+    version = raw.get("format_version", 1)
+    if type(version) is int and version != 1:
         raise NetFileError(
             path,
             "$.format_version",
-            f"unsupported format version {raw['format_version']!r} (this program reads 1)",
+            f"unsupported format version {describe(version)[11:]} (this program reads 1)",
         )
     try:
-        return NetFile.model_validate(raw)
+        return NetFile.model_validate_json(text, strict=True)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        raise NetFileError(path, json_path(err["loc"]), err["msg"]) from None
+        p = problem_of(exc, raw)
+        raise NetFileError(path, p.where, p.problem) from None
 
 
 def model_to_net(
@@ -364,8 +410,8 @@ def model_to_net(
             if st.rng is not None:
                 where = "$.state.rng"
                 try:
-                    net.rng.bit_generator.state = st.rng
-                except (TypeError, ValueError, KeyError) as exc:
+                    net.rng.bit_generator.state = st.rng.model_dump()
+                except (TypeError, ValueError, KeyError, OverflowError) as exc:
                     raise NodenetError(f"not a random generator state: {exc}") from None
             net.step_count = st.step
     except NetFileError:
@@ -407,6 +453,8 @@ def load_net_file(
         raise NetFileError(p, "$", f"cannot read file: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise NetFileError(p, "$", f"not UTF-8 text: {exc.reason}") from None
+    except ValueError as exc:  # a NUL in the path
+        raise NetFileError(p, "$", f"cannot read file: {exc}") from None
     return loads_net(text, p, prepare, registry)
 
 

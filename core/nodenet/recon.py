@@ -22,6 +22,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ..validation import describe
 from .errors import NodenetError
 from .types import GateDefaults, NodeType
 from .view import KernelView
@@ -219,7 +220,7 @@ class ReconKernel:
         for st in states:
             if not isinstance(st, dict) or set(st) != {"state", "timer", "ac", "cut"}:
                 raise NodenetError(
-                    f"a {TYPE_NAME} node state has the keys state, timer, ac, cut; got {st!r}"
+                    f"a {TYPE_NAME} node state has the keys state, timer, ac, cut; got {describe(st)}"
                 )
             if st["state"] not in STATE_CODE:
                 raise NodenetError(
@@ -227,11 +228,11 @@ class ReconKernel:
                 )
             timer, ac, cut = st["timer"], st["ac"], st["cut"]
             if isinstance(timer, bool) or not isinstance(timer, int) or timer < 0:
-                raise NodenetError(f"timer must be a whole number >= 0, got {timer!r}")
+                raise NodenetError(f"timer must be a whole number >= 0, got {describe(timer)}")
             if isinstance(ac, bool) or not isinstance(ac, (int, float)) or not -1 <= ac <= 1:
-                raise NodenetError(f"ac must be a number in [-1, 1], got {ac!r}")
+                raise NodenetError(f"ac must be a number in [-1, 1], got {describe(ac)}")
             if not isinstance(cut, bool):
-                raise NodenetError(f"cut must be true or false, got {cut!r}")
+                raise NodenetError(f"cut must be true or false, got {describe(cut)}")
             checked.append((STATE_CODE[st["state"]], timer, float(ac), cut))
         if rows.size:
             self._ensure(int(rows.max()) + 1)

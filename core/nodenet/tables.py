@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ..validation import describe
 from .errors import NodenetError
 from .links import LinkTable, Rows, grow
 from .types import FACT_CODE, STANDARD_GATE_TYPES, NodeType
@@ -286,7 +287,7 @@ class Tables:
 
     def check_new_uid(self, uid: Any) -> None:
         if not isinstance(uid, str) or not uid:
-            raise NodenetError(f"uid must be a non-empty string, got {uid!r}")
+            raise NodenetError(f"uid must be a non-empty string, got {describe(uid)}")
         if uid in self.nodes.index or uid in self.spaces.index:
             raise NodenetError(f"uid {uid!r} is already in use")
 

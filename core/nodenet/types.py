@@ -8,6 +8,7 @@ from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..validation import describe
 from .checks import finite
 from .errors import NodenetError
 
@@ -138,7 +139,7 @@ class NodeType:
         if params is None:
             return out
         if not isinstance(params, Mapping):
-            raise NodenetError(f"parameters must be a mapping, got {params!r}")
+            raise NodenetError(f"parameters must be a mapping, got {describe(params)}")
         for k, v in params.items():
             if k not in self.parameters:
                 raise NodenetError(
@@ -148,15 +149,15 @@ class NodeType:
             default = self.parameters[k]
             if isinstance(default, bool):
                 if not isinstance(v, bool):
-                    raise NodenetError(f"parameter {k!r} must be true or false, got {v!r}")
+                    raise NodenetError(f"parameter {k!r} must be true or false, got {describe(v)}")
             elif isinstance(default, (int, float)):
                 v = finite(v, f"parameter {k!r}")
                 if isinstance(default, int) and not float(v).is_integer():
-                    raise NodenetError(f"parameter {k!r} must be a whole number, got {v!r}")
+                    raise NodenetError(f"parameter {k!r} must be a whole number, got {describe(v)}")
                 v = int(v) if isinstance(default, int) else v
             elif isinstance(default, str):
                 if not isinstance(v, str):
-                    raise NodenetError(f"parameter {k!r} must be a string, got {v!r}")
+                    raise NodenetError(f"parameter {k!r} must be a string, got {describe(v)}")
             out[k] = v
         if self.kind == "activator" and out["gate_type"] not in gate_types:
             raise NodenetError(f"activator gate_type {out['gate_type']!r} is not a gate type")

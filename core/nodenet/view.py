@@ -54,7 +54,7 @@ class NodeView:
 
     def set_gate(self, name: str, value: float) -> None:
         """Set the gate's input; θ, f_act, min/max, amp and the activator still apply."""
-        v = finite(value, f"gate {name!r} of node {self.uid}")
+        v = finite(value, f"gate {name!r} of node {self.uid}", bounded=False)
         self._t.gates.inp[self._t.gate_index(self._i, name)] = v
 
 

@@ -57,7 +57,7 @@ BAD = [
         {"parameters": {"world.food_decay": [True]}},
         "world.food_decay[0] must be a number, got true",
     ),
-    ({"parameters": {"world.food_decay": [[1]]}}, "got a list"),
+    ({"parameters": {"world.food_decay": [[1]]}}, "got the list [1]"),
     ({"name": "\ud800"}, "$.name: the string '\\ud800' has a lone surrogate"),
     (
         {"agents": [{"name": "x", "kind": "net", "net": "missing.json"}]},
@@ -103,7 +103,7 @@ def test_a_broken_net_file_is_refused_like_a_missing_one(tmp_path: Path) -> None
     ("text", "suffix", "message"),
     [
         ("", ".json", "at $: the file is empty or not JSON"),
-        ("[1, 2]", ".json", "at $: a sweep file is an object, got a list"),
+        ("[1, 2]", ".json", "at $: a sweep file is an object, got the list [1, 2]"),
         ('{"seeds": ' + "[" * 2000 + "]" * 2000 + "}", ".json", "nested deeper than 64"),
         ('{"steps": 1e999}', ".json", "at $.steps: the value is too large"),
         ("steps = inf\n", ".toml", "at $.steps: the value is too large"),

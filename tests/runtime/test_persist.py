@@ -83,7 +83,7 @@ def test_structure_only_save_has_no_state(tmp_path: Path) -> None:
     [
         (lambda d: d["nodes"][1].__setitem__("type", "gizmo"), "$.nodes[1]", "unknown node type"),
         (lambda d: d["links"][0].__setitem__("weight", "heavy"), "$.links[0].weight", "number"),
-        (lambda d: d["links"][0].pop("source"), "$.links[0].source", "required"),
+        (lambda d: d["links"][0].pop("source"), "$.links[0].source", "source is missing"),
         (lambda d: d["links"][0].__setitem__("gate", "zap"), "$.links[0]", "no gate 'zap'"),
         (lambda d: d["nodes"][0].__setitem__("nodespace", "s99"), "$.nodes[0]", "s99"),
         (lambda d: d.__setitem__("format_version", 7), "$.format_version", "unsupported"),
@@ -112,7 +112,7 @@ def test_bad_files_name_file_and_json_path(tmp_path: Path, mutate, where: str, w
 
 def test_nan_and_non_json_are_refused(tmp_path: Path) -> None:
     text = dumps(net_to_model(sample_net())).replace("0.75", "NaN")
-    with pytest.raises(NetFileError, match="NaN is not a valid number"):
+    with pytest.raises(NetFileError, match="NaN is not a number JSON allows"):
         loads_net(text, "x.json")
     with pytest.raises(NetFileError, match="line 1 column"):
         loads_net("{nope", "x.json")
@@ -347,7 +347,11 @@ def test_kernel_states_and_the_generator_are_saved_when_not_at_rest(tmp_path: Pa
             "dreaming",
         ),
         (lambda s: s["kernels"].update({"concept": {}}), "$.state.kernels.concept", "concept"),
-        (lambda s: s.update(rng={"bit_generator": "nope"}), "$.state.rng", "generator"),
+        (
+            lambda s: s.update(rng={"bit_generator": "nope"}),
+            "$.state.rng.bit_generator",
+            "bit_generator must be 'PCG64', got the string 'nope'",
+        ),
     ],
 )
 def test_a_bad_saved_state_is_refused_with_its_place(change, where: str, problem: str) -> None:
