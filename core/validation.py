@@ -43,6 +43,9 @@ from .errors import ProjectError, cut
 #: levels (a world file embeds its agents' net files: about 12); pydantic cannot serialize
 #: beyond about 250, and Python's json beyond about 1,000.
 MAX_DEPTH = 64
+#: How deep a net file may nest. A world file embeds its agents' nets four levels down
+#: ($.agents[i].mind.net) and allows MAX_DEPTH, so every net that loads fits into a world too.
+NET_DEPTH = 48
 #: Integers with more digits are refused (Python refuses 4,300; a 128-bit generator state has 39).
 MAX_INT_DIGITS = 100
 #: Seeds are whole numbers 0 .. 2**63 - 1 (numpy refuses negative seeds; int64 holds these).
@@ -398,6 +401,7 @@ __all__ = [
     "MAX_INT_DIGITS",
     "MAX_MAGNITUDE",
     "MAX_SEED",
+    "NET_DEPTH",
     "Bool",
     "Count",
     "DocumentError",

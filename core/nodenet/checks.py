@@ -12,11 +12,19 @@ from typing import Any
 
 import numpy as np
 
-from ..validation import MAX_MAGNITUDE, DocumentError, check_tree, describe, text_error
+from ..validation import (
+    MAX_MAGNITUDE,
+    NET_DEPTH,
+    DocumentError,
+    check_tree,
+    describe,
+    text_error,
+)
 from .errors import NodenetError
 
-#: How deep a node's state may nest (a net file nests it four levels down and allows 48).
-STATE_DEPTH = 40
+#: How deep a node's state may nest: a net file keeps it at $.nodes[k].state, three parts
+#: down, and nests at most NET_DEPTH levels.
+STATE_DEPTH = NET_DEPTH - 3
 
 
 def finite(value: Any, what: str, bounded: bool = True) -> float:
@@ -27,9 +35,7 @@ def finite(value: Any, what: str, bounded: bool = True) -> float:
     try:
         v = float(value)
     except OverflowError:  # an int beyond float's range
-        raise NodenetError(
-            f"{what} must be finite, got a number of {len(str(value))} digits"
-        ) from None
+        raise NodenetError(f"{what} must be finite, got {describe(value)}") from None
     if not math.isfinite(v):
         raise NodenetError(f"{what} must be finite, got {value!r}")
     if bounded and abs(v) > MAX_MAGNITUDE:
@@ -58,7 +64,7 @@ def state(value: Any, what: str) -> dict[str, Any]:
     try:
         check_tree(value, max_depth=STATE_DEPTH)
     except DocumentError as exc:
-        where = exc.where[1:] or ""
+        where = exc.where.removeprefix("$").removeprefix(".")
         raise NodenetError(f"{what}{' at ' + where if where else ''}: {exc.problem}") from None
     return value
 

@@ -26,6 +26,7 @@ from pydantic import (
 
 from ..files import atomic_write_text
 from ..validation import (
+    NET_DEPTH,
     DocumentError,
     Float,
     Magnitude,
@@ -43,9 +44,6 @@ from .registry import NodeTypeRegistry
 from .types import ACTIVATION_FUNCTIONS
 
 FORMAT_VERSION = 1
-#: How deep a net file may nest. A world file embeds its agents' nets four levels down and
-#: allows 64 (core.validation.MAX_DEPTH), so every net that loads fits into a world too.
-NET_DEPTH = 48
 Position = tuple[Magnitude, Magnitude]
 FactName = Literal["threshold", "sigmoid", "tanh", "relu", "absolute", "step", "identity"]
 assert set(FactName.__args__) == set(ACTIVATION_FUNCTIONS)  # type: ignore[attr-defined]
@@ -261,15 +259,15 @@ def net_to_model(
             raise NodenetError(f"cannot save the net at {p.where}: {p.problem}") from None
         # node and kernel states come from code (scripts, native modules): JSON values only
         for k, n in enumerate(nodes):
-            _saveable(n.state, f"$.nodes[{k}].state", 4)
+            _saveable(n.state, f"$.nodes[{k}].state", 3)
         if state is not None:
             _saveable(state.kernels, "$.state.kernels", 2)
         return model
 
 
 def _saveable(value: Any, where: str, depth: int) -> None:
-    """Raise NodenetError unless ``value`` (found at ``where``, ``depth`` levels down) can be
-    written as JSON and read back equal within the file's nesting limit."""
+    """Raise NodenetError unless ``value`` (at ``where``, a JSON path of ``depth`` parts) can
+    be written as JSON and read back equal within the file's nesting limit."""
     try:
         check_tree(value, max_depth=NET_DEPTH - depth)
     except DocumentError as exc:

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..validation import MAX_MAGNITUDE
 from .plan import Plan, build_plan
 from .tables import FACT_THRESHOLD, Tables
 from .view import NodeView
@@ -199,7 +200,11 @@ class Stepper:
             if key != self._act_key:
                 np.copyto(table, act.fixed)
                 if p.activ_s.size:
-                    table.reshape(-1)[p.activ_flat] = s_in[p.activ_s]
+                    # bounded like every configured number (docs/semantics.md, Activators): an
+                    # activator node fed by a gate it modulates would otherwise overflow
+                    table.reshape(-1)[p.activ_flat] = np.clip(
+                        s_in[p.activ_s], -MAX_MAGNITUDE, MAX_MAGNITUDE
+                    )
                 self._act_key = key
                 act.rev += 1
         # 4. vectorised kernels, then native modules (the only per-node Python)
