@@ -167,11 +167,18 @@ def test_the_api_refuses_what_could_not_be_saved() -> None:
     assert dumps(net_to_model(net, include_state=True)) == before
 
 
-def test_saving_a_state_changed_behind_the_api_is_a_clear_error(tmp_path: Path) -> None:
+def test_saving_a_state_a_native_module_spoiled_is_a_clear_error(tmp_path: Path) -> None:
+    from core.nodenet.types import NodeType
+
+    def spoil(node, net) -> None:  # a module keeping a tuple in its state
+        node.state.setdefault("stack", []).append(("tuple", 1))
+
     net = Nodenet()
-    a = net.create_node("register")
-    net.set_state(a, {"stack": []})
-    net._t.nodes.state[net._t.node(a)]["stack"].append(("tuple", 1))  # noqa: SLF001 - a module
+    net.register_type(
+        NodeType("spoiler", ("gen",), ("gen",), "native", function=spoil, always_run=True)
+    )
+    net.create_node("spoiler")
+    net.step()
     path = tmp_path / "n.json"
     path.write_text("old")
     with pytest.raises(
