@@ -335,6 +335,12 @@ def _file_name(s: str) -> str:
     return s
 
 
+def _whole_only(v: Any) -> Any:
+    if type(v) is not int:
+        raise ValueError(f"must be a whole number, got {describe(v)}")
+    return v
+
+
 def _exact_one(v: Any) -> Any:
     if type(v) is not int:
         raise ValueError(f"format_version must be the number 1, got {describe(v)}")
@@ -357,6 +363,8 @@ Bool = Annotated[bool, Strict()]
 Text = Annotated[str, Strict(), AfterValidator(_encodable)]
 #: A file's name or path (non-empty; no NUL, which no file system allows).
 FileName = Annotated[str, Strict(), AfterValidator(_encodable), AfterValidator(_file_name)]
+#: Put in front of a ``Literal`` of numbers: pydantic's Literal[1] takes true and 1.0 too.
+WholeOnly = BeforeValidator(_whole_only)
 #: ``format_version``: exactly the number 1 (pydantic's Literal[1] also takes true and 1.0).
 Version = Annotated[Literal[1], BeforeValidator(_exact_one)]
 
@@ -413,6 +421,7 @@ __all__ = [
     "Seed",
     "Text",
     "Version",
+    "WholeOnly",
     "check_tree",
     "describe",
     "json_path",

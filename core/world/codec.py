@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from .actions import ACTIONS, GRID_MOVES, WHEELS, ActionResult, PendingAction
 from .agents import GRID, LOCOMOTION_NAMES, Probe
 from .errors import WorldError, WorldFileError
@@ -205,8 +207,8 @@ def world_from_model(
         if m.rng_state is not None:
             where = "$.rng_state"
             try:
-                world.rng.bit_generator.state = m.rng_state
-            except (TypeError, ValueError, KeyError) as exc:
+                world.rng.bit_generator.state = m.rng_state.model_dump()
+            except (TypeError, ValueError, KeyError, OverflowError) as exc:
                 raise WorldError(
                     f"not a valid {type(world.rng.bit_generator).__name__} state ({exc})"
                 ) from None
@@ -215,13 +217,60 @@ def world_from_model(
     return world
 
 
+def _check_move(world: World, a: AgentModel) -> None:
+    """A pending grid move must end on the map on ground the agent can stand on, one cell
+    along its direction, and its velocity must bring the agent there when it completes."""
+    p = a.pending
+    assert p is not None
+    t = world.terrain
+    if a.locomotion != "grid":
+        raise WorldError(f"a wheeled agent cannot be doing a grid move ({p.name})")
+    if p.dest is None:
+        raise WorldError(f"pending {p.name} needs its destination")
+    dest = np.array(p.dest, float)
+    problem = world.ground_problem(dest, world.contact_slack())
+    if problem:
+        raise WorldError(f"pending {p.name} to ({dest[0]}, {dest[1]}): {problem}")
+    way = dest - np.array([a.x, a.y])
+    direction = np.array(GRID_MOVES[p.name], float)
+    along = float(way @ direction)
+    tol = 1e-6 * t.cell_size
+    if (
+        abs(way[0] * direction[1] - way[1] * direction[0]) > tol
+        or not -tol <= along <= t.cell_size + tol
+    ):
+        raise WorldError(
+            f"pending {p.name} to ({dest[0]}, {dest[1]}) is not one cell along its direction "
+            f"from the agent at ({a.x}, {a.y})"
+        )
+    arrive = np.array([a.x, a.y]) + np.array(a.velocity) * p.remaining
+    if np.abs(arrive - dest).max() > tol:
+        raise WorldError(
+            f"pending {p.name}: velocity {tuple(a.velocity)} for {p.remaining} ticks does not "
+            f"reach its destination ({dest[0]}, {dest[1]})"
+        )
+
+
 def _add_agent(world: World, a: AgentModel) -> None:
+    t = world.terrain
     if a.alive:
-        # Placement checks (map, terrain, overlap) apply to living bodies only.
+        # A living body must be able to stand exactly where it was saved (map, terrain,
+        # overlap; with the slack of bodies already in contact).
         world.add_agent(
-            a.x, a.y, a.locomotion, a.heading, a.name, aid=a.id, slack=world.contact_slack()
+            a.x,
+            a.y,
+            a.locomotion,
+            a.heading,
+            a.name,
+            aid=a.id,
+            slack=world.contact_slack(),
+            snap=False,
         )
     else:
+        if not (0 <= a.x <= t.width and 0 <= a.y <= t.height):
+            raise WorldError(f"a dead agent at ({a.x}, {a.y}) is off the map")
+        if a.pending is not None:
+            raise WorldError("a dead agent has no pending action")
         if a.id in world.agents.row_of:
             raise WorldError(f"agent id {a.id} is taken")
         world.agents.append(
@@ -257,14 +306,19 @@ def _add_agent(world: World, a: AgentModel) -> None:
     ag.focus[r] = a.focus if a.focus is not None else -1
     if a.probe is not None:
         ag.probe[r] = Probe(a.probe.object, a.probe.amount, a.probe.parts)
+    moving = a.pending is not None and a.pending.name in GRID_MOVES
+    if a.locomotion == "grid" and not moving and any(a.velocity):
+        raise WorldError("a grid agent moves only during a grid move: its velocity must be 0")
     if a.pending is not None:
         p = a.pending
         if p.name not in ACTIONS:
             raise WorldError(f"pending action {p.name!r} is not an action")
+        if moving:
+            _check_move(world, a)
+        elif p.dest is not None:
+            raise WorldError(f"pending {p.name} cannot have a destination")
         ag.pending[r] = PendingAction(p.name, p.remaining, p.started, p.target, p.dest)
         if p.dest is not None:
-            if p.name not in GRID_MOVES:
-                raise WorldError(f"pending {p.name} cannot have a destination")
             ag.dest[r] = p.dest
     for res in a.results:
         if res.action not in ACTIONS and res.action not in WHEELS:
@@ -274,6 +328,7 @@ def _add_agent(world: World, a: AgentModel) -> None:
         )
     body = world.physics.bodies.get(a.id)
     if body is not None:
+        # what the physics was doing: a grid move's velocity (checked), a wheeled body's own
         world.physics.place(a.id, (a.x, a.y), a.heading)
         body.velocity = a.velocity
         if a.locomotion == "wheels":

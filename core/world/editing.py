@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from core.validation import MAX_MAGNITUDE
+
 from .agents import GRID, LEVEL_NAMES, LOCOMOTION_NAMES, WHEELED, Agents
 from .config import WorldConfig
 from .errors import WorldError
@@ -24,10 +26,16 @@ if TYPE_CHECKING:
 
 
 def finite(*values: float) -> bool:
-    """Whether every value is a finite int or float (numpy scalars included)."""
-    return all(
-        isinstance(v, int | float | np.floating | np.integer) and math.isfinite(v) for v in values
-    )
+    """Whether every value is a finite int or float (numpy scalars included; not bool)."""
+    try:
+        return all(
+            isinstance(v, int | float | np.floating | np.integer)
+            and not isinstance(v, bool)
+            and math.isfinite(v)
+            for v in values
+        )
+    except OverflowError:  # an int beyond float's range
+        return False
 
 
 class WorldEditing:
@@ -81,14 +89,9 @@ class WorldEditing:
             elif oid in self.objects.row_of or oid < 1:
                 raise WorldError(f"object id {oid} is taken or not positive")
             if k.solid:
-                ag = self.agents
-                d = np.hypot(ag.pos[:, 0] - ax, ag.pos[:, 1] - ay)
-                trapped = np.flatnonzero(ag.alive & (d < k.radius + self.config.agent_radius))
-                if len(trapped):
-                    raise WorldError(
-                        f"a solid {kind} at ({ax}, {ay}) would overlap agent "
-                        f"{int(ag.ids[trapped[0]])}"
-                    )
+                hit = self._agent_under(np.array([ax, ay], float), k.radius)
+                if hit is not None:
+                    raise WorldError(f"a solid {kind} at ({ax}, {ay}) would overlap agent {hit}")
             self.next_object_id = max(self.next_object_id, oid + 1)
             row = self.objects.append(oid, code, prow, (x, y), amount)
             if k.solid:
@@ -97,6 +100,19 @@ class WorldEditing:
                 for part in k.parts:
                     self.add_object(part.kind, part.dx, part.dy, parent=oid)
             return oid
+
+    def _agent_under(self, p: np.ndarray, radius: float) -> int | None:
+        """The id of a living agent that a solid disc at p would overlap, where it stands or
+        where its grid move ends (so it never walks into the object), else None."""
+        ag = self.agents
+        reach = radius + self.config.agent_radius
+        for spots in (ag.pos, ag.dest):
+            with np.errstate(invalid="ignore"):
+                d = np.hypot(spots[:, 0] - p[0], spots[:, 1] - p[1])
+                hit = np.flatnonzero(ag.alive & (d < reach))
+            if len(hit):
+                return int(ag.ids[hit[0]])
+        return None
 
     def object_row(self, oid: int) -> int:
         """The table row of object ``oid`` in ``objects``; WorldError when there is none."""
@@ -138,15 +154,11 @@ class WorldEditing:
                 what = "it" if rows[off[0]] == row else f"its part {int(ob.ids[rows[off[0]]])}"
                 raise WorldError(f"moving object {oid} to ({x}, {y}) would put {what} off the map")
             solid = rows[ob.k_solid[ob.kind[rows]]]
-            ag = self.agents
             for r, p in zip(solid, ob.pos[solid] + delta, strict=True):
-                d = np.hypot(ag.pos[:, 0] - p[0], ag.pos[:, 1] - p[1])
-                hit = np.flatnonzero(ag.alive & (d < ob.radius[r] + self.config.agent_radius))
-                if len(hit):
+                hit = self._agent_under(p, float(ob.radius[r]))
+                if hit is not None:
                     k = ob.kinds[int(ob.kind[r])].name
-                    raise WorldError(
-                        f"a solid {k} at ({p[0]}, {p[1]}) would overlap agent {int(ag.ids[hit[0]])}"
-                    )
+                    raise WorldError(f"a solid {k} at ({p[0]}, {p[1]}) would overlap agent {hit}")
             ob.move_rows(row, rows, delta)
             for r in solid:
                 i = int(ob.ids[r])
@@ -208,26 +220,35 @@ class WorldEditing:
         name: str | None = None,
         aid: int | None = None,
         slack: float = 0.0,
+        snap: bool = True,
     ) -> int:
         """Add an agent; without x, y it goes to a random free passable cell (world rng).
-        Grid agents are put on the centre of their cell. ``slack``: how far the body may
-        overlap others (a saved body loads with ``contact_slack()``)."""
+        Grid agents are put on the centre of their cell (unless ``snap`` is false: a saved
+        body, mid-move). ``slack``: how far the body may overlap others (a saved body loads
+        with ``contact_slack()``). A point off the map is refused, never moved onto it."""
         with self.lock:
             if locomotion not in LOCOMOTION_NAMES:
                 raise WorldError(f"unknown locomotion {locomotion!r} (use 'grid' or 'wheels')")
-            if not finite(heading):
+            if not finite(heading) or abs(heading) > MAX_MAGNITUDE:
                 raise WorldError(f"heading must be a finite number, got {heading}")
             mode = LOCOMOTION_NAMES[locomotion]
             if x is None or y is None:
                 x, y = self.random_free_position()
             if not finite(x, y):
                 raise WorldError(f"agent position must be finite numbers, got ({x}, {y})")
-            if mode == GRID:
-                row, col, _ = self.terrain.cells(np.array([x, y]))
-                x, y = self.terrain.cell_centre(int(row), int(col))
+            t = self.terrain
+            if not (0 <= x <= t.width and 0 <= y <= t.height):
+                raise WorldError(f"cannot place an agent at ({x}, {y}): it is off the map")
+            at = f"({x}, {y})"
+            if mode == GRID and snap:
+                row, col, _ = t.cells(np.array([x, y]))
+                cx, cy = t.cell_centre(int(row), int(col))
+                if (cx, cy) != (x, y):
+                    at += f" (the centre of its cell, ({cx}, {cy}))"
+                x, y = cx, cy
             problem = self._placement_problem(np.array([x, y], float), slack=slack)
             if problem:
-                raise WorldError(f"cannot place an agent at ({x}, {y}): {problem}")
+                raise WorldError(f"cannot place an agent at {at}: {problem}")
             if aid is None:
                 aid = self.next_agent_id
             elif aid in self.agents.row_of or aid < 1:
@@ -293,8 +314,9 @@ class WorldEditing:
         placing a new body allows none."""
         return 2.0 * self.config.max_wheel_speed
 
-    def _placement_problem(self, p: np.ndarray, ignore: int = -1, slack: float = 0.0) -> str:
-        """Why an agent could not stand at p ('' if it can); ``slack``: overlap allowed."""
+    def ground_problem(self, p: np.ndarray, slack: float = 0.0) -> str:
+        """Why the ground at p could not carry an agent ('' if it can): the map's edge,
+        impassable terrain under or beside the body. ``slack``: overlap allowed."""
         r = self.config.agent_radius
         t = self.terrain
         edge = r - slack
@@ -313,6 +335,14 @@ class WorldEditing:
                     cy = np.clip(p[1], row * t.cell_size, (row + 1) * t.cell_size)
                     if math.hypot(p[0] - cx, p[1] - cy) < r - slack:
                         return f"overlaps impassable {t.types[t.codes[row, col]].name!r}"
+        return ""
+
+    def _placement_problem(self, p: np.ndarray, ignore: int = -1, slack: float = 0.0) -> str:
+        """Why an agent could not stand at p ('' if it can); ``slack``: overlap allowed."""
+        problem = self.ground_problem(p, slack)
+        if problem:
+            return problem
+        r = self.config.agent_radius
         ob = self.objects
         if len(ob):
             solid = ob.k_solid[ob.kind]
@@ -375,16 +405,12 @@ class WorldEditing:
             old = int(t.codes[row, col])
             t.codes[row, col] = code
             if not t.passable[code]:
-                for i in np.flatnonzero(self.agents.alive):
-                    problem = self._placement_problem(
-                        self.agents.pos[i], int(self.agents.ids[i]), self.contact_slack()
+                trapped = self._trapped_agent()
+                if trapped is not None:
+                    t.codes[row, col] = old
+                    raise WorldError(
+                        f"painting {name!r} at ({row}, {col}) would trap agent {trapped}"
                     )
-                    if problem:
-                        t.codes[row, col] = old
-                        raise WorldError(
-                            f"painting {name!r} at ({row}, {col}) would trap agent "
-                            f"{int(self.agents.ids[i])}"
-                        )
             if t.passable[old] != t.passable[code]:
                 self.physics.set_terrain(t)
 
@@ -432,9 +458,15 @@ class WorldEditing:
             return changed
 
     def _trapped_agent(self) -> int | None:
-        """The id of a living agent that could not stand where it is, else None."""
-        for i in np.flatnonzero(self.agents.alive):
-            aid = int(self.agents.ids[i])
-            if self._placement_problem(self.agents.pos[i], aid, self.contact_slack()):
-                return int(self.agents.ids[i])
+        """The id of a living agent that could not stand where it is, or where its grid move
+        ends, else None."""
+        ag = self.agents
+        for i in np.flatnonzero(ag.alive):
+            aid = int(ag.ids[i])
+            if self._placement_problem(ag.pos[i], aid, self.contact_slack()):
+                return aid
+            if not np.isnan(ag.dest[i, 0]) and self.ground_problem(
+                ag.dest[i], self.contact_slack()
+            ):
+                return aid
         return None

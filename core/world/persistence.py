@@ -10,7 +10,8 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from core.files import atomic_write_text, json_path
+from core.files import atomic_write_text
+from core.validation import DocumentError, describe, problem_of, read_json
 
 from . import codec
 from .codec import kind_from_model, kind_to_model, world_to_model
@@ -43,41 +44,34 @@ def dumps(world: World) -> str:
 
 
 def parse_world_text(text: str, path: str = "<text>") -> WorldFileModel:
-    """Validate world-file text; WorldFileError names the JSON path of the first problem."""
-
-    def no_constants(token: str) -> Any:
-        raise ValueError(f"{token} is not a valid number in a world file")
-
+    """Validate world-file text through the validation layer (core/validation.py: nesting,
+    finite numbers, saveable text, strict types); WorldFileError names the JSON path of the
+    first problem."""
+    text = text.removeprefix("\ufeff")
     try:
-        raw = json.loads(text, parse_constant=no_constants)
-    except json.JSONDecodeError as exc:
-        raise WorldFileError(path, f"line {exc.lineno} column {exc.colno}", exc.msg) from None
-    except ValueError as exc:
-        raise WorldFileError(path, "$", str(exc)) from None
+        raw = read_json(text)
+    except DocumentError as exc:
+        raise WorldFileError(path, exc.where, exc.problem) from None
     if not isinstance(raw, dict):
-        raise WorldFileError(path, "$", "a world file must hold a JSON object")
+        raise WorldFileError(path, "$", f"a world file is an object, got {describe(raw)}")
     if raw.get("format") != "micropsi-world":
         raise WorldFileError(path, "$.format", "not a world file (format must be 'micropsi-world')")
-    if raw.get("format_version") != VERSION:
+    version = raw.get("format_version")
+    if type(version) is int and version != VERSION:
         raise WorldFileError(
             path,
             "$.format_version",
-            f"unsupported format version {raw.get('format_version')!r} "
-            f"(this program reads {VERSION})",
+            f"unsupported format version {version} (this program reads {VERSION})",
         )
     try:
-        return WorldFileModel.model_validate(raw)
+        return WorldFileModel.model_validate_json(text, strict=True)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        raise WorldFileError(path, json_path(err["loc"]), err["msg"]) from None
+        p = problem_of(exc, raw)
+        raise WorldFileError(path, p.where, p.problem) from None
 
 
-def _read_json(path: Path, what: str) -> Any:
-    def no_constants(token: str) -> Any:
-        raise ValueError(f"{token} is not a valid number in {what}")
-
-    text = path.read_text(encoding="utf-8")
-    return json.loads(text, parse_constant=no_constants)
+def _read_json(path: Path) -> Any:
+    return read_json(path.read_text(encoding="utf-8-sig"))
 
 
 def resolve_nets(m: WorldFileModel, base: Path, path: str = "<world>") -> WorldFileModel:
@@ -92,15 +86,15 @@ def resolve_nets(m: WorldFileModel, base: Path, path: str = "<world>") -> WorldF
         ref = Path(mind.net)
         full = ref if ref.is_absolute() else base / ref
         try:
-            data = _read_json(full, "a net file")
-        except (OSError, UnicodeDecodeError) as exc:
+            data = _read_json(full)
+        except DocumentError as exc:
+            raise WorldFileError(
+                path, where, f"net file {mind.net!r}: at {exc.where}: {exc.problem}"
+            ) from None
+        except (OSError, ValueError) as exc:  # ValueError: not UTF-8, a NUL in the path
             reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
             raise WorldFileError(
                 path, where, f"cannot read net file {mind.net!r} ({reason})"
-            ) from None
-        except ValueError as exc:
-            raise WorldFileError(
-                path, where, f"net file {mind.net!r} is not JSON ({exc})"
             ) from None
         if not isinstance(data, dict):
             raise WorldFileError(path, where, f"net file {mind.net!r} does not hold a JSON object")
@@ -113,7 +107,11 @@ def load_world_model(path: str | os.PathLike[str]) -> WorldFileModel:
     name = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
+        raise WorldFileError(name, "$", f"cannot read the file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise WorldFileError(name, "$", f"not UTF-8 text ({exc.reason})") from None
+    except ValueError as exc:  # a NUL in the path
         raise WorldFileError(name, "$", f"cannot read the file ({exc})") from None
     return resolve_nets(parse_world_text(text, name), Path(path).parent, name)
 

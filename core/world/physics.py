@@ -140,8 +140,12 @@ class Physics:
             body.angle = angle
         self.space.reindex_shapes_for_body(body)
 
-    def step(self) -> None:
-        self.space.step(1.0)
+    def step(self, substeps: int = 1) -> None:
+        """One world tick: ``substeps`` equal physics steps (WorldConfig.substeps), so that no
+        step moves a body more than a fraction of its radius and nothing tunnels."""
+        dt = 1.0 / substeps
+        for _ in range(substeps):
+            self.space.step(dt)
 
     def read_poses(self, row_of: dict[int, int], pos: np.ndarray, angle: np.ndarray) -> None:
         """Copy positions and angles of all agent bodies into pos/angle (rows of row_of)."""

@@ -16,10 +16,12 @@ from typing import Any
 
 import numpy as np
 
+from core.validation import seed_error
+
 from .actions import DATATARGETS, FAILURE, WHEELS, ActionResult
 from .agents import GRID, LEVEL_NAMES, WHEELED, Agents, BodyState
 from .codec import world_from_model, world_to_model
-from .config import WorldConfig
+from .config import WorldConfig, physics_problem, substeps
 from .contract import WorldSpec
 from .editing import WorldEditing, finite
 from .errors import WorldError
@@ -52,9 +54,12 @@ class World(WorldEditing):
         name: str = "world",
     ) -> None:
         self.name = name
+        problem = seed_error(seed)
+        if problem:
+            raise WorldError(f"seed {problem}")
         self.seed = int(seed)
-        self.config = config or WorldConfig()
         self.terrain = terrain
+        self.config = config or WorldConfig()
         self.objects = Objects(kinds)
         self.agents = Agents()
         self.rng = np.random.default_rng(self.seed)
@@ -90,10 +95,27 @@ class World(WorldEditing):
                 self.machine.w = self
                 self._start = None
             if seed is not None:
-                if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
-                    raise WorldError(f"seed must be an integer, got {seed!r}")
+                problem = seed_error(int(seed) if isinstance(seed, np.integer) else seed)
+                if problem:
+                    raise WorldError(f"seed {problem}")
                 self.seed = int(seed)
                 self.rng = np.random.default_rng(self.seed)
+
+    @property
+    def config(self) -> WorldConfig:
+        """The world's settings; setting them checks that the physics can simulate them with
+        this terrain (``physics_problem``) and sets the physics steps per tick."""
+        return self._config
+
+    @config.setter
+    def config(self, value: WorldConfig) -> None:
+        if not isinstance(value, WorldConfig):
+            raise WorldError(f"config must be a WorldConfig, got {type(value).__name__}")
+        problem = physics_problem(value, self.terrain.cell_size)
+        if problem:
+            raise WorldError(problem)
+        self._config = value
+        self.substeps = substeps(value, self.terrain.cell_size)
 
     def act(self, aid: int, action: str) -> ActionResult | None:
         """Ask for a discrete action (a name of ``ACTIONS``); the next step starts it. Returns
@@ -254,7 +276,7 @@ class World(WorldEditing):
         ag = self.agents
         before = ag.pos.copy()
         self.machine.begin_tick()
-        self.physics.step()
+        self.physics.step(self.substeps)
         self.physics.read_poses(ag.row_of, ag.pos, ag.heading)
         ag.moved = np.hypot(*(ag.pos - before).T) if len(ag) else np.zeros(0)
         self.machine.end_tick()

@@ -70,7 +70,7 @@ def test_reset_with_a_seed_seeds_the_generator_and_keeps_edits_made_before_the_f
     world.reset(12)  # back to the state before the first step: the agent placed above stays
     assert world.tick == 0 and world.body(a).x == pos[0] and world.seed == 12
     assert world.rng.bit_generator.state == np.random.default_rng(12).bit_generator.state
-    with pytest.raises(WorldError, match="seed must be an integer"):
+    with pytest.raises(WorldError, match="seed must be a whole number from 0 to"):
         world.reset(1.5)  # type: ignore[arg-type]
 
 

@@ -63,12 +63,12 @@ def test_minds_go_with_their_bodies_and_back_with_reset(tmp_path: Path) -> None:
     ("mind", "where", "message"),
     [
         ({"kind": "net", "net": "../nets/missing.json"}, "mind.net", "cannot read net file"),
-        ({"kind": "net", "net": "../nets/bad.json"}, "mind.net", "is not JSON"),
+        ({"kind": "net", "net": "../nets/bad.json"}, "mind.net", "not valid JSON"),
         ({"kind": "net", "net": "../nets/list.json"}, "mind.net", "does not hold a JSON object"),
         ({"kind": "wizard", "net": NET}, "mind.kind", "'net' or 'motivated'"),
-        ({"kind": "net", "net": NET, "net_steps": 0}, "mind.net_steps", "greater than or equal"),
+        ({"kind": "net", "net": NET, "net_steps": 0}, "mind.net_steps", "at least 1"),
         ({"kind": "motivated", "net": NET, "net_steps": 2}, "mind", "once per tick"),
-        ({"kind": "net", "net": NET, "colour": 1}, "mind.colour", "Extra inputs"),
+        ({"kind": "net", "net": NET, "colour": 1}, "mind.colour", "not a field"),
         ({"kind": "net", "net": NET, "threshold": 0}, "mind.threshold", "greater than 0"),
     ],
 )

@@ -96,10 +96,10 @@ def _good(tmp_path: Path) -> dict:
         (lambda d: d.update(format_version=2), "$.format_version", "unsupported format version 2"),
         (lambda d: d.update(format="micropsi-net"), "$.format", "not a world file"),
         (lambda d: d["objects"][1].update(kind="unicorn"), "$.objects[1]", "unknown object kind"),
-        (lambda d: d["objects"][0].update(x="east"), "$.objects[0].x", "valid number"),
-        (lambda d: d["agents"][0].update(food=1.5), "$.agents[0].food", "less than or equal"),
+        (lambda d: d["objects"][0].update(x="east"), "$.objects[0].x", "must be a number"),
+        (lambda d: d["agents"][0].update(food=1.5), "$.agents[0].food", "at most 1"),
         (lambda d: d["agents"][0].update(locomotion="legs"), "$.agents[0].locomotion", "grid"),
-        (lambda d: d["agents"][1].update(x=-3.0), "$.agents[1]", "edge of the map"),
+        (lambda d: d["agents"][1].update(x=-3.0), "$.agents[1]", "off the map"),
         (
             lambda d: d["terrain"]["rows"].__setitem__(0, "x" * 10),
             "$.terrain",
@@ -112,11 +112,11 @@ def _good(tmp_path: Path) -> dict:
             "$.kinds",
             "part kind 'ghost'",
         ),
-        (lambda d: d.update(extra=1), "$.extra", "Extra inputs"),
+        (lambda d: d.update(extra=1), "$.extra", "not a field"),
         (
             lambda d: d["terrain"]["types"][0].update(name="Grass!"),
             "$.terrain.types[0].name",
-            "pattern",
+            "must match",
         ),
     ],
 )
@@ -133,13 +133,13 @@ def test_bad_files_are_refused_with_file_and_json_path(tmp_path, edit, where, me
 
 def test_nan_and_broken_json_are_refused(tmp_path: Path) -> None:
     text = json.dumps(_good(tmp_path)).replace('"x": 5.5', '"x": NaN', 1)
-    with pytest.raises(WorldFileError, match="NaN is not a valid number"):
+    with pytest.raises(WorldFileError, match="NaN is not a number JSON allows"):
         load_world(_write(tmp_path, text))
     with pytest.raises(WorldFileError, match="line 1 column"):
         load_world(_write(tmp_path, '{"format": '))
     with pytest.raises(WorldFileError, match="cannot read"):
         load_world(tmp_path / "missing.json")
-    with pytest.raises(WorldFileError, match="JSON object"):
+    with pytest.raises(WorldFileError, match="a world file is an object, got the list"):
         load_world(_write(tmp_path, "[1, 2]"))
 
 
