@@ -7,6 +7,7 @@ import collections
 import csv
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import TextIO
@@ -104,9 +105,32 @@ def cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return 0
 
 
+_WORLD_FILE = re.compile(r'"format"\s*:\s*"micropsi-world"')
+
+
 def cmd_validate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    """``validate FILE``: a net file, or a world file (``"format": "micropsi-world"``) with
+    the nets of its agents, loads (exit 0) or the first problem is named (exit 2)."""
     natives = NativeModules(args.native_modules)
     natives.load()
+    try:
+        head = Path(args.file).read_text(encoding="utf-8", errors="replace")[:4096]
+    except (OSError, ValueError):
+        head = ""  # the net loader names the problem
+    if _WORLD_FILE.search(head):
+        from .agents.simulation import Simulation
+        from .world import WorldError
+
+        try:
+            sim = Simulation.load(args.file, prepare=natives.install)
+        except WorldError as exc:
+            raise CliError(str(exc)) from None
+        w = sim.world
+        out.write(
+            f"{args.file}: valid world ({len(w.agents)} agents, {len(sim.members)} with nets, "
+            f"{len(w.objects)} objects)\n"
+        )
+        return 0
     net, _ = load_net_file(args.file, prepare=natives.install)
     out.write(f"{args.file}: valid ({net.node_count} nodes, {net.link_count} links)\n")
     return 0
@@ -168,7 +192,7 @@ def build_parser(prog: str = "python -m core") -> argparse.ArgumentParser:
     r.add_argument("--trace", metavar="FILE", help="per-step monitor values, .csv or .jsonl")
     r.add_argument("--native-modules", default="native_modules")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
-    v = sub.add_parser("validate", help="check a net file")
+    v = sub.add_parser("validate", help="check a net file or a world file (with its nets)")
     v.add_argument("file")
     v.add_argument("--native-modules", default="native_modules")
     sub.add_parser("schema", help="print the JSON Schema of the net format")

@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 from typing import Any, TextIO
 
-from core.console import CliError, progress_bar
+from core.console import CliError, count_arg, progress_bar, seed_arg
 from core.nodenet.native import NativeModules
 from core.world import WorldError
 
@@ -68,8 +68,6 @@ class _Trace:
 
 def cmd_world_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``world run WORLD --ticks N``: run the world's agents, write a trace, print their state."""
-    if args.ticks < 0:
-        raise CliError("--ticks must be >= 0")
     fmt = None
     if args.trace:
         suffix = Path(args.trace).suffix
@@ -134,8 +132,10 @@ def add_world_parser(sub: Any) -> None:
     wsub = w.add_subparsers(dest="world_command", required=True, parser_class=type(w))
     r = wsub.add_parser("run", help="run a world file's agents in lock-step")
     r.add_argument("world", help="a world file (e.g. saved_worlds/island.json)")
-    r.add_argument("--ticks", type=int, required=True, help="world ticks to run")
-    r.add_argument("--seed", type=int, help="seed the world and every agent's generators")
+    r.add_argument("--ticks", type=count_arg, required=True, help="world ticks to run (>= 0)")
+    r.add_argument(
+        "--seed", type=seed_arg, help="seed the world and every agent's generators (0..2**63-1)"
+    )
     r.add_argument("--trace", metavar="FILE", help="per tick and agent: .csv or .jsonl")
     r.add_argument("--save", metavar="FILE", help="save the world (agents included) at the end")
     r.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from core.validation import MAX_MAGNITUDE
+from core.validation import MAX_MAGNITUDE, describe, text_error
 
 from .agents import GRID, LEVEL_NAMES, LOCOMOTION_NAMES, WHEELED, Agents
 from .config import WorldConfig
@@ -253,6 +253,10 @@ class WorldEditing:
                 aid = self.next_agent_id
             elif aid in self.agents.row_of or aid < 1:
                 raise WorldError(f"agent id {aid} is taken or not positive")
+            if name is not None and (not isinstance(name, str) or text_error(name)):
+                raise WorldError(
+                    f"an agent's name must be text that can be saved, got {describe(name)}"
+                )
             self.next_agent_id = max(self.next_agent_id, aid + 1)
             name = name or f"agent{aid}"
             self.agents.append(aid, name, mode, (x, y), heading, (1.0, 1.0, 1.0))

@@ -104,20 +104,24 @@ def world_seeds() -> list[tuple[str, str]]:
 
 
 def check_world(name: str, text: str, work: Path) -> None:
-    from core.world.persistence import dumps, parse_world_text, save_world, world_from_model
+    """Through ``Simulation`` (what ``python -m core world run`` and the world view use): the
+    agents' nets are loaded and stepped with the world."""
+    from core.agents.simulation import Simulation
+    from core.world.persistence import parse_world_text, resolve_nets, world_from_model
 
-    world = world_from_model(parse_world_text(text, name), name)
+    model = resolve_nets(parse_world_text(text, name), ROOT / "saved_worlds", name)
+    sim = Simulation(world_from_model(model, name), name)
     with after_load("world"):
-        world.step(3)
+        sim.tick(3)
         saved = work / "saved.json"
-        save_world(world, saved)
+        sim.save(saved)
         first = saved.read_text(encoding="utf-8")
-        again = world_from_model(parse_world_text(first, str(saved)), str(saved))
-        _same(first, dumps(again), "world reload")
-        world.step(1)
-        again.step(1)
-        _same(dumps(world), dumps(again), "world tick after reload")
-        for arr in world.state_arrays().values():
+        again = Simulation.loads(first, str(saved))
+        _same(first, again.dumps(), "world reload")
+        sim.tick(1)
+        again.tick(1)
+        _same(sim.dumps(), again.dumps(), "world tick after reload")
+        for arr in sim.world.state_arrays().values():
             if isinstance(arr, np.ndarray) and arr.dtype.kind == "f" and not np.isfinite(arr).all():
                 raise Mismatch("non-finite world state")
 
