@@ -5,12 +5,14 @@ passes the class to build. File-level work (text, paths, nets named by path) is 
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .actions import ACTIONS, GRID_MOVES, WHEELS, ActionResult, PendingAction
 from .agents import GRID, LOCOMOTION_NAMES, Probe
+from .config import fastest_motion
 from .errors import WorldError, WorldFileError
 from .objects import Effect, ObjectKind, Part
 from .schema import (
@@ -309,6 +311,12 @@ def _add_agent(world: World, a: AgentModel) -> None:
     moving = a.pending is not None and a.pending.name in GRID_MOVES
     if a.locomotion == "grid" and not moving and any(a.velocity):
         raise WorldError("a grid agent moves only during a grid move: its velocity must be 0")
+    fastest = fastest_motion(world.config, t.cell_size)
+    if a.alive and a.locomotion == "wheels" and math.hypot(*a.velocity) > fastest * (1 + 1e-9):
+        # the first physics step moves a body by its saved velocity: never faster than it can
+        raise WorldError(
+            f"velocity {tuple(a.velocity)} is faster than an agent moves ({fastest:g} a tick)"
+        )
     if a.pending is not None:
         p = a.pending
         if p.name not in ACTIONS:

@@ -15,7 +15,7 @@ import numpy as np
 from core.validation import MAX_MAGNITUDE, describe, text_error
 
 from .agents import GRID, LEVEL_NAMES, LOCOMOTION_NAMES, WHEELED, Agents
-from .config import WorldConfig
+from .config import WorldConfig, fastest_motion
 from .errors import WorldError
 from .objects import Objects
 from .physics import Physics
@@ -47,6 +47,7 @@ class WorldEditing:
     objects: Objects
     agents: Agents
     physics: Physics
+    substeps: int
     machine: ActionMachine
     rng: np.random.Generator
     minds: dict[int, Any]
@@ -311,18 +312,25 @@ class WorldEditing:
             else:
                 self.physics.set_velocity(aid, (0.0, 0.0))
 
+    def step_length(self) -> float:
+        """The longest way a body moves in one physics step (at most STEP_FRACTION of its
+        radius): how far it can press into a wall or an object before the contact stops it."""
+        return fastest_motion(self.config, self.terrain.cell_size) / self.substeps
+
     def contact_slack(self) -> float:
-        """How far a body already in the world may overlap what it touches: a wheeled body
-        moves up to ``max_wheel_speed`` a tick before a contact pushes it out, and two can meet
-        head on. Checks of bodies that exist (loading a saved one, painting near one) allow it;
-        placing a new body allows none."""
-        return 2.0 * self.config.max_wheel_speed
+        """How far a body already in the world may overlap what it touches: two bodies can
+        meet head on, each a physics step deep (walls and objects: one step, see
+        ``ground_problem``). Checks of bodies that exist (loading a saved one, painting near
+        one) allow it; placing a new body allows none."""
+        return 2.0 * self.step_length()
 
     def ground_problem(self, p: np.ndarray, slack: float = 0.0) -> str:
         """Why the ground at p could not carry an agent ('' if it can): the map's edge,
-        impassable terrain under or beside the body. ``slack``: overlap allowed."""
+        impassable terrain under or beside the body. ``slack``: overlap allowed, at most one
+        physics step (less than the radius: the centre never reaches a wall)."""
         r = self.config.agent_radius
         t = self.terrain
+        slack = min(slack, self.step_length())
         edge = r - slack
         if not (edge <= p[0] <= t.width - edge and edge <= p[1] <= t.height - edge):
             return "too close to the edge of the map"
@@ -351,7 +359,8 @@ class WorldEditing:
         if len(ob):
             solid = ob.k_solid[ob.kind]
             d = np.hypot(*(ob.pos - p).T)
-            hit = np.flatnonzero(solid & (d < ob.radius + r - slack))
+            # an object stands still: a body presses into it one step deep at most
+            hit = np.flatnonzero(solid & (d < ob.radius + r - min(slack, self.step_length())))
             if len(hit):
                 k = ob.kinds[ob.kind[hit[0]]].name
                 return f"overlaps {k} {int(ob.ids[hit[0]])}"

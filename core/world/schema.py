@@ -56,9 +56,13 @@ class TerrainModel(_Model):
 
     @model_validator(mode="after")
     def _size(self) -> TerrainModel:
-        cells = len(self.rows) * max(len(r) for r in self.rows)
+        cols = max(len(r) for r in self.rows)
+        cells = len(self.rows) * cols
         if cells > MAX_CELLS:
             raise ValueError(f"a map of {cells:,} cells is larger than {MAX_CELLS:,}")
+        extent = max(len(self.rows), cols) * self.cell_size
+        if extent > MAX_MAGNITUDE:
+            raise ValueError(f"a map {extent:g} units across is larger than {MAX_MAGNITUDE:g}")
         return self
 
 

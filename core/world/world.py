@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from core.validation import seed_error
+from core.validation import MAX_MAGNITUDE, seed_error
 
 from .actions import DATATARGETS, FAILURE, WHEELS, ActionResult
 from .agents import GRID, LEVEL_NAMES, WHEELED, Agents, BodyState
@@ -58,6 +58,11 @@ class World(WorldEditing):
         if problem:
             raise WorldError(f"seed {problem}")
         self.seed = int(seed)
+        if max(terrain.width, terrain.height) > MAX_MAGNITUDE:
+            raise WorldError(
+                f"a map {max(terrain.width, terrain.height):g} units across is larger than "
+                f"{MAX_MAGNITUDE:g} (positions beyond it cannot be saved)"
+            )
         self.terrain = terrain
         self.config = config or WorldConfig()
         self.objects = Objects(kinds)

@@ -85,9 +85,9 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path: Path) -> None
     trace = tmp_path / "t.csv"
     cases = [
         (["world", "run", str(tmp_path / "none.json"), "--ticks", "5"], "cannot read the file"),
-        (["world", "run", str(ISLAND), "--ticks", "-1"], "--ticks must be >= 0"),
+        (["world", "run", str(ISLAND), "--ticks", "-1"], "--ticks: must be a whole number of at"),
         (["world", "run", str(ISLAND)], "--ticks"),
-        (["world", "run", str(ISLAND), "--ticks", "x"], "invalid int value"),
+        (["world", "run", str(ISLAND), "--ticks", "x"], "--ticks: must be a whole number of at"),
         (["world", "run", str(ISLAND), "--ticks", "1", "--trace", "t.txt"], ".csv or .jsonl"),
         (["world", "run", str(ISLAND), "--ticks", "1", "--trace", "/no/dir/t.csv"], "cannot write"),
         (["world", "run", str(ISLAND), "--ticks", "1", "--save", "/no/dir/w.json"], "no such"),

@@ -27,6 +27,7 @@ from core.errors import ProjectError
 #: Mutants per kind: FUZZ_MUTANTS overrides every kind's default budget; FUZZ_SEED the seed.
 MUTANTS_ENV = "FUZZ_MUTANTS"
 SEED_ENV = "FUZZ_SEED"
+DUMP_ENV = "FUZZ_DUMP"  # a folder: the full text of the first mutant of each class found
 MESSAGE_LIMIT = 600  # a refusal longer than this echoed too much (values are cut at 200)
 
 
@@ -170,6 +171,11 @@ def run(kind: Kind, mutants: int, seed: int, scratch: Path, timeout: float = 20.
                 f = report.findings.get(key)
                 if f is None:
                     report.findings[key] = Finding(key, 1, message or "", mutant[:400])
+                    dump = os.environ.get(DUMP_ENV)
+                    if dump:
+                        out = Path(dump) / f"{kind.name}-{seed}-{n}-{name}"
+                        out.parent.mkdir(parents=True, exist_ok=True)
+                        out.write_text(mutant, encoding="utf-8", errors="surrogatepass")
                 else:
                     f.count += 1
     finally:
