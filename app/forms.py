@@ -8,6 +8,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict
 
 from core.errors import ProjectError
+from core.validation import describe, magnitude_error
 
 
 class FormError(ProjectError, ValueError):
@@ -15,7 +16,8 @@ class FormError(ProjectError, ValueError):
 
 
 def finite_number(v: Any) -> float:
-    """A UI value as a finite float (text is stripped); raises ValueError with the reason."""
+    """A UI value as a finite float within ``MAX_MAGNITUDE`` (the bound of every number that
+    configures a net or a world; text is stripped); raises ValueError with the reason."""
     if isinstance(v, bool):
         raise ValueError("must be a number")
     if isinstance(v, str):
@@ -23,9 +25,12 @@ def finite_number(v: Any) -> float:
     try:
         f = float(v)
     except (TypeError, ValueError):
-        raise ValueError(f"{v!r} is not a number") from None
+        raise ValueError(f"{describe(v)} is not a number") from None
     if not math.isfinite(f):
         raise ValueError("must be finite")
+    problem = magnitude_error(f)
+    if problem:
+        raise ValueError(problem)
     return f
 
 
