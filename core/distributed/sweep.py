@@ -39,7 +39,7 @@ from core.validation import (
     read_json,
     read_toml,
 )
-from core.world.config import WorldConfig
+from core.world.config import WorldConfig, physics_problem
 
 
 def _parameter_value(v: Any) -> Any:
@@ -231,13 +231,16 @@ def check_spec(spec: SweepSpec, base: Path, path: str = "<spec>") -> None:
     keys = [k for k in spec.parameters if k.startswith("world.")]
     own = world.config.model_dump()
     for combo in itertools.product(*(spec.parameters[k] for k in keys)):
+        settings = ", ".join(f"{k}={v!r}" for k, v in zip(keys, combo, strict=True))
         try:
-            WorldConfig.model_validate(
+            cfg = WorldConfig.model_validate(
                 {**own, **{k[6:]: v for k, v in zip(keys, combo, strict=True)}}, strict=True
             )
         except ValidationError as exc:
-            settings = ", ".join(f"{k}={v!r}" for k, v in zip(keys, combo, strict=True))
             refuse("$.parameters", f"with {settings}: {problem_of(exc).problem}")
+        problem = physics_problem(cfg, world.terrain.cell_size)
+        if problem:
+            refuse("$.parameters", f"with {settings}: {problem}")
 
 
 def expand(spec: SweepSpec, base: Path) -> list[dict[str, Any]]:

@@ -66,6 +66,15 @@ BAD = [
     ({"world": "no_world.json"}, "$.world: "),
     ({"monitors": ["gate:no_such_node"]}, "the monitor 'gate:no_such_node' fits no agent's net"),
     ({"output": ""}, "$.output: a file name must be non-empty"),
+    (
+        {"parameters": {"world.agent_radius": [0.35, 0.01], "world.max_wheel_speed": [0.5]}},
+        "with world.agent_radius=0.01, world.max_wheel_speed=0.5: max_wheel_speed 0.5 is more "
+        "than the physics can simulate",
+    ),
+    (
+        {"parameters": {"world.agent_radius": [0.01], "world.grid_move_ticks": [1]}},
+        "a grid move of one cell (1) in grid_move_ticks 1 ticks is faster than the physics",
+    ),
 ]
 
 
