@@ -45,6 +45,23 @@ def _same(a: str, b: str, what: str) -> None:
         raise Mismatch(what, _first_difference(a_data, b_data))
 
 
+def _close(a: str, b: str, what: str, tol: float = 1e-6) -> None:
+    """Like _same, but numbers may differ by ``tol`` (relative, or absolute near 0)."""
+    x, y = json.loads(a), json.loads(b)
+    stack = [(x, y, "$")]
+    while stack:
+        u, v, path = stack.pop()
+        if isinstance(u, float | int) and isinstance(v, float | int) and not isinstance(u, bool):
+            if abs(u - v) > tol * max(1.0, abs(u), abs(v)):
+                raise Mismatch(what, f"{path}: {u!r} != {v!r}")
+        elif isinstance(u, dict) and isinstance(v, dict) and u.keys() == v.keys():
+            stack += [(u[k], v[k], f"{path}.{k}") for k in u]
+        elif isinstance(u, list) and isinstance(v, list) and len(u) == len(v):
+            stack += [(p, q, f"{path}[{i}]") for i, (p, q) in enumerate(zip(u, v, strict=True))]
+        elif u != v:
+            raise Mismatch(what, _first_difference(u, v, path))
+
+
 def _first_difference(a: object, b: object, path: str = "$") -> str:
     if type(a) is not type(b):
         return f"{path}: {a!r:.80} != {b!r:.80}"
@@ -120,7 +137,9 @@ def check_world(name: str, text: str, work: Path) -> None:
         _same(first, again.dumps(), "world reload")
         sim.tick(1)
         again.tick(1)
-        _same(sim.dumps(), again.dumps(), "world tick after reload")
+        # pymunk's contact caches are not saved (docs/world.md): bodies in contact may differ
+        # in the last digits after a reload, nothing more
+        _close(sim.dumps(), again.dumps(), "world tick after reload")
         for arr in sim.world.state_arrays().values():
             if isinstance(arr, np.ndarray) and arr.dtype.kind == "f" and not np.isfinite(arr).all():
                 raise Mismatch("non-finite world state")
