@@ -13,8 +13,9 @@ try:  # the web stack is the [app] extra; a headless install has none of it
 except ModuleNotFoundError:
     sys.exit("error: viser is not installed; install the web app's extra with: pip install .[app]")
 
+from core.console import CliError, OneLineParser, whole_number
+from core.errors import ProjectError
 from core.nodenet.native import NativeModules
-from core.world import WorldError
 
 from .editor import EditorPanel
 from .editor.panel import DEFAULT_NETS_DIR, default_session
@@ -26,9 +27,11 @@ DEFAULT_WORLD = ROOT / "saved_worlds" / "island.json"  # the island with living 
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m app", description=__doc__)
+    ap = OneLineParser(prog="python -m app", description=__doc__)
     ap.add_argument("--host", default="127.0.0.1", help="address to bind (default: loopback only)")
-    ap.add_argument("--port", type=int, default=8080)
+    ap.add_argument(
+        "--port", type=lambda s: whole_number(s, 0, 65535), default=8080, help="0 .. 65535"
+    )
     ap.add_argument("--net", type=Path, default=None, help="a net file to open")
     ap.add_argument("--nets-dir", type=Path, default=DEFAULT_NETS_DIR, help="folder of saved nets")
     ap.add_argument("--no-world", action="store_true", help="do not load a world")
@@ -69,17 +72,24 @@ def world_file(args: argparse.Namespace) -> Path | None:
 
 def main(argv: list[str] | None = None) -> None:
     ap = parser()
-    args = ap.parse_args(argv)
+    try:
+        args = ap.parse_args(argv)
+    except CliError as exc:  # one line, exit status 2 (docs/validation.md)
+        ap.exit(2, f"error: {exc}\n")
     natives = NativeModules(args.native_modules)
     report = natives.load()
     for f, err in report.errors.items():
         print(f"native module {f} failed to load:\n{err}")
     try:
         panels = build_panels(args, natives)
-    except WorldError as exc:  # a bad --world file: one line, exit status 2
+    except ProjectError as exc:  # a bad --net or --world file: one line, exit status 2
         ap.exit(2, f"error: {exc}\n")
     natives.watch()
-    server = AppServer(panels, host=args.host, port=args.port)
+    try:
+        server = AppServer(panels, host=args.host, port=args.port)
+    except OSError as exc:  # the port is taken, the address is not this machine's
+        natives.stop()
+        ap.exit(2, f"error: --host {args.host} --port {args.port}: {exc.strerror or exc}\n")
     print(f"MicroPsi editor: {server.url}", flush=True)
     try:
         while True:
