@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from core.errors import ProjectError
 from core.files import json_path
 
 from .memory import Situation
@@ -54,12 +55,15 @@ class LifeLog:
 
 
 # ------------------------------------------------------------------ saved form
-class StateError(ValueError):
+class StateError(ProjectError, ValueError):
     """A saved state that does not fit: ``where`` is the JSON path inside the state."""
 
     def __init__(self, where: str, problem: str) -> None:
+        super().__init__(where, problem)
         self.where, self.problem = where, problem
-        super().__init__(f"at {where}: {problem}")
+
+    def _message(self) -> str:
+        return f"at {self.where}: {self.problem}"
 
 
 class _Model(BaseModel):
