@@ -525,6 +525,24 @@ def _bar_update(bar: Any) -> Callable[[int, int, int, int], None]:
     return show
 
 
+def address_problem(address: str, timeout: float = 5.0) -> str | None:
+    """Why the Ray cluster at ``address`` (``HOST:PORT`` or ``ray://HOST:PORT``; ``auto`` is
+    left to Ray) cannot be reached, or None. Ray itself retries a dead address for minutes."""
+    import socket
+
+    if address == "auto":
+        return None
+    rest = address.removeprefix("ray://")
+    host, sep, port = rest.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        return "expected HOST:PORT or ray://HOST:PORT"
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            return None
+    except OSError as exc:
+        return f"cannot connect ({exc.strerror or exc})"
+
+
 def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``python -m core sweep SPEC``: run the sweep, write its table, print a summary."""
     from core.distributed.cluster import RayMissing
@@ -534,6 +552,10 @@ def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         spec = load_spec(args.spec)
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    if args.address and not args.serial:
+        problem = address_problem(args.address)
+        if problem:
+            raise CliError(f"--address {args.address}: {problem}")
     base = Path(args.spec).resolve().parent
     output = Path(args.output) if args.output else base / spec.output
     if not output.resolve().parent.is_dir():

@@ -155,6 +155,25 @@ def test_output_folder_and_workers_are_checked_first(tmp_path: Path, no_runs: li
     assert no_runs == []
 
 
+def test_an_address_nobody_answers_is_refused_at_once(tmp_path: Path, no_runs: list) -> None:
+    import socket
+
+    path = write_spec(tmp_path)
+    with socket.socket() as s:  # a port that was free a moment ago: nobody listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    for address, message in [
+        (f"127.0.0.1:{port}", "cannot connect (Connection refused)"),
+        (f"ray://127.0.0.1:{port}", "cannot connect (Connection refused)"),
+        ("nowhere", "expected HOST:PORT or ray://HOST:PORT"),
+        ("127.0.0.1:99999", "expected HOST:PORT or ray://HOST:PORT"),
+    ]:
+        err = io.StringIO()
+        assert main(["sweep", str(path), "--address", address], io.StringIO(), err) == 2
+        assert err.getvalue() == f"error: --address {address}: {message}\n"
+    assert no_runs == []
+
+
 def test_run_sweep_checks_the_spec_too(tmp_path: Path, no_runs: list) -> None:
     spec = SweepSpec(agents=[{"name": "n", "kind": "net", "net": "gone.json"}], seeds=[1], steps=2)
     with pytest.raises(SweepSpecError, match="gone.json"):
