@@ -55,8 +55,22 @@ class ProjectError(Exception):
         return hash((type(self), repr(self.args)))
 
 
+class FileProblem(ProjectError):
+    """A file that cannot be used: ``path``, ``where`` (a JSON path such as ``$.nodes[3]``, or
+    ``line L column C``) and ``problem``; the message is ``PATH: at WHERE: PROBLEM``."""
+
+    def __init__(self, path: str, where: str, problem: str) -> None:
+        super().__init__(path, where, problem)
+        self.path = path
+        self.where = where
+        self.problem = problem
+
+    def _message(self) -> str:
+        return f"{self.path}: at {self.where}: {self.problem}"
+
+
 def _state(exc: BaseException) -> dict[str, Any]:
     return {k: v for k, v in vars(exc).items() if not k.startswith("__")}
 
 
-__all__ = ["VALUE_LIMIT", "ProjectError", "cut", "one_line"]
+__all__ = ["MESSAGE_LIMIT", "VALUE_LIMIT", "FileProblem", "ProjectError", "cut", "one_line"]

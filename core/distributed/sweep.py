@@ -28,7 +28,7 @@ from pydantic import (
 )
 
 from core.console import CliError, positive_arg, progress_bar
-from core.errors import ProjectError
+from core.errors import FileProblem
 from core.validation import (
     DocumentError,
     FileName,
@@ -58,17 +58,8 @@ MAX_RETRIES = 100
 MAX_NET_STEPS = 1000  # net steps per world tick, as a world file's mind allows
 
 
-class SweepSpecError(ProjectError, ValueError):
+class SweepSpecError(FileProblem, ValueError):
     """A sweep file that cannot be run: names the file and the JSON path of the problem."""
-
-    def __init__(self, path: str, where: str, problem: str) -> None:
-        super().__init__(path, where, problem)
-        self.path = path
-        self.where = where
-        self.problem = problem
-
-    def _message(self) -> str:
-        return f"{self.path}: at {self.where}: {self.problem}"
 
 
 class AgentEntry(BaseModel):

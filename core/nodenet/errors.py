@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..errors import ProjectError
+from ..errors import FileProblem, ProjectError
 
 
 class NodenetError(ProjectError, ValueError):
@@ -12,14 +12,5 @@ class NodenetError(ProjectError, ValueError):
     """
 
 
-class NetFileError(NodenetError):
+class NetFileError(FileProblem, NodenetError):
     """A net file that cannot be loaded: names the file and the JSON path of the first problem."""
-
-    def __init__(self, path: str, where: str, message: str) -> None:
-        super().__init__(path, where, message)
-        self.path = path
-        self.where = where
-        self.problem = message
-
-    def _message(self) -> str:
-        return f"{self.path}: at {self.where}: {self.problem}"
