@@ -27,6 +27,7 @@ import tomllib
 from collections.abc import Sequence
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -193,6 +194,20 @@ def problem_of(exc: ValidationError, data: Any = None, name: str | None = None) 
 
 
 # ----------------------------------------------------------------------------- reading
+class _Ints:
+    """json's parse_int hook: reads integers, keeps those too long to be read as a marker
+    (reported with its place by :func:`check_tree`) and notes that it saw one."""
+
+    def __init__(self) -> None:
+        self.long = False
+
+    def __call__(self, text: str) -> int | _BigInt:
+        if len(text) <= MAX_INT_DIGITS:
+            return int(text)
+        self.long = True
+        return _BigInt(text)
+
+
 class _BigInt:
     """An integer literal too long to read (reported with its place by :func:`check_tree`)."""
 
@@ -200,10 +215,6 @@ class _BigInt:
 
     def __init__(self, text: str) -> None:
         self.digits = len(text.lstrip("-"))
-
-
-def _parse_int(text: str) -> int | _BigInt:
-    return int(text) if len(text) <= MAX_INT_DIGITS else _BigInt(text)
 
 
 def _no_constant(token: str) -> Any:
@@ -220,8 +231,9 @@ def read_json(text: str, *, max_depth: int = MAX_DEPTH) -> Any:
     stripped = text.lstrip("\ufeff \t\r\n")
     if not stripped:
         raise DocumentError("$", "the file is empty or not JSON")
+    ints = _Ints()
     try:
-        data = json.loads(text, parse_int=_parse_int, parse_constant=_no_constant)
+        data = json.loads(text, parse_constant=_no_constant, parse_int=ints)
     except RecursionError:
         raise DocumentError("$", f"nested deeper than {max_depth} levels") from None
     except json.JSONDecodeError as exc:
@@ -233,8 +245,24 @@ def read_json(text: str, *, max_depth: int = MAX_DEPTH) -> Any:
             f"line {exc.lineno} column {exc.colno}", f"not valid JSON: {exc.msg}"
         ) from None
     strings = bool(_SURROGATE_ESCAPE.search(text)) or _bad_string(text) is not None
-    check_tree(data, max_depth=max_depth, strings=strings)
+    # The walk finds each problem's place; a cheap look at the text says whether there can be
+    # one (most files have none, and walking a large net costs more than parsing it).
+    if strings or ints.long or _BIG_EXPONENT.search(text) or _nesting_bound(text) > max_depth:
+        check_tree(data, max_depth=max_depth, strings=strings)
     return data
+
+
+_BIG_EXPONENT = re.compile(r"[eE][+]?0*\d{3}")  # 1e999 and the like read as infinity
+
+
+def _nesting_bound(text: str) -> int:
+    """At least how deep the objects and lists of JSON text nest: brackets inside strings
+    count too, so this is an upper bound, and exact for the usual file (vectorised: a
+    600 kB net takes a few milliseconds). In UTF-8 no byte of a longer character is a bracket."""
+    raw = np.frombuffer(text.encode("utf-8", "surrogatepass"), np.uint8)
+    opens = (raw == 91) | (raw == 123)  # [ {
+    at = np.flatnonzero(opens | (raw == 93) | (raw == 125))  # and ] }
+    return int(np.cumsum(np.where(opens[at], 1, -1)).max(initial=0))
 
 
 def read_toml(text: str, *, max_depth: int = MAX_DEPTH) -> Any:
