@@ -283,6 +283,10 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
 
     agent, params, seed, steps = run["agent"], run["params"], run["seed"], run["steps"]
     world = load_world(run["world"]) if run["world"] else default_world()
+    # A run is one agent, the sweep's, in the world file's terrain and objects: the file's own
+    # agents (saved_worlds/island.json has two) are taken out.
+    for aid in [int(i) for i in world.agents.ids]:
+        world.remove_agent(aid)
     overrides = {k[6:]: v for k, v in params.items() if k.startswith("world.")}
     if overrides:
         world.config = WorldConfig(**{**world.config.model_dump(), **overrides})

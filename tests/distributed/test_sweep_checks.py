@@ -174,6 +174,21 @@ def test_an_address_nobody_answers_is_refused_at_once(tmp_path: Path, no_runs: l
     assert no_runs == []
 
 
+def test_a_world_file_with_agents_of_its_own_runs_the_sweep_s_agent_alone(tmp_path: Path) -> None:
+    # found by the fuzzer: a motivated agent refuses a world shared with other living agents
+    root = Path(__file__).resolve().parents[2]
+    spec = SweepSpec(
+        agents=[{"name": "m"}, {"name": "r", "kind": "random"}],
+        world=str(root / "saved_worlds" / "island.json"),
+        seeds=[1],
+        steps=3,
+        retries=0,
+    )
+    rows = run_sweep(spec, tmp_path, serial=True)
+    assert [r["status"] for r in rows] == ["ok", "ok"], rows
+    assert all(r["steps_survived"] == 3 for r in rows)
+
+
 def test_run_sweep_checks_the_spec_too(tmp_path: Path, no_runs: list) -> None:
     spec = SweepSpec(agents=[{"name": "n", "kind": "net", "net": "gone.json"}], seeds=[1], steps=2)
     with pytest.raises(SweepSpecError, match="gone.json"):
