@@ -123,9 +123,12 @@ class Theory(BaseModel):
     def evaluate(self, assignment: dict[str, bool]) -> dict[str, bool]:
         """Truth value of every head under an assignment of the inputs (the exact semantics)."""
         values = dict(assignment)
+        rules: dict[str, list[Clause]] = {}
+        for c in self.clauses:  # once, not per head: a theory of thousands of clauses
+            rules.setdefault(c.head, []).append(c)
         for head in self.head_order():
             values[head] = any(
-                all(values[lit.atom] != lit.negated for lit in c.body) for c in self.rules_for(head)
+                all(values[lit.atom] != lit.negated for lit in c.body) for c in rules[head]
             )
         return {h: values[h] for h in self.heads}
 

@@ -247,7 +247,7 @@ def mutate_theory(rng: random.Random, text: str) -> str:
     """Token-level mutants of a Horn-clause theory, plus whole-clause and chain edits."""
     op = rng.random()
     if op < 0.08:  # a long chain: deep recursion in any recursive reader
-        n = rng.choice([50, 2000, 5000])
+        n = rng.choice([50, 1500, 3000])  # past Python's recursion limit of 1,000
         chain = "".join(f"h{i} :- h{i + 1}.\n" for i in range(n)) + f"h{n} :- x.\n"
         return chain if rng.random() < 0.5 else text + chain
     if op < 0.14:  # a cycle through existing heads
