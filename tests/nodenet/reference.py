@@ -295,11 +295,13 @@ class Reference:
                 x[uid] = {"gen": self._read_ds(node.ns, fb)}
             else:
                 x[uid] = dict.fromkeys(node.gates, 0.0)
-        # 3. activators: the activator node created last wins, then set values, then 1
+        # 3. activators: the activator node created last wins, then set values, then 1; an
+        # activator node's value is limited to +-1e6 (docs/semantics.md, Activators)
         from_nodes: dict[tuple[str, str], float] = {}
         for node in nodes.values():
             if node.type == "activator":
-                from_nodes[(node.ns, node.params["gate_type"])] = node.slots["gen"]
+                value = min(max(node.slots["gen"], -1e6), 1e6)
+                from_nodes[(node.ns, node.params["gate_type"])] = value
         self.activator_values = {**self.fixed_activators, **from_nodes}
         # 4. native modules, in creation order, with this step's slots and last step's gates
         for uid, node in nodes.items():

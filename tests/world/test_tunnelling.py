@@ -5,6 +5,8 @@ objects at the largest accepted speed."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -34,9 +36,12 @@ def walled(radius: float, speed: float, size: int = 24, substeps_: int | None = 
     return world
 
 
-def drive_at_wall(world: World, heading: float, ticks: int = 60) -> list[float]:
+def drive_at_wall(world: World, heading: float, ticks: int | None = None) -> list[float]:
     aid = world.add_agent(WALL - 3.5, 12.3, locomotion="wheels", heading=heading)
     world.set_wheels(aid, 1.0, 1.0)
+    if ticks is None:  # long enough to reach the wall (sliding along the map's edge if need be)
+        speed = world.config.max_wheel_speed
+        ticks = min(2000, math.ceil(4.0 / (speed * math.cos(heading))) + 20)
     xs = []
     for _ in range(ticks):
         world.step()
