@@ -19,7 +19,7 @@ from .test_controller import FakePort, _net, do, uid
 def ctl(tmp_path: Path) -> tuple[Controller, FakePort]:
     c = Controller(Session(_net()), tmp_path)
     port = FakePort()
-    do(c, None, "connect", 1, port)
+    do(c, None, c.connect, 1, port)
     return c, port
 
 
@@ -41,10 +41,10 @@ def test_what_could_not_be_saved_is_refused_and_changes_nothing(
 ) -> None:
     c, port = ctl
     net = c.net
-    do(c, 1, "select", [uid(c, "a")])
+    do(c, 1, c.edits.select, [uid(c, "a")])
     c.clients[1].link = net.links()[0]
     before = (net.version, c.runner.history.can_undo, net.name)
-    res = do(c, 1, action, *args)
+    res = do(c, 1, getattr(c.edits, action), *args)
     assert isinstance(res, Exception)
     title, body, colour = port.notes[-1]
     assert title == "Refused" and colour == "red"
@@ -54,12 +54,12 @@ def test_what_could_not_be_saved_is_refused_and_changes_nothing(
 
 def test_what_the_forms_accept_saves_and_opens_again(ctl: Any, tmp_path: Path) -> None:
     c, port = ctl
-    do(c, 1, "select", [uid(c, "a")])
-    do(c, 1, "rename", "café \U0001f600")
+    do(c, 1, c.edits.select, [uid(c, "a")])
+    do(c, 1, c.edits.rename, "café \U0001f600")
     c.clients[1].link = c.net.links()[0]
-    do(c, 1, "set_link", "-1e6", "0,0,0,1e6")
-    do(c, 1, "save_as", "edited")
-    do(c, 1, "open", "edited")
+    do(c, 1, c.edits.set_link, "-1e6", "0,0,0,1e6")
+    do(c, 1, c.files.save_as, "edited")
+    do(c, 1, c.files.open, "edited")
     assert c.net.find_nodes("café \U0001f600")
     li = c.net.link_info(c.net.links()[0])
     assert li.weight == -1e6 and li.st == (0.0, 0.0, 0.0, 1e6)
