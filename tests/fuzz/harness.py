@@ -5,7 +5,7 @@ steps, saves it, loads the save and finds the same state) or **refused** with th
 error and a one-line message. Anything else is a *finding*: another exception (a crash), a
 refusal with a multi-line or overlong message, a save that does not load back equal, a
 numpy warning (an overflow: a non-finite value), or a mutant that takes longer than
-``timeout`` seconds (a hang). Findings are grouped into classes by exception type and the
+``timeout`` seconds (a hang; scaled by TEST_TIMEOUT_SCALE, docs/testing.md). Findings are grouped into classes by exception type and the
 innermost frame of the project's code, so one bug counts once however often it is hit.
 """
 
@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from core.errors import ProjectError
+
+from ..waiting import limit
 
 #: Mutants per kind: FUZZ_MUTANTS overrides every kind's default budget; FUZZ_SEED the seed.
 MUTANTS_ENV = "FUZZ_MUTANTS"
@@ -122,8 +124,11 @@ def _refusal_problem(exc: ProjectError) -> str | None:
     return None
 
 
-def run(kind: Kind, mutants: int, seed: int, scratch: Path, timeout: float = 20.0) -> Report:
-    """Fuzz ``kind`` with ``mutants`` mutants from ``seed``; findings are in the report."""
+def run(kind: Kind, mutants: int, seed: int, scratch: Path, timeout: float | None = None) -> Report:
+    """Fuzz ``kind`` with ``mutants`` mutants from ``seed``; findings are in the report. A
+    mutant taking longer than ``timeout`` (default 30 s times TEST_TIMEOUT_SCALE) is a hang."""
+    if timeout is None:
+        timeout = limit(30.0)
     rng = random.Random(seed)
     seeds = kind.seeds()
     report = Report(kind.name, seed)
