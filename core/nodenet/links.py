@@ -9,6 +9,7 @@ rebuild worth it.
 
 from __future__ import annotations
 
+import weakref
 from typing import Any
 
 import numpy as np
@@ -68,6 +69,11 @@ class LinkTable(Rows):
         self.csr_public: Any = None  # the same arrays as a scipy matrix, made on first use
         self.csr_dirty = True
         self.csr_holes = 0  # entries of deleted links still in the CSR data (as zeros)
+        # copies of weights a compiled step multiplies (a float32 or reduced CSR, a batch's
+        # block-diagonal matrix, pending weights): owner -> (array, link id -> entry or -1)
+        self.mirrors: weakref.WeakKeyDictionary[Any, list[tuple[np.ndarray, np.ndarray]]] = (
+            weakref.WeakKeyDictionary()
+        )
 
     def live_ids(self) -> np.ndarray:
         """Ids of the live links, in creation order."""
@@ -114,12 +120,27 @@ class LinkTable(Rows):
             self.csr_dirty = True
 
     def write_weights(self, ids: np.ndarray, w: np.ndarray) -> None:
-        """Set weights in the table and in the CSR data (pending links have no entry yet)."""
+        """Set weights in the table, in the CSR data (pending links have no entry yet) and in
+        every mirror of them."""
         self.w[ids] = w
         if self.csr is not None:
             pos = self.pos[ids]
             m = pos >= 0
             self.csr[4][pos[m]] = w[m]
+        for pairs in list(self.mirrors.values()):
+            for arr, where in pairs:
+                ok = ids < len(where)
+                j = where[ids[ok]]
+                m = j >= 0
+                arr[j[m]] = np.asarray(w)[ok][m]
+
+    def mirror(self, owner: Any, pairs: list[tuple[np.ndarray, np.ndarray]]) -> None:
+        """Keep ``arr[where[id]] == w[id]`` for every link id with ``where[id] >= 0``, for each
+        ``(arr, where)`` of ``pairs`` (until ``owner`` is gone or registers others)."""
+        if pairs:
+            self.mirrors[owner] = pairs
+        else:
+            self.mirrors.pop(owner, None)
 
     def build_csr(self, rows: int, cols: int) -> None:
         """The CSR matrix (``rows`` slots × ``cols`` gates) of every live link."""

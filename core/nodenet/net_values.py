@@ -126,6 +126,7 @@ class ValueMethods:
         with self.lock:
             g = self._gate(uid, gate)
             self._t.gates.out[g] = checks.finite(value, f"gate {uid}.{gate}")
+            self._t.out_rev += 1  # the next step must not assume any output is still 0
 
     def set_slot_input(self, uid: str, slot: str, value: float) -> None:
         """Set a slot's current input directly (it is recomputed by the next step); loading a

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .tables import FACT_THRESHOLD, Tables
+from .tables import Tables
 from .types import NodeType
 
 
@@ -27,8 +27,6 @@ class Plan:
     n_slots: int
     copy_g: np.ndarray
     copy_s: np.ndarray
-    copy_all: bool
-    repeat_counts: np.ndarray | None  # copy gates as np.repeat of the slots, when possible
     sens_g: np.ndarray
     sens_ds: np.ndarray
     actfb_g: np.ndarray
@@ -39,7 +37,6 @@ class Plan:
     activ_flat: np.ndarray
     g_actidx: np.ndarray
     use_activators: bool
-    fact_groups: list[tuple[int, np.ndarray | None]]
     natives: list[int]
     kernels: list[tuple[Any, np.ndarray]]
     assoc: list[int]
@@ -160,10 +157,6 @@ def build_plan(tables: Tables) -> Plan:
     copy_s = np.concatenate(parts.copy_s).astype(np.int64) if parts.copy_s else _arr([])
     order = np.argsort(copy_g, kind="stable")
     copy_g, copy_s = copy_g[order], copy_s[order]
-    copy_all = bool(copy_g.size == n_gates and np.array_equal(copy_g, np.arange(n_gates)))
-    repeat_counts = None
-    if copy_all and copy_s.size and bool(np.all(np.diff(copy_s) >= 0)):
-        repeat_counts = np.bincount(copy_s, minlength=n_slots)
 
     # A sensor without a DataSource reads a constant 0 (slot -1 maps to a zero entry); an
     # actuator without a DataTarget writes into an entry nobody reads.
@@ -176,20 +169,12 @@ def build_plan(tables: Tables) -> Plan:
     use_activators = bool(activ_s.size) or bool(np.any(act.fixed != 1.0))
     if not use_activators:  # the step skips the table; keep activator() truthful
         np.copyto(act.value, act.fixed)
-    facts = gates.fact[:n_gates]
-    codes = np.unique(facts) if n_gates else np.zeros(0, np.int8)
-    if len(codes) <= 1:
-        fact_groups = [(int(codes[0]) if len(codes) else FACT_THRESHOLD, None)]
-    else:
-        fact_groups = [(int(c), np.nonzero(facts == c)[0]) for c in codes]
     return Plan(
         rev=tables.plan_rev,
         n_gates=n_gates,
         n_slots=n_slots,
         copy_g=copy_g,
         copy_s=copy_s,
-        copy_all=copy_all,
-        repeat_counts=repeat_counts,
         sens_g=_arr(parts.sens_g),
         sens_ds=_arr([zero_ds if k < 0 else k for k in parts.sens_ds]),
         actfb_g=_arr(parts.actfb_g),
@@ -200,7 +185,6 @@ def build_plan(tables: Tables) -> Plan:
         activ_flat=_arr(parts.activ_flat),
         g_actidx=g_ns * cols + gates.type[:n_gates],
         use_activators=use_activators,
-        fact_groups=fact_groups,
         natives=parts.natives,
         kernels=parts.kernels,
         assoc=parts.assoc,

@@ -7,8 +7,13 @@ these tables; the rest of the project goes through :class:`core.nodenet.Nodenet`
 
 :class:`Tables` joins the entity tables and does the edits that touch several of them; it checks
 ids (unknown uid, gate or slot raise :class:`NodenetError`), not values (``net.py`` does that).
-Changes are announced through three counters the readers compare: ``version`` (anything a
-reader may cache), ``plan_rev`` (the plan must be rebuilt) and ``params_rev`` (gate parameters).
+Changes are announced through counters the readers compare: ``version`` (anything a reader may
+cache), ``plan_rev`` (the plan must be rebuilt), ``params_rev`` (gate parameters), ``rev`` (moved
+on by both and by every other change the compiled step depends on: links, DataSource tables) and
+``out_rev`` (a gate output or the activator table was written from outside a step).
+
+The dynamic values (gate inputs and outputs, slot inputs) have the net's ``dtype`` (float64 or
+float32, docs/semantics.md "Number type"); parameters, weights and DataSources stay float64.
 """
 
 from __future__ import annotations
@@ -78,24 +83,12 @@ class NodeTable(Rows):
 
 
 class GateTable(Rows):
-    """Gates: node, gate type, parameters (θ, min, max, amp, f_act code), input, output, and
-    scratch space of the gate function (``alpha``, ``mask``)."""
+    """Gates: node, gate type, parameters (θ, min, max, amp, f_act code), input and output (in
+    the net's dtype)."""
 
-    ARRAYS = (
-        "node",
-        "type",
-        "theta",
-        "minimum",
-        "maximum",
-        "amp",
-        "fact",
-        "inp",
-        "out",
-        "alpha",
-        "mask",
-    )
+    ARRAYS = ("node", "type", "theta", "minimum", "maximum", "amp", "fact", "inp", "out")
 
-    def __init__(self) -> None:
+    def __init__(self, dtype: np.dtype) -> None:
         self.n = 0
         self.cap = 0
         self.node = np.zeros(0, np.int32)
@@ -105,10 +98,8 @@ class GateTable(Rows):
         self.maximum = np.zeros(0)
         self.amp = np.zeros(0)
         self.fact = np.zeros(0, np.int8)
-        self.inp = np.zeros(0)
-        self.out = np.zeros(0)
-        self.alpha = np.zeros(0)
-        self.mask = np.zeros(0, bool)
+        self.inp = np.zeros(0, dtype)
+        self.out = np.zeros(0, dtype)
 
 
 class SlotTable(Rows):
@@ -116,12 +107,12 @@ class SlotTable(Rows):
 
     ARRAYS = ("node", "type", "inp")
 
-    def __init__(self) -> None:
+    def __init__(self, dtype: np.dtype) -> None:
         self.n = 0
         self.cap = 0
         self.node = np.zeros(0, np.int32)
         self.type = np.zeros(0, np.int32)
-        self.inp = np.zeros(0)
+        self.inp = np.zeros(0, dtype)
 
 
 class ActivatorTable:
@@ -150,6 +141,7 @@ class IOTable:
         self.ds_vals = np.zeros(0)
         self.dt_keys: dict[tuple[int, str], int] = {}
         self.dt_vals = np.zeros(0)
+        self.rev = 0  # moves on when an array was replaced by a larger one
 
     def _entry(self, kind: str, owner: int, name: str) -> int:
         keys: dict[tuple[int, str], int] = getattr(self, kind + "_keys")
@@ -159,6 +151,7 @@ class IOTable:
             vals = getattr(self, kind + "_vals")
             if k >= len(vals):
                 setattr(self, kind + "_vals", grow(vals, max(16, 2 * len(vals))))
+                self.rev += 1
         return k
 
     def ds_index(self, owner: int, name: str) -> int:
@@ -170,27 +163,72 @@ class IOTable:
         return self._entry("dt", owner, name)
 
 
+DTYPES = ("float64", "float32")
+
+
+def check_dtype(dtype: Any) -> np.dtype:
+    """The number type of a net's dynamic values: float64 (default) or float32."""
+    name = dtype if isinstance(dtype, str) else getattr(np.dtype(dtype), "name", None)
+    if name not in DTYPES:
+        raise NodenetError(f"dtype must be one of {', '.join(DTYPES)}, got {dtype!r}")
+    return np.dtype(name)
+
+
 class Tables:
     """All structure tables of one net, and the edits that touch several of them."""
 
-    def __init__(self, types: dict[str, NodeType]) -> None:
+    def __init__(self, types: dict[str, NodeType], dtype: Any = "float64") -> None:
         self.types = types  # the net's node types by name (shared with the net)
+        self.dtype = np.dtype(dtype)
         self.gate_types = GateTypes()
         self.spaces = SpaceTable()
         self.nodes = NodeTable()
-        self.gates = GateTable()
-        self.slots = SlotTable()
+        self.gates = GateTable(self.dtype)
+        self.slots = SlotTable(self.dtype)
         self.links = LinkTable()
         self.io = IOTable()
         self.act = ActivatorTable()
         self.version = 0  # bumped on every structural change (Nodenet.version)
-        self.plan_rev = 0  # bumped whenever the compiled plan is out of date
-        self.params_rev = 0  # bumped whenever gate parameters changed
+        self._plan_rev = 0
+        self._params_rev = 0
+        self._rev = 0
+        self.out_rev = 0  # bumped when gate outputs or activators are written from outside a step
 
     # ------------------------------------------------------------------ change counters
+    @property
+    def plan_rev(self) -> int:
+        """Bumped whenever the compiled plan is out of date."""
+        return self._plan_rev
+
+    @plan_rev.setter
+    def plan_rev(self, value: int) -> None:
+        self._plan_rev = value
+        self._rev += 1
+
+    @property
+    def params_rev(self) -> int:
+        """Bumped whenever gate parameters changed."""
+        return self._params_rev
+
+    @params_rev.setter
+    def params_rev(self, value: int) -> None:
+        self._params_rev = value
+        self._rev += 1
+
+    @property
+    def rev(self) -> int:
+        """Moves on with every change a compiled step depends on (structure, parameters, links,
+        the DataSource/DataTarget arrays); weights and values are not among them."""
+        return self._rev + self.io.rev
+
+    def touch(self) -> None:
+        """Something a compiled step depends on changed (links, the CSR matrix)."""
+        self._rev += 1
+
     def structure_changed(self) -> None:
-        self.plan_rev += 1
-        self.params_rev += 1
+        self._plan_rev += 1
+        self._params_rev += 1
+        self._rev += 1
         self.version += 1
 
     # ------------------------------------------------------------------ lookups
@@ -427,6 +465,7 @@ class Tables:
             node_links[gn[k]].add(lid)
             node_links[sn[k]].add(lid)
         self.version += 1
+        self._rev += 1
         return ids
 
     def delete_links(self, ids: Sequence[int]) -> None:
@@ -444,6 +483,7 @@ class Tables:
             node_links[sn].discard(lid)
         links.delete(arr)
         self.version += 1
+        self._rev += 1
 
     def link_key(self, gate: int, slot: int) -> int:
         return (gate << 32) | slot
