@@ -379,10 +379,7 @@ class Nodenet(ValueMethods, LinkMethods):
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise NodenetError(f"number of steps must be a non-negative integer, got {n!r}")
         with self.lock:
-            stepper = self._stepper
-            for _ in range(int(n)):
-                stepper.step(self)
-                self.step_count += 1
+            self._stepper.steps(self, int(n))
 
     def snapshot(self) -> NetState:
         """The complete dynamic state (activations, node states, weights, rng, step)."""

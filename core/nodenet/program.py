@@ -203,6 +203,7 @@ class Program:
         self.dtype = arrays.g_out.dtype
         self.revs = [p.t.rev for p in parts]
         self.outs_seen: list[int] | None = None  # out_revs after the last full step
+        self.out_seen = -1  # the same, for a program of one net
         self.ng, self.ns = arrays.g_out.size, arrays.s_in.size
         self._index()
         self.mode = mode or self.natural_mode()
@@ -219,6 +220,7 @@ class Program:
         self._kernels()
         self._gate_function()
         self._outputs()
+        self.finish()
 
     # ------------------------------------------------------------------ layout
     def _index(self) -> None:
@@ -507,34 +509,15 @@ class Program:
             s_cls = np.full(self.ns, FAST, np.int8)
             s_theta[cs], s_lo[cs], s_hi[cs], s_cls[cs] = theta[cg], lo[cg], hi[cg], self.cls[cg]
             used = np.unique(cs)
-            y = np.zeros(self.ns, dt)
+            y = np.zeros(self.ns + 1, dt)  # the last entry stays 0: gates without a value read it
             if used.size and np.all(s_cls[used] == FAST):
                 used = np.arange(self.ns)  # one call over every slot beats index groups
-            ops += class_ops(used, s_cls, a.s_in, s_theta, s_lo, s_hi, y)
-            order = np.argsort(cg, kind="stable")
-            cg, cs = cg[order], cs[order]
-            counts = np.bincount(cg, minlength=self.ng)
-            gptr = np.zeros(self.ng + 1, np.int32)
-            np.cumsum(counts, out=gptr[1:])
-            gidx = cs.astype(np.int32)
-            gdata = gain[cg].copy()
-            ops.append(partial(a.g_out.fill, 0))
-            if cg.size:
-                spread = (self.ng, self.ns, gptr, gidx, gdata)
-                if self.matvec is not None:
-                    ops.append(partial(self.matvec, *spread, y, a.g_out))
-                else:
-                    import scipy.sparse as sp
-
-                    m = sp.csr_matrix((gdata, gidx, gptr), shape=(self.ng, self.ns), copy=False)
-                    g_out = a.g_out
-
-                    def public() -> None:
-                        g_out[:] = m @ y
-
-                    ops.append(public)
-                if refresh is not None:
-                    refresh.append(partial(np.take, gain, cg, None, gdata))
+            ops += class_ops(used, s_cls, a.s_in, s_theta, s_lo, s_hi, y[: self.ns])
+            src = np.full(self.ng, self.ns, np.intp)
+            src[cg] = cs
+            ops.append(partial(y.take, src, None, a.g_out, "clip"))
+            if self.dynamic_act or not np.all(gain[cg] == 1):
+                ops.append(partial(np.multiply, a.g_out, gain, a.g_out))
             io = self.io_g
             if io.size:
                 io_gain = None
@@ -593,17 +576,35 @@ class Program:
         """Still the program of its nets' structure."""
         return [p.t.rev for p in self.parts] == self.revs
 
+    def finish(self) -> None:
+        """Join the bound calls into the lists ``run`` goes through."""
+        self.full = self.pre_full + self.mid
+        self.fast = self.pre_fast + self.mid
+        if not self.natives:
+            self.full += self.post_full
+            self.fast += self.post_fast
+        self.t0 = self.parts[0].t
+        self.single = len(self.parts) == 1 and not self.natives
+
     def run(self) -> None:
         """One step of every part (the callers count the steps)."""
+        if self.single:
+            t = self.t0
+            if t.out_rev == self.out_seen:
+                for op in self.fast:
+                    op()
+            else:
+                for op in self.full:
+                    op()
+                self.out_seen = t.out_rev
+            return
         parts = self.parts
         outs = [p.t.out_rev for p in parts]
         full = outs != self.outs_seen
-        for op in self.pre_full if full else self.pre_fast:
+        for op in self.full if full else self.fast:
             op()
-        for op in self.mid:
-            op()
-        post = self.post_full if full else self.post_fast
         if self.natives:
+            post = self.post_full if full else self.post_fast
             for p in self.natives:
                 p.stepper.run_natives(p.net, p.plan.natives)
             if not self.current():
@@ -614,8 +615,8 @@ class Program:
                     parts, own_arrays(p.t, p.plan), self.matvec, self.mode, propagation=False
                 ).post_full
                 full = True
-        for op in post:
-            op()
+            for op in post:
+                op()
         if full:
             self.outs_seen = [p.t.out_rev for p in parts]
 

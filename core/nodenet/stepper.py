@@ -111,8 +111,19 @@ class Stepper:
         prog = self.program
         if prog is None or self._rev != self.t.rev:
             prog = self.current_program()
-        prog.parts[0].net = net
+            prog.parts[0].net = net
         prog.run()
+
+    def steps(self, net: Nodenet, n: int) -> None:
+        """``n`` steps, counted in ``net.step_count`` one by one (native modules read it)."""
+        t = self.t
+        for _ in range(n):
+            prog = self.program
+            if prog is None or self._rev != t.rev:
+                prog = self.current_program()
+                prog.parts[0].net = net
+            prog.run()
+            net.step_count += 1
 
     def run_natives(self, net: Nodenet, natives: list[int]) -> None:
         """Native modules, one by one in creation order (the only per-node Python)."""

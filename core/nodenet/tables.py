@@ -141,7 +141,7 @@ class IOTable:
         self.ds_vals = np.zeros(0)
         self.dt_keys: dict[tuple[int, str], int] = {}
         self.dt_vals = np.zeros(0)
-        self.rev = 0  # moves on when an array was replaced by a larger one
+        self.on_grow: Any = None  # called when an array was replaced by a larger one
 
     def _entry(self, kind: str, owner: int, name: str) -> int:
         keys: dict[tuple[int, str], int] = getattr(self, kind + "_keys")
@@ -151,7 +151,8 @@ class IOTable:
             vals = getattr(self, kind + "_vals")
             if k >= len(vals):
                 setattr(self, kind + "_vals", grow(vals, max(16, 2 * len(vals))))
-                self.rev += 1
+                if self.on_grow is not None:
+                    self.on_grow()
         return k
 
     def ds_index(self, owner: int, name: str) -> int:
@@ -187,11 +188,14 @@ class Tables:
         self.slots = SlotTable(self.dtype)
         self.links = LinkTable()
         self.io = IOTable()
+        self.io.on_grow = self.touch
         self.act = ActivatorTable()
         self.version = 0  # bumped on every structural change (Nodenet.version)
         self._plan_rev = 0
         self._params_rev = 0
-        self._rev = 0
+        # moves on with every change a compiled step depends on (structure, parameters, links,
+        # the DataSource/DataTarget arrays); weights and values are not among them
+        self.rev = 0
         self.out_rev = 0  # bumped when gate outputs or activators are written from outside a step
 
     # ------------------------------------------------------------------ change counters
@@ -203,7 +207,7 @@ class Tables:
     @plan_rev.setter
     def plan_rev(self, value: int) -> None:
         self._plan_rev = value
-        self._rev += 1
+        self.rev += 1
 
     @property
     def params_rev(self) -> int:
@@ -213,22 +217,16 @@ class Tables:
     @params_rev.setter
     def params_rev(self, value: int) -> None:
         self._params_rev = value
-        self._rev += 1
-
-    @property
-    def rev(self) -> int:
-        """Moves on with every change a compiled step depends on (structure, parameters, links,
-        the DataSource/DataTarget arrays); weights and values are not among them."""
-        return self._rev + self.io.rev
+        self.rev += 1
 
     def touch(self) -> None:
         """Something a compiled step depends on changed (links, the CSR matrix)."""
-        self._rev += 1
+        self.rev += 1
 
     def structure_changed(self) -> None:
         self._plan_rev += 1
         self._params_rev += 1
-        self._rev += 1
+        self.rev += 1
         self.version += 1
 
     # ------------------------------------------------------------------ lookups
@@ -465,7 +463,7 @@ class Tables:
             node_links[gn[k]].add(lid)
             node_links[sn[k]].add(lid)
         self.version += 1
-        self._rev += 1
+        self.rev += 1
         return ids
 
     def delete_links(self, ids: Sequence[int]) -> None:
@@ -483,7 +481,7 @@ class Tables:
             node_links[sn].discard(lid)
         links.delete(arr)
         self.version += 1
-        self._rev += 1
+        self.rev += 1
 
     def link_key(self, gate: int, slot: int) -> int:
         return (gate << 32) | slot
