@@ -23,7 +23,7 @@ from .net_values import ValueMethods
 from .registry import SHIPPED, NodeTypeRegistry
 from .state import NetState, apply, capture
 from .stepper import Stepper
-from .tables import ROOT, Tables
+from .tables import ROOT, Tables, check_dtype
 from .types import NodeType
 from .view import KernelView, NodeView
 
@@ -59,10 +59,15 @@ class Nodenet(ValueMethods, LinkMethods):
     matrix-vector product plus vectorised node functions (docs/semantics.md). Public methods
     validate every argument before changing anything and raise :class:`NodenetError`. A net
     starts with every node type of ``registry`` (default: every type the project ships).
+    ``dtype`` is the number type of its activations (``float64`` or ``float32``).
     """
 
     def __init__(
-        self, seed: int = 0, name: str = "net", registry: NodeTypeRegistry | None = None
+        self,
+        seed: int = 0,
+        name: str = "net",
+        registry: NodeTypeRegistry | None = None,
+        dtype: str = "float64",
     ) -> None:
         self.lock = threading.RLock()
         self.name = name
@@ -71,10 +76,16 @@ class Nodenet(ValueMethods, LinkMethods):
         self.step_count = 0
         self.native_errors: list[str] = []
         self.types: dict[str, NodeType] = {}
-        self._t = Tables(self.types)
+        self._t = Tables(self.types, check_dtype(dtype))
         self._stepper = Stepper(self._t)
         for t in (registry or SHIPPED).types().values():
             self._add_type(t)
+
+    @property
+    def dtype(self) -> str:
+        """The number type of activations: ``float64`` (default) or ``float32`` (docs/semantics.md
+        "Number type"); parameters, weights and DataSources are float64 in both."""
+        return self._t.dtype.name
 
     @property
     def version(self) -> int:

@@ -128,11 +128,22 @@ class NetFile(_Model):
     format_version: Literal[1]
     name: str
     seed: int = 0
+    dtype: Literal["float64", "float32"] = Field(
+        "float64", description="number type of the activations (absent: float64)"
+    )
     nodespaces: list[NodespaceModel]
     nodes: list[NodeModel] = Field(default_factory=list)
     links: list[LinkModel] = Field(default_factory=list)
     monitors: list[MonitorModel] = Field(default_factory=list)
     state: StateModel | None = None
+
+    @model_serializer(mode="wrap")
+    def _compact(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        # a float64 net's file has no dtype field, so such files stay as they were
+        data = handler(self)
+        if data.get("dtype") == "float64":
+            data.pop("dtype")
+        return data
 
 
 def schema() -> dict[str, Any]:
@@ -221,6 +232,7 @@ def net_to_model(
             format_version=FORMAT_VERSION,
             name=net.name,
             seed=net.seed,
+            dtype=net.dtype,  # type: ignore[arg-type]
             nodespaces=spaces,
             nodes=nodes,
             links=links,
@@ -282,7 +294,7 @@ def model_to_net(
     ships, ``core.nodenet.registry.SHIPPED``; native modules add theirs in a child registry).
     ``prepare`` runs on the empty net first (another way to register types).
     """
-    net = Nodenet(seed=model.seed, name=model.name, registry=registry)
+    net = Nodenet(seed=model.seed, name=model.name, registry=registry, dtype=model.dtype)
     if prepare is not None:
         prepare(net)
     where = "$"

@@ -3,6 +3,8 @@
 Random nets with every standard node type (plus two native modules), random gate parameters,
 weights, activators, nested node spaces and DataSource values are stepped by both; random edits
 between steps exercise the engine's incremental paths (pending links, CSR rebuilds, tombstones).
+Each test runs in both number types: float64 nets agree with the float64 reference to 1e-9,
+float32 nets to ``TOL32`` (docs/semantics.md "Number type").
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import math
 import random
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -19,6 +22,9 @@ from .helpers import register_natives
 from .reference import Reference
 
 TOL = 1e-9
+# float32 against the float64 reference: |engine - reference| <= TOL32 · (1 + |reference|)
+TOL32 = 1e-3
+DTYPES = ("float64", "float32")
 FACTS = ("threshold", "sigmoid", "tanh", "relu", "absolute", "step", "identity")
 TYPES = ("register", "concept", "sensor", "actuator", "activator", "associator", "scaler", "clock")
 FAST_TYPES = ("register", "concept", "activator", "associator")
@@ -34,13 +40,14 @@ grid = st.sampled_from(GRID)
 class Twin:
     """An engine net and its reference copy, edited in lockstep."""
 
-    def __init__(self, data: st.DataObject, fast: bool = False) -> None:
+    def __init__(self, data: st.DataObject, fast: bool = False, dtype: str = "float64") -> None:
         self.data = data
+        self.tol = TOL if dtype == "float64" else TOL32
         # fast: only the parameters the engine's fast paths accept (copy types, threshold, θ = 0,
         # minimum <= 0), so that those paths are the ones compared
         self.fast = fast
         self.types = FAST_TYPES if fast else TYPES
-        self.net = Nodenet(seed=0)
+        self.net = Nodenet(seed=0, dtype=dtype)
         register_natives(self.net)
         self.rng = random.Random(data.draw(st.integers(0, 2**32 - 1), label="seed"))
         # Copied from the empty net and mirrored from then on, so it sees every edit.
@@ -265,16 +272,21 @@ class Twin:
         after a step (set_activator may show its value at once).
         """
         net, ref = self.net, self.ref
+        tol = self.tol
+
+        def close(a: float, b: float) -> bool:
+            return math.isclose(a, b, rel_tol=tol if tol > TOL else 0.0, abs_tol=tol)
+
         where = f"step {net.step_count}, edits: {self.edits[-6:]}"
         assert net.step_count == ref.step_count
         assert net.nodes() == list(ref.nodes), where
         for uid, node in ref.nodes.items():
             for g, gp in node.gates.items():
                 got = net.gate(uid, g)
-                assert math.isclose(got, gp["out"], abs_tol=TOL), (uid, g, got, gp["out"], where)
+                assert close(got, gp["out"]), (uid, g, got, gp["out"], where)
             for s, v in node.slots.items():
                 got = net.slot(uid, s)
-                assert math.isclose(got, v, abs_tol=TOL), (uid, s, got, v, where)
+                assert close(got, v), (uid, s, got, v, where)
         assert net.links() == sorted(ref.links), where
         for lid, lk in ref.links.items():
             li = net.link_info(lid)
@@ -285,19 +297,19 @@ class Twin:
                 lk.slot,
                 lk.st,
             ), where
-            assert math.isclose(li.weight, lk.weight, abs_tol=TOL), (lid, li, lk.weight, where)
+            assert close(li.weight, lk.weight), (lid, li, lk.weight, where)
         for ns in net.nodespaces():
             if net.nodespace_owns_io(ns):
                 got_dt = net.datatargets(ns)
                 want_dt = ref.datatargets_of(ns)
                 for name in set(got_dt) | set(want_dt):
                     g, w = got_dt.get(name, 0.0), want_dt.get(name, 0.0)
-                    assert math.isclose(g, w, abs_tol=TOL), (ns, name, g, w, where)
+                    assert close(g, w), (ns, name, g, w, where)
             if after_step and net.step_count:
                 for gt in net.gate_types:
                     got = net.activator(ns, gt)
                     want = ref.activator_values.get((ns, gt), 1.0)
-                    assert math.isclose(got, want, abs_tol=TOL), (ns, gt, got, want, where)
+                    assert close(got, want), (ns, gt, got, want, where)
         assert len(net.native_errors) == len(ref.native_errors), where
 
 
@@ -309,9 +321,10 @@ RUNS = {"cases": 0, "steps": 0}
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
+@pytest.mark.parametrize("dtype", DTYPES)
 @given(st.data(), st.booleans())
-def test_engine_matches_reference_with_edits(data: st.DataObject, fast: bool) -> None:
-    twin = Twin(data, fast)
+def test_engine_matches_reference_with_edits(dtype: str, data: st.DataObject, fast: bool) -> None:
+    twin = Twin(data, fast, dtype)
     twin.build()
     twin.compare()
     for _ in range(data.draw(st.integers(4, 10), label="rounds")):
@@ -327,10 +340,11 @@ def test_engine_matches_reference_with_edits(data: st.DataObject, fast: bool) ->
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@pytest.mark.parametrize("dtype", DTYPES)
 @given(st.data(), st.booleans())
-def test_engine_matches_reference_static(data: st.DataObject, fast: bool) -> None:
+def test_engine_matches_reference_static(dtype: str, data: st.DataObject, fast: bool) -> None:
     """Long runs without edits: 50 steps on one structure."""
-    twin = Twin(data, fast)
+    twin = Twin(data, fast, dtype)
     twin.build()
     for _ in range(10):
         twin.net.step(5)
