@@ -57,7 +57,7 @@ class LinkTable(Rows):
         self.st = np.zeros((0, 4))
         self.alive = np.zeros(0, bool)
         self.pos = np.zeros(0, np.int64)  # position in the CSR data, -1 if pending
-        self.key: dict[int, int] = {}  # (gate << 32 | slot) -> link id: one link per pair
+        self._key: dict[int, int] | None = {}  # (gate << 32 | slot) -> id; None: not built
         self.live = 0
         # links created since the last CSR build, as arrays for the step
         self.pending: list[int] = []
@@ -74,6 +74,26 @@ class LinkTable(Rows):
         self.mirrors: weakref.WeakKeyDictionary[Any, list[tuple[np.ndarray, np.ndarray]]] = (
             weakref.WeakKeyDictionary()
         )
+
+    @property
+    def key(self) -> dict[int, int]:
+        """(gate row << 32 | slot row) -> link id of every live link (at most one per pair);
+        built on first use after a bulk edit."""
+        if self._key is None:
+            live = self.live_ids()
+            keys = (self.src[live].astype(np.int64) << 32) | self.dst[live]
+            self._key = dict(zip(keys.tolist(), live.tolist(), strict=True))
+        return self._key
+
+    def keys_taken(self, keys: np.ndarray) -> np.ndarray:
+        """Which of ``keys`` (gate << 32 | slot) a live link already joins."""
+        if not self.live:
+            return np.zeros(len(keys), bool)
+        if self._key is not None and len(keys) <= 4096:
+            k = self._key
+            return np.fromiter((x in k for x in keys.tolist()), bool, len(keys))
+        live = self.live_ids()
+        return np.isin(keys, (self.src[live].astype(np.int64) << 32) | self.dst[live])
 
     def live_ids(self) -> np.ndarray:
         """Ids of the live links, in creation order."""
@@ -92,8 +112,12 @@ class LinkTable(Rows):
         self.alive[sl] = True
         self.pos[sl] = -1
         self.n += n
-        keys = (np.asarray(src_g, np.int64) << 32) | np.asarray(dst_s, np.int64)
-        self.key.update(zip(keys.tolist(), ids, strict=True))
+        if self._key is not None:
+            if n <= 4096:
+                keys = (np.asarray(src_g, np.int64) << 32) | np.asarray(dst_s, np.int64)
+                self._key.update(zip(keys.tolist(), ids, strict=True))
+            else:  # a bulk add: cheaper to build the lookup again when it is needed
+                self._key = None
         self.live += n
         self.pending.extend(ids)
         self.pend_dirty = True
@@ -112,9 +136,10 @@ class LinkTable(Rows):
         if pend:
             self.pending = [x for x in self.pending if x not in pend]
             self.pend_dirty = True
-        keys = (self.src[ids].astype(np.int64) << 32) | self.dst[ids]
-        for key in keys.tolist():
-            del self.key[key]
+        if self._key is not None:
+            keys = (self.src[ids].astype(np.int64) << 32) | self.dst[ids]
+            for key in keys.tolist():
+                del self._key[key]
         self.live -= len(ids)
         if self.csr_holes > max(256, self.live // 4):
             self.csr_dirty = True

@@ -76,28 +76,24 @@ class LinkMethods:
                 raise NodenetError(f"st annotations must be (x, y, z, t) quadruples, got {sts!r}")
             if not np.all(np.isfinite(st)):
                 raise NodenetError(f"st annotations must be finite, got {sts!r}")
-            src_g = np.empty(n, np.int64)
-            dst_s = np.empty(n, np.int64)
-            cache: dict[tuple[str, str, bool], int] = {}
-            for k in range(n):
-                key = (sources[k], gates[k], True)
-                v = cache.get(key)
-                if v is None:
-                    v = cache[key] = t.gate_index(t.node(sources[k]), gates[k])
-                src_g[k] = v
-                key = (targets[k], slots[k], False)
-                v = cache.get(key)
-                if v is None:
-                    v = cache[key] = t.slot_index(t.node(targets[k]), slots[k])
-                dst_s[k] = v
-            lk = t.links.key
-            seen: set[int] = set()
-            for k, key in enumerate(((src_g << 32) | dst_s).tolist()):
-                if key in lk or key in seen:
-                    raise NodenetError(
-                        f"a link {sources[k]}.{gates[k]} -> {targets[k]}.{slots[k]} already exists"
-                    )
-                seen.add(key)
+            ends = _rows_vectorised(t, sources, gates, targets, slots)
+            if ends is None:  # something is wrong: find the first bad link, one by one
+                _rows_one_by_one(t, sources, gates, targets, slots)
+                raise AssertionError("unreachable: the vectorised check found a bad link")
+            src_g, dst_s = ends
+            keys = (src_g << 32) | dst_s
+            bad = np.nonzero(t.links.keys_taken(keys))[0]
+            first = int(bad[0]) if bad.size else n
+            if n > 1:
+                order = np.argsort(keys, kind="stable")
+                again = order[1:][keys[order][1:] == keys[order][:-1]]
+                if again.size:
+                    first = min(first, int(again.min()))
+            if first < n:
+                k = first
+                raise NodenetError(
+                    f"a link {sources[k]}.{gates[k]} -> {targets[k]}.{slots[k]} already exists"
+                )
             return t.add_links(src_g, dst_s, w, st)
 
     def link_with_reciprocal(
@@ -194,7 +190,7 @@ class LinkMethods:
         with self.lock:
             if uid is None:
                 return self._t.links.live_ids().tolist()
-            return sorted(self._t.nodes.links[self._t.node(uid)])
+            return self._t.links_of([self._t.node(uid)]).tolist()
 
     def _links_at(self, uid: str, end: str, name: str | None) -> list[LinkInfo]:
         t = self._t
@@ -208,7 +204,7 @@ class LinkMethods:
                 t.gate_index(i, name)  # an unknown gate is an error, not "no links"
             rows, node_of = t.links.src, t.gates.node
         out = []
-        for lid in sorted(t.nodes.links[i]):
+        for lid in t.links_of([i]).tolist():
             if int(node_of[rows[lid]]) == i:
                 info = self.link_info(lid)
                 if name is None or getattr(info, end) == name:
@@ -238,3 +234,50 @@ class LinkMethods:
             return sp.csr_matrix(
                 (lt.w[live], (lt.dst[live], lt.src[live])), shape=(t.slots.n, t.gates.n)
             )
+
+
+def _lookup(table: dict[Any, int], keys: Sequence[Any]) -> np.ndarray | None:
+    """``table[k]`` for every key as an array, or None if a key is missing or unhashable."""
+    try:
+        found = list(map(table.get, keys))
+    except TypeError:  # an unhashable key
+        return None
+    if None in found:
+        return None
+    return np.array(found, np.int64) if found else np.zeros(0, np.int64)
+
+
+def _rows_vectorised(
+    t: Tables,
+    sources: Sequence[str],
+    gates: Sequence[str],
+    targets: Sequence[str],
+    slots: Sequence[str],
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The gate and slot rows of many links at once, or None if any end is unknown."""
+    nodes, codes = t.nodes, t.gate_types.code
+    out = []
+    for uids, names, end in ((sources, gates, "gate"), (targets, slots, "slot")):
+        rows = _lookup(nodes.index, uids)
+        code = _lookup(codes, names)
+        if rows is None or code is None:
+            return None
+        off = t.gate_offsets(end)[nodes.tcode[rows], code]
+        if np.any(off < 0):
+            return None
+        first = nodes.g0 if end == "gate" else nodes.s0
+        out.append(first[rows].astype(np.int64) + off)
+    return out[0], out[1]
+
+
+def _rows_one_by_one(
+    t: Tables,
+    sources: Sequence[str],
+    gates: Sequence[str],
+    targets: Sequence[str],
+    slots: Sequence[str],
+) -> None:
+    """Check link ends in order; raises the error of the first bad one."""
+    for k in range(len(sources)):
+        t.gate_index(t.node(sources[k]), gates[k])
+        t.slot_index(t.node(targets[k]), slots[k])

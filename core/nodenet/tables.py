@@ -54,10 +54,10 @@ class SpaceTable:
 
 
 class NodeTable(Rows):
-    """Nodes: per-node lists (uid, name, type, parameters, state, links) and arrays (node
-    space, position, alive, first gate ``g0`` and first slot ``s0``)."""
+    """Nodes: per-node lists (uid, name, type, parameters, state) and arrays (node space,
+    position, alive, first gate ``g0``, first slot ``s0``, type code ``tcode``)."""
 
-    ARRAYS = ("ns", "pos", "alive", "g0", "s0")
+    ARRAYS = ("ns", "pos", "alive", "g0", "s0", "tcode")
     MIN_CAP = 64
 
     def __init__(self) -> None:
@@ -66,7 +66,6 @@ class NodeTable(Rows):
         self.type: list[str] = []
         self.params: list[dict[str, Any]] = []
         self.state: list[dict[str, Any]] = []
-        self.links: list[set[int]] = []
         self.index: dict[str, int] = {}
         self.n = 0  # rows in use, dead ones included
         self.uid_counter = 0  # for fresh uids n1, n2, ...
@@ -76,6 +75,7 @@ class NodeTable(Rows):
         self.alive = np.zeros(0, bool)
         self.g0 = np.zeros(0, np.int32)
         self.s0 = np.zeros(0, np.int32)
+        self.tcode = np.zeros(0, np.int32)  # Tables.type_code of the node's type
 
     def live(self) -> np.ndarray:
         """Rows of the live nodes, in creation order."""
@@ -197,6 +197,8 @@ class Tables:
         # the DataSource/DataTarget arrays); weights and values are not among them
         self.rev = 0
         self.out_rev = 0  # bumped when gate outputs or activators are written from outside a step
+        self.type_code: dict[str, int] = {}  # node-type name -> code in NodeTable.tcode
+        self._adj: tuple[np.ndarray, np.ndarray] | None = None  # node -> link ids, when built
 
     # ------------------------------------------------------------------ change counters
     @property
@@ -396,8 +398,8 @@ class Tables:
         nodes.type.extend([t.name] * count)
         nodes.params.extend(params)
         nodes.state.extend({} for _ in range(count))
-        nodes.links.extend(set() for _ in range(count))
         sl = slice(i0, i0 + count)
+        nodes.tcode[sl] = self.type_code.setdefault(t.name, len(self.type_code))
         nodes.ns[sl] = ns
         nodes.pos[sl] = np.asarray(positions, dtype=float).reshape(count, 2)
         nodes.alive[sl] = True
@@ -429,10 +431,7 @@ class Tables:
     def delete_nodes(self, rows: Sequence[int]) -> None:
         """Delete nodes (rows checked) with all their links; their gates go quiet."""
         nodes, gates = self.nodes, self.gates
-        doomed: set[int] = set()
-        for i in rows:
-            doomed |= nodes.links[i]
-        self.delete_links(sorted(doomed))
+        self.delete_links(self.links_of(rows).tolist())
         for i in rows:
             t = self.types[nodes.type[i]]
             g0, s0 = int(nodes.g0[i]), int(nodes.s0[i])
@@ -456,12 +455,7 @@ class Tables:
     ) -> list[int]:
         """Append links between gate and slot rows (checked, and not yet linked)."""
         ids = self.links.add(src_g, dst_s, w, st)
-        gn = self.gates.node[src_g].tolist()
-        sn = self.slots.node[dst_s].tolist()
-        node_links = self.nodes.links
-        for k, lid in enumerate(ids):
-            node_links[gn[k]].add(lid)
-            node_links[sn[k]].add(lid)
+        self._adj = None
         self.version += 1
         self.rev += 1
         return ids
@@ -470,18 +464,41 @@ class Tables:
         """Delete links (ids checked and distinct)."""
         if not ids:
             return
-        links = self.links
-        arr = np.asarray(ids, np.int64)
-        src, dst = links.src[arr], links.dst[arr]
-        node_links = self.nodes.links
-        for lid, gn, sn in zip(
-            ids, self.gates.node[src].tolist(), self.slots.node[dst].tolist(), strict=True
-        ):
-            node_links[gn].discard(lid)
-            node_links[sn].discard(lid)
-        links.delete(arr)
+        self.links.delete(np.asarray(ids, np.int64))
+        self._adj = None
         self.version += 1
         self.rev += 1
+
+    def links_of(self, rows: Sequence[int]) -> np.ndarray:
+        """The ids of the live links touching the nodes at ``rows``, sorted (a lookup built
+        from the link arrays on first use after links changed)."""
+        if self._adj is None:
+            lt = self.links
+            live = lt.live_ids()
+            owner = np.concatenate(
+                (self.gates.node[lt.src[live]], self.slots.node[lt.dst[live]])
+            ).astype(np.int64)
+            lid = np.concatenate((live, live))
+            order = np.argsort(owner, kind="stable")
+            ptr = np.zeros(self.nodes.n + 1, np.int64)
+            np.cumsum(np.bincount(owner, minlength=self.nodes.n), out=ptr[1:])
+            self._adj = (ptr, lid[order])
+        ptr, ids = self._adj
+        parts = [ids[ptr[i] : ptr[i + 1]] for i in rows if i < len(ptr) - 1]
+        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
+
+    def gate_offsets(self, end: str) -> np.ndarray:
+        """(type code, gate-type code) -> position of that gate (or slot) in the type, -1 if
+        the type has none: the vectorised form of ``gate_index`` / ``slot_index``."""
+        codes = self.gate_types.code
+        table = np.full((max(len(self.type_code), 1), len(codes)), -1, np.int64)
+        for name, tc in self.type_code.items():
+            nt = self.types.get(name)
+            if nt is None:
+                continue
+            for k, g in enumerate(nt.gates if end == "gate" else nt.slots):
+                table[tc, codes[g]] = k
+        return table
 
     def link_key(self, gate: int, slot: int) -> int:
         return (gate << 32) | slot

@@ -31,10 +31,11 @@ FAST_TYPES = ("register", "concept", "activator", "associator")
 # Mostly dyadic values: sums of them are exact in any order, so ties with θ (x == θ) really occur
 # and are decided identically by both implementations; a few generic values break the grid.
 GRID = [k / 4 for k in range(-8, 9)] + [0.3, -0.7, 1.1]
+# float32 nets get only the dyadic values: sums of generic values round differently in float32
+# and float64, so a tie with θ in one is a near miss in the other (a jump, not a rounding error)
+DYADIC = GRID[:-3]
 DS_NAMES = ("a", "b", "fb")
 DT_NAMES = ("a", "b", "c", "")
-
-grid = st.sampled_from(GRID)
 
 
 class Twin:
@@ -43,6 +44,8 @@ class Twin:
     def __init__(self, data: st.DataObject, fast: bool = False, dtype: str = "float64") -> None:
         self.data = data
         self.tol = TOL if dtype == "float64" else TOL32
+        self.grid = GRID if dtype == "float64" else DYADIC
+        self.grid_st = st.sampled_from(self.grid)
         # fast: only the parameters the engine's fast paths accept (copy types, threshold, θ = 0,
         # minimum <= 0), so that those paths are the ones compared
         self.fast = fast
@@ -71,17 +74,17 @@ class Twin:
         if type_name == "associator":
             return {"rate": self.draw(st.sampled_from([0.1, 0.5, 1.0])), "max_weight": 1.5}
         if type_name == "scaler":
-            return {"k": self.draw(grid)}
+            return {"k": self.draw(self.grid_st)}
         return {}
 
     def random_gate_params(self) -> dict:
-        lo, hi = sorted((self.draw(grid), self.draw(grid)))
+        lo, hi = sorted((self.draw(self.grid_st), self.draw(self.grid_st)))
         if self.fast:
             lo = min(lo, 0.0)
             amp = self.draw(st.sampled_from([0.0, 0.5, 1.0, 2.0, -1.0]))
             return {"minimum": lo, "maximum": hi, "amp": amp}
         out = {
-            "theta": self.draw(grid),
+            "theta": self.draw(self.grid_st),
             "minimum": lo,
             "maximum": hi,
             "amp": self.draw(st.sampled_from([0.0, 0.5, 1.0, 2.0, -1.0])),
@@ -136,7 +139,7 @@ class Twin:
         chosen = self.rng.sample(pairs, min(count, len(pairs)))
         if not chosen:
             return
-        weights = [self.rng.choice(GRID) for _ in chosen]
+        weights = [self.rng.choice(self.grid) for _ in chosen]
         sts = [(self.rng.random(), 0.0, -1.0, float(k)) for k in range(len(chosen))]
         src, gates, dst, slots = (list(c) for c in zip(*chosen, strict=True))
         ids = self.net.create_links(src, gates, dst, slots, weights, sts)
@@ -157,7 +160,7 @@ class Twin:
             return
         spaces = [ns for ns in self.net.nodespaces() if self.net.nodespace_owns_io(ns)]
         ns = self.draw(st.sampled_from(spaces))
-        values = {name: self.draw(grid) for name in DS_NAMES if self.draw(st.booleans())}
+        values = {name: self.draw(self.grid_st) for name in DS_NAMES if self.draw(st.booleans())}
         self.net.set_datasources(values, ns)
         self.ref.set_datasources(values, ns)
         self.edits.append(f"datasources {ns} {values}")
@@ -176,7 +179,7 @@ class Twin:
         for uid in self.net.nodes():
             for g in self.net.node_type(uid).gates:
                 if self.rng.random() < 0.5:
-                    v = self.rng.choice(GRID)
+                    v = self.rng.choice(self.grid)
                     self.net.set_gate_output(uid, g, v)
                     self.ref.set_gate_output(uid, g, v)
 
@@ -227,7 +230,7 @@ class Twin:
             self.edits.append(f"delete {len(doomed)} links")
         elif kind == "weights" and links:
             chosen = self.rng.sample(links, self.rng.randint(1, len(links)))
-            weights = [self.rng.choice(GRID) for _ in chosen]
+            weights = [self.rng.choice(self.grid) for _ in chosen]
             net.set_link_weights(chosen, weights)
             for lid, w in zip(chosen, weights, strict=True):
                 ref.set_weight(lid, w)
