@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from . import checks
+from .batch import BatchStepper
 from .errors import NodenetError
 from .net_links import LinkInfo, LinkMethods
 from .net_values import ValueMethods
@@ -391,6 +392,12 @@ class Nodenet(ValueMethods, LinkMethods):
             raise NodenetError(f"number of steps must be a non-negative integer, got {n!r}")
         with self.lock:
             self._stepper.steps(self, int(n))
+
+    @classmethod
+    def batch(cls, nets: Sequence[Nodenet]) -> BatchStepper:
+        """A stepper that steps ``nets`` together with the results of stepping each alone
+        (``core.nodenet.batch.BatchStepper``; docs/engine.md "Many nets at once")."""
+        return BatchStepper(nets)
 
     def snapshot(self) -> NetState:
         """The complete dynamic state (activations, node states, weights, rng, step)."""

@@ -21,10 +21,19 @@ class Lockstep:
     Everybody senses the same state (actions only start with the world's step), so the order
     of the controllers does not matter for what they perceive. ``net_steps``, when given,
     sets the net steps per round of every ``WorldAdapter`` (motivated agents step their net
-    once per tick)."""
+    once per tick).
+
+    With ``batch`` (the default), the nets of two or more plain ``WorldAdapter``s that step
+    alike are stepped together when their net type can do that (``type(net).batch(nets)``,
+    e.g. the engine's block-diagonal batch stepper, docs/engine.md): same results, one
+    sparse product for all of them."""
 
     def __init__(
-        self, world: World, adapters: Sequence[Controller], net_steps: int | None = None
+        self,
+        world: World,
+        adapters: Sequence[Controller],
+        net_steps: int | None = None,
+        batch: bool = True,
     ) -> None:
         if net_steps is not None and net_steps < 1:
             raise ValueError("net_steps must be >= 1")
@@ -35,6 +44,8 @@ class Lockstep:
                 if isinstance(a, WorldAdapter):
                     a.net_steps = net_steps
         self.net_steps = net_steps
+        self.batch = batch
+        self._steppers: dict[tuple[int, ...], object] = {}
 
     @property
     def agents(self) -> list[Controller]:
@@ -45,11 +56,44 @@ class Lockstep:
         for _ in range(n):
             for a in self.adapters:
                 a.sense()
-            for a in self.adapters:
-                a.think(1)
+            self._think()
             for a in self.adapters:
                 a.act()
             self.world.step()
+
+    def _think(self) -> None:
+        """Every controller thinks once; plain adapters' nets are stepped together where they
+        can be (the controllers are independent, so their order does not matter)."""
+        groups: dict[tuple[type, int], list[WorldAdapter]] = {}
+        alone: list[Controller] = []
+        for a in self.adapters:
+            net = getattr(a, "net", None)
+            if (
+                self.batch
+                and type(a) is WorldAdapter
+                and "think" not in vars(a)
+                and callable(getattr(type(net), "batch", None))
+            ):
+                groups.setdefault((type(net), a.net_steps), []).append(a)
+            else:
+                alone.append(a)
+        used = set()
+        for (kind, steps), members in groups.items():
+            if len(members) < 2:
+                alone += members
+                continue
+            key = tuple(id(a.net) for a in members)
+            stepper = self._steppers.get(key)
+            if stepper is None:
+                stepper = self._steppers[key] = kind.batch([a.net for a in members])
+            used.add(key)
+            stepper.step(steps)  # type: ignore[attr-defined]
+            for a in members:
+                a.ticks += 1
+        for key in [k for k in self._steppers if k not in used]:
+            del self._steppers[key]
+        for a in alone:
+            a.think(1)
 
 
 class AsyncRunner:
