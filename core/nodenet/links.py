@@ -58,6 +58,7 @@ class LinkTable(Rows):
         self.alive = np.zeros(0, bool)
         self.pos = np.zeros(0, np.int64)  # position in the CSR data, -1 if pending
         self._key: dict[int, int] | None = {}  # (gate << 32 | slot) -> id; None: not built
+        self._sorted: np.ndarray | None = None  # the live links' keys, sorted, when built
         self.live = 0
         # links created since the last CSR build, as arrays for the step
         self.pending: list[int] = []
@@ -92,18 +93,23 @@ class LinkTable(Rows):
         if self._key is not None and len(keys) <= 4096:
             k = self._key
             return np.fromiter((x in k for x in keys.tolist()), bool, len(keys))
-        live = self.live_ids()
-        return np.isin(keys, (self.src[live].astype(np.int64) << 32) | self.dst[live])
+        if self._sorted is None:
+            live = self.live_ids()
+            self._sorted = np.sort((self.src[live].astype(np.int64) << 32) | self.dst[live])
+        have = self._sorted
+        pos = np.minimum(np.searchsorted(have, keys), have.size - 1)
+        return have[pos] == keys
 
     def live_ids(self) -> np.ndarray:
         """Ids of the live links, in creation order."""
         return np.nonzero(self.alive[: self.n])[0]
 
-    def add(self, src_g: np.ndarray, dst_s: np.ndarray, w: np.ndarray, st: np.ndarray) -> list[int]:
+    def add(self, src_g: np.ndarray, dst_s: np.ndarray, w: np.ndarray, st: np.ndarray) -> range:
+        """Append links (checked by the caller); returns their ids."""
         n = len(src_g)
         self.reserve(n)
         l0 = self.n
-        ids = list(range(l0, l0 + n))
+        ids = range(l0, l0 + n)
         sl = slice(l0, l0 + n)
         self.src[sl] = src_g
         self.dst[sl] = dst_s
@@ -112,6 +118,9 @@ class LinkTable(Rows):
         self.alive[sl] = True
         self.pos[sl] = -1
         self.n += n
+        if self._sorted is not None:  # merge (timsort: a sorted run and a new chunk)
+            new = (np.asarray(src_g, np.int64) << 32) | np.asarray(dst_s, np.int64)
+            self._sorted = np.sort(np.concatenate((self._sorted, new)), kind="stable")
         if self._key is not None:
             if n <= 4096:
                 keys = (np.asarray(src_g, np.int64) << 32) | np.asarray(dst_s, np.int64)
@@ -119,10 +128,11 @@ class LinkTable(Rows):
             else:  # a bulk add: cheaper to build the lookup again when it is needed
                 self._key = None
         self.live += n
-        self.pending.extend(ids)
+        if self.csr_dirty or len(self.pending) + n > max(256, self.live // 8):
+            self.csr_dirty = True  # the next step builds the matrix of every link anyway
+        else:
+            self.pending.extend(ids)
         self.pend_dirty = True
-        if len(self.pending) > max(256, self.live // 8):
-            self.csr_dirty = True
         return ids
 
     def delete(self, ids: np.ndarray) -> None:
@@ -136,6 +146,7 @@ class LinkTable(Rows):
         if pend:
             self.pending = [x for x in self.pending if x not in pend]
             self.pend_dirty = True
+        self._sorted = None
         if self._key is not None:
             keys = (self.src[ids].astype(np.int64) << 32) | self.dst[ids]
             for key in keys.tolist():

@@ -65,36 +65,68 @@ class LinkMethods:
             n = len(sources)
             if not (len(gates) == len(targets) == len(slots) == n):
                 raise NodenetError("sources, gates, targets and slots must have the same length")
-            w = np.ones(n) if weights is None else checks.floats(weights, "link weights")
-            if w.shape != (n,):
-                raise NodenetError(f"weights must have length {n}")
-            if not np.all(np.isfinite(w)):
-                bad = int(np.nonzero(~np.isfinite(w))[0][0])
-                raise NodenetError(f"link weight must be finite, got {w[bad]!r} (link {bad})")
-            st = np.zeros((n, 4)) if sts is None else checks.floats(sts, "st annotations")
-            if st.shape != (n, 4):
-                raise NodenetError(f"st annotations must be (x, y, z, t) quadruples, got {sts!r}")
-            if not np.all(np.isfinite(st)):
-                raise NodenetError(f"st annotations must be finite, got {sts!r}")
+            w, st = _weights_and_sts(n, weights, sts)
             ends = _rows_vectorised(t, sources, gates, targets, slots)
             if ends is None:  # something is wrong: find the first bad link, one by one
                 _rows_one_by_one(t, sources, gates, targets, slots)
                 raise AssertionError("unreachable: the vectorised check found a bad link")
-            src_g, dst_s = ends
-            keys = (src_g << 32) | dst_s
-            bad = np.nonzero(t.links.keys_taken(keys))[0]
-            first = int(bad[0]) if bad.size else n
-            if n > 1:
-                order = np.argsort(keys, kind="stable")
-                again = order[1:][keys[order][1:] == keys[order][:-1]]
-                if again.size:
-                    first = min(first, int(again.min()))
-            if first < n:
-                k = first
-                raise NodenetError(
-                    f"a link {sources[k]}.{gates[k]} -> {targets[k]}.{slots[k]} already exists"
-                )
-            return t.add_links(src_g, dst_s, w, st)
+            _no_duplicates(t, *ends, sources, gates, targets, slots)
+            return list(t.add_links(*ends, w, st))
+
+    def create_links_from_arrays(
+        self,
+        nodes: Sequence[str],
+        sources: Any,
+        targets: Any,
+        gate: str | Sequence[str] = "gen",
+        slot: str | Sequence[str] = "gen",
+        weights: Sequence[float] | np.ndarray | None = None,
+        sts: Sequence[Sequence[float]] | np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Create many links from arrays (the bulk path): link ``k`` joins gate ``gate`` (or
+        ``gate[k]``) of ``nodes[sources[k]]`` to slot ``slot`` (or ``slot[k]``) of
+        ``nodes[targets[k]]``. Checked like :meth:`create_links`, with the same errors, and
+        nothing is created if one link is bad; returns the new link ids as an array."""
+        with self.lock:
+            t = self._t
+            index = _lookup(t.nodes.index, list(nodes))
+            if index is None:
+                for u in nodes:
+                    t.node(u)  # raises for the first unknown node
+            assert index is not None
+            rows = []
+            for name, arr in (("sources", sources), ("targets", targets)):
+                a = np.asarray(arr)
+                if a.ndim != 1 or (a.size and a.dtype.kind not in "iu"):
+                    raise NodenetError(f"{name} must be a 1-d array of node indices")
+                if a.size and (a.min() < 0 or a.max() >= len(index)):
+                    bad = int(np.nonzero((a < 0) | (a >= len(index)))[0][0])
+                    raise NodenetError(
+                        f"{name}[{bad}] = {a[bad]} is not an index of nodes (0..{len(index) - 1})"
+                    )
+                rows.append(index[a.astype(np.int64)])
+            n = len(rows[0])
+            if len(rows[1]) != n:
+                raise NodenetError("sources and targets must have the same length")
+            names = []
+            for label, v in (("gate", gate), ("slot", slot)):
+                if isinstance(v, str):
+                    names.append([v] * n)
+                elif len(v) != n:
+                    raise NodenetError(f"{len(v)} {label} names given for {n} links")
+                else:
+                    names.append(list(v))
+            w, st = _weights_and_sts(n, weights, sts)
+            uid = t.nodes.uid
+            src = _LazyUids(uid, rows[0])
+            dst = _LazyUids(uid, rows[1])
+            ends = _ends_of_rows(t, rows[0], names[0], rows[1], names[1])
+            if ends is None:
+                _rows_one_by_one(t, src, names[0], dst, names[1])
+                raise AssertionError("unreachable: the vectorised check found a bad link")
+            _no_duplicates(t, *ends, src, names[0], dst, names[1])
+            ids = t.add_links(*ends, w, st)
+            return np.arange(ids.start, ids.stop, dtype=np.int64)
 
     def link_with_reciprocal(
         self, source: str, target: str, link_type: str, weight: float = 1.0, **kw: Any
@@ -236,6 +268,62 @@ class LinkMethods:
             )
 
 
+class _LazyUids:
+    """The uids of node rows, looked up only where an error message needs one."""
+
+    def __init__(self, uids: list[str], rows: np.ndarray) -> None:
+        self.uids, self.rows = uids, rows
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def __getitem__(self, k: int) -> str:
+        return self.uids[int(self.rows[k])]
+
+
+def _weights_and_sts(n: int, weights: Any, sts: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The checked weights (default 1) and st annotations (default 0) of ``n`` links."""
+    w = np.ones(n) if weights is None else checks.floats(weights, "link weights")
+    if w.shape != (n,):
+        raise NodenetError(f"weights must have length {n}")
+    if not np.all(np.isfinite(w)):
+        bad = int(np.nonzero(~np.isfinite(w))[0][0])
+        raise NodenetError(f"link weight must be finite, got {w[bad]!r} (link {bad})")
+    st = np.zeros((n, 4)) if sts is None else checks.floats(sts, "st annotations")
+    if st.shape != (n, 4):
+        raise NodenetError(f"st annotations must be (x, y, z, t) quadruples, got {sts!r}")
+    if not np.all(np.isfinite(st)):
+        raise NodenetError(f"st annotations must be finite, got {sts!r}")
+    return w, st
+
+
+def _no_duplicates(
+    t: Tables,
+    src_g: np.ndarray,
+    dst_s: np.ndarray,
+    sources: Any,
+    gates: Any,
+    targets: Any,
+    slots: Any,
+) -> None:
+    """At most one link per (gate, slot): names the first new link that repeats one."""
+    n = len(src_g)
+    keys = (src_g << 32) | dst_s
+    bad = np.nonzero(t.links.keys_taken(keys))[0]
+    first = int(bad[0]) if bad.size else n
+    if n > 1:
+        sk = np.sort(keys)
+        if np.any(sk[1:] == sk[:-1]):  # a repeat: which link repeats an earlier one first
+            order = np.argsort(keys, kind="stable")
+            again = order[1:][keys[order][1:] == keys[order][:-1]]
+            first = min(first, int(again.min()))
+    if first < n:
+        k = first
+        raise NodenetError(
+            f"a link {sources[k]}.{gates[k]} -> {targets[k]}.{slots[k]} already exists"
+        )
+
+
 def _lookup(table: dict[Any, int], keys: Sequence[Any]) -> np.ndarray | None:
     """``table[k]`` for every key as an array, or None if a key is missing or unhashable."""
     try:
@@ -255,12 +343,31 @@ def _rows_vectorised(
     slots: Sequence[str],
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """The gate and slot rows of many links at once, or None if any end is unknown."""
-    nodes, codes = t.nodes, t.gate_types.code
+    src = _lookup(t.nodes.index, sources)
+    dst = _lookup(t.nodes.index, targets)
+    if src is None or dst is None:
+        return None
+    return _ends_of_rows(t, src, gates, dst, slots)
+
+
+def _ends_of_rows(
+    t: Tables, src: np.ndarray, gates: Sequence[str], dst: np.ndarray, slots: Sequence[str]
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The gate rows of ``gates`` of the nodes ``src`` and the slot rows of ``slots`` of the
+    nodes ``dst``, or None if a node lacks one."""
+    nodes = t.nodes
     out = []
-    for uids, names, end in ((sources, gates, "gate"), (targets, slots, "slot")):
-        rows = _lookup(nodes.index, uids)
-        code = _lookup(codes, names)
-        if rows is None or code is None:
+    for rows, names, end in ((src, gates, "gate"), (dst, slots, "slot")):
+        if (
+            len(set(names[:64])) == 1
+            and isinstance(names[0], str)
+            and names.count(names[0]) == len(names)
+        ):
+            c = t.gate_types.code.get(names[0])
+            code = None if c is None else np.full(len(names), c, np.int64)
+        else:
+            code = _lookup(t.gate_types.code, names)
+        if code is None:
             return None
         off = t.gate_offsets(end)[nodes.tcode[rows], code]
         if np.any(off < 0):

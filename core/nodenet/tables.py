@@ -322,6 +322,17 @@ class Tables:
             if uid not in self.nodes.index and uid not in self.spaces.index:
                 return uid
 
+    def _fresh_uids(self, count: int) -> list[str] | None:
+        """``count`` fresh node uids n<k+1>..n<k+count> at once, or None if one is taken."""
+        c = self.nodes.uid_counter
+        cand = [f"n{k}" for k in range(c + 1, c + count + 1)]
+        if not self.nodes.index.keys().isdisjoint(cand) or not self.spaces.index.keys().isdisjoint(
+            cand
+        ):
+            return None
+        self.nodes.uid_counter = c + count
+        return cand
+
     def check_new_uid(self, uid: Any) -> None:
         if not isinstance(uid, str) or not uid:
             raise NodenetError(f"uid must be a non-empty string, got {uid!r}")
@@ -387,14 +398,13 @@ class Tables:
         gates.reserve(count * ng)
         slots.reserve(count * nsl)
         i0, g0, s0 = nodes.n, gates.n, slots.n
-        out: list[str] = []
-        for k in range(count):
-            uid = uids[k] or self.fresh_uid("n")
-            nodes.uid.append(uid)
-            nodes.index[uid] = i0 + k
-            nodes.n += 1
-            nodes.name.append(names[k] if names[k] is not None else uid)
-            out.append(uid)
+        out = self._fresh_uids(count) if not any(uids) else None
+        if out is None:  # given uids (or fresh ones that collide): one by one
+            out = [u or self.fresh_uid("n") for u in uids]
+        nodes.uid.extend(out)
+        nodes.index.update(zip(out, range(i0, i0 + count), strict=True))
+        nodes.n += count
+        nodes.name.extend(out[k] if x is None else x for k, x in enumerate(names))
         nodes.type.extend([t.name] * count)
         nodes.params.extend(params)
         nodes.state.extend({} for _ in range(count))
@@ -452,7 +462,7 @@ class Tables:
     # ------------------------------------------------------------------ links
     def add_links(
         self, src_g: np.ndarray, dst_s: np.ndarray, w: np.ndarray, st: np.ndarray
-    ) -> list[int]:
+    ) -> range:
         """Append links between gate and slot rows (checked, and not yet linked)."""
         ids = self.links.add(src_g, dst_s, w, st)
         self._adj = None
