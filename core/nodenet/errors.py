@@ -10,6 +10,16 @@ class NodenetError(ValueError):
     """
 
 
+class BulkError(NodenetError):
+    """A bad entry of a bulk request (many nodes or links at once): ``index`` is its position,
+    ``part`` what was wrong with it (``"end"``, ``"duplicate"``, ``"node"``)."""
+
+    def __init__(self, message: str, index: int, part: str) -> None:
+        self.index = index
+        self.part = part
+        super().__init__(message)
+
+
 class NetFileError(NodenetError):
     """A net file that cannot be loaded: names the file and the JSON path of the first problem."""
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import checks
 from .batch import BatchStepper
-from .errors import NodenetError
+from .errors import BulkError, NodenetError
 from .net_links import LinkInfo, LinkMethods
 from .net_values import ValueMethods
 from .registry import SHIPPED, NodeTypeRegistry
@@ -280,6 +280,51 @@ class Nodenet(ValueMethods, LinkMethods):
                 [dict(pars) for _ in range(count)] if pars else [{} for _ in range(count)],
                 [None] * count,
             )
+
+    def create_nodes_from(
+        self,
+        type: str,
+        nodespace: str | None,
+        names: Sequence[str | None],
+        positions: Sequence[Sequence[float]],
+        params: Sequence[Mapping[str, Any] | None],
+        uids: Sequence[str | None],
+    ) -> list[str]:
+        """Create nodes of one type, each with its own name, position, parameters and uid
+        (the bulk path of the loaders). Each is checked as :meth:`create_node` checks one,
+        with the same errors (a ``BulkError`` whose ``index`` is the bad entry); none is
+        created if one is bad."""
+        with self.lock:
+            t = self._t
+            nt = t.ntype(type)
+            ns = t.space(nodespace)
+            count = len(names)
+            if not (len(positions) == len(params) == len(uids) == count):
+                raise NodenetError("names, positions, params and uids must have the same length")
+            codes = t.gate_types.code
+            seen: set[str] = set()
+            pos, pars = [], []
+            empty: dict[str, Any] | None = None
+            for k in range(count):
+                try:
+                    pos.append(checks.position(positions[k]))
+                    p = params[k]
+                    if not p:  # the defaults, checked once
+                        if empty is None:
+                            empty = nt.check_params(None, codes)
+                        pars.append(dict(empty))
+                    else:
+                        pars.append(nt.check_params(p, codes))
+                    checks.name(names[k], "node name")
+                    u = uids[k]
+                    if u is not None:
+                        t.check_new_uid(u)
+                        if u in seen:
+                            raise NodenetError(f"uid {u!r} is already in use")
+                        seen.add(u)
+                except NodenetError as exc:
+                    raise BulkError(str(exc), k, "node") from None
+            return t.add_nodes(nt, ns, list(names), pos, pars, list(uids))
 
     def delete_node(self, uid: str) -> None:
         """Delete a node and all its links."""

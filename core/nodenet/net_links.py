@@ -11,7 +11,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import checks
-from .errors import NodenetError
+from .errors import BulkError, NodenetError
 from .tables import Tables
 from .types import RECIPROCAL
 
@@ -319,8 +319,10 @@ def _no_duplicates(
             first = min(first, int(again.min()))
     if first < n:
         k = first
-        raise NodenetError(
-            f"a link {sources[k]}.{gates[k]} -> {targets[k]}.{slots[k]} already exists"
+        raise BulkError(
+            f"a link {sources[k]}.{gates[k]} -> {targets[k]}.{slots[k]} already exists",
+            k,
+            "duplicate",
         )
 
 
@@ -384,7 +386,11 @@ def _rows_one_by_one(
     targets: Sequence[str],
     slots: Sequence[str],
 ) -> None:
-    """Check link ends in order; raises the error of the first bad one."""
+    """Check link ends in order; raises the error of the first bad one (a BulkError whose
+    ``index`` is the link's position)."""
     for k in range(len(sources)):
-        t.gate_index(t.node(sources[k]), gates[k])
-        t.slot_index(t.node(targets[k]), slots[k])
+        try:
+            t.gate_index(t.node(sources[k]), gates[k])
+            t.slot_index(t.node(targets[k]), slots[k])
+        except NodenetError as exc:
+            raise BulkError(str(exc), k, "end") from None

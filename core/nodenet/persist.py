@@ -19,7 +19,7 @@ from pydantic import (
 )
 
 from ..files import atomic_write_text, json_path
-from .errors import NetFileError, NodenetError
+from .errors import BulkError, NetFileError, NodenetError
 from .net import ROOT, Nodenet
 from .registry import NodeTypeRegistry
 from .types import ACTIVATION_FUNCTIONS
@@ -335,28 +335,50 @@ def model_to_net(
             for g, v in s.activators.items():
                 where = f"$.nodespaces[{k}].activators.{g}"
                 net.set_activator(s.uid, g, v)
-        for k, n in enumerate(model.nodes):
-            where = f"$.nodes[{k}]"
-            uid = net.create_node(n.type, n.nodespace, n.name, n.position, n.parameters, uid=n.uid)
-            for g, gp in n.gates.items():
-                where = f"$.nodes[{k}].gates.{g}"
-                net.set_gate_params(uid, g, **gp.model_dump(exclude_none=True))
-            if n.state:
-                net.set_state(uid, n.state)
+        # runs of nodes of one type and node space are created at once (the bulk path)
+        nodes = model.nodes
+        k0 = 0
+        while k0 < len(nodes):
+            k1 = k0 + 1
+            kind, space = nodes[k0].type, nodes[k0].nodespace
+            while k1 < len(nodes) and nodes[k1].type == kind and nodes[k1].nodespace == space:
+                k1 += 1
+            run = nodes[k0:k1]
+            where = f"$.nodes[{k0}]"
+            try:
+                net.create_nodes_from(
+                    kind,
+                    space,
+                    [n.name for n in run],
+                    [n.position for n in run],
+                    [n.parameters for n in run],
+                    [n.uid for n in run],
+                )
+            except BulkError as exc:
+                raise NetFileError(path, f"$.nodes[{k0 + exc.index}]", str(exc)) from None
+            for k in range(k0, k1):
+                n = nodes[k]
+                for g, gp in n.gates.items():
+                    where = f"$.nodes[{k}].gates.{g}"
+                    net.set_gate_params(n.uid, g, **gp.model_dump(exclude_none=True))
+                if n.state:
+                    net.set_state(n.uid, n.state)
+            k0 = k1
         where = "$.links"
         if model.links:
-            for k, li in enumerate(model.links):
-                where = f"$.links[{k}]"
-                net.find_link(li.source, li.gate, li.target, li.slot)  # validates ends
-            where = "$.links"
-            net.create_links(
-                [li.source for li in model.links],
-                [li.gate for li in model.links],
-                [li.target for li in model.links],
-                [li.slot for li in model.links],
-                [li.weight for li in model.links],
-                [li.st for li in model.links],
-            )
+            links = model.links
+            try:
+                net.create_links(
+                    [li.source for li in links],
+                    [li.gate for li in links],
+                    [li.target for li in links],
+                    [li.slot for li in links],
+                    [li.weight for li in links],
+                    [li.st for li in links],
+                )
+            except BulkError as exc:  # a bad end names its link; a repeated pair the list
+                at = f"$.links[{exc.index}]" if exc.part == "end" else "$.links"
+                raise NetFileError(path, at, str(exc)) from None
         if model.state is not None:
             st = model.state
             for uid, gv in st.gates.items():
