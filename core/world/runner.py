@@ -45,7 +45,7 @@ class Lockstep:
                     a.net_steps = net_steps
         self.net_steps = net_steps
         self.batch = batch
-        self._steppers: dict[tuple[int, ...], object] = {}
+        self.steppers: dict[tuple[int, ...], object] = {}  # batch steppers, by their nets
 
     @property
     def agents(self) -> list[Controller]:
@@ -83,15 +83,15 @@ class Lockstep:
                 alone += members
                 continue
             key = tuple(id(a.net) for a in members)
-            stepper = self._steppers.get(key)
+            stepper = self.steppers.get(key)
             if stepper is None:
-                stepper = self._steppers[key] = kind.batch([a.net for a in members])
+                stepper = self.steppers[key] = kind.batch([a.net for a in members])
             used.add(key)
             stepper.step(steps)  # type: ignore[attr-defined]
             for a in members:
                 a.ticks += 1
-        for key in [k for k in self._steppers if k not in used]:
-            del self._steppers[key]
+        for key in [k for k in self.steppers if k not in used]:
+            del self.steppers[key]
         for a in alone:
             a.think(1)
 
