@@ -169,7 +169,10 @@ DTYPES = ("float64", "float32")
 
 def check_dtype(dtype: Any) -> np.dtype:
     """The number type of a net's dynamic values: float64 (default) or float32."""
-    name = dtype if isinstance(dtype, str) else getattr(np.dtype(dtype), "name", None)
+    try:
+        name = dtype if isinstance(dtype, str) else np.dtype(dtype).name
+    except TypeError:
+        name = None
     if name not in DTYPES:
         raise NodenetError(f"dtype must be one of {', '.join(DTYPES)}, got {dtype!r}")
     return np.dtype(name)
