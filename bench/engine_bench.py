@@ -1,60 +1,79 @@
-"""Engine benchmark (issue 2): step time against a bare scipy CSR product of the same matrix."""
+"""Engine benchmark (issues 2 and 17): a net's step against the floors of the same matrix, in
+both number types, many nets at once, and bulk builds.
+
+Nets: N registers and N concepts (~10 links per node, the sources' gates drawn among all their
+gates), eight activator nodes (so por..ref are silenced: their activators are 0), 10% of the
+nodes start active. Every row is measured in one run, in interleaved blocks (each candidate in
+turn, repeated), and reported as the median block; ratios are of medians of the same run. The
+load average is recorded with every table (2 shared cores: absolute times are noisy).
+
+Columns: the engine's step in float64 and float32; the *raw kernel* (scipy's C CSR product on
+the same matrix into a zeroed vector: the floor of any step that propagates); the *bare CSR
+product* (``csr_matrix @ x``, what a plain scipy loop pays); micropsi2's theano engine on this
+machine (figures of issue 17).
+"""
 
 from __future__ import annotations
 
 import json
 import os
+import statistics
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 
 from core.nodenet import Nodenet
+from core.nodenet.batch import BatchStepper
+from core.nodenet.persist import dumps, net_to_model
 
 RESULTS = Path(__file__).resolve().parent / "results"
 LINKS_PER_NODE = 10
+SIZES = (1_000, 10_000, 100_000, 1_000_000)
+THEANO_US = {1_000: 62.0, 10_000: 50.0, 100_000: 181.0}  # issue 17, measured on this machine
+GATES = ("gen", "por", "ret", "sub", "sur", "cat", "exp", "sym", "ref")
 
 
-def build_net(n_links: int, seed: int = 0) -> tuple[Nodenet, float]:
-    """Mixed register/concept net with ~10 links per node and activators on; returns build time."""
+def random_links(n_links: int, seed: int) -> tuple[int, int, np.ndarray, np.ndarray, np.ndarray]:
+    """Node count, register count and the (source, target, gate) index arrays of a bench net
+    (no repeated gate-slot pair)."""
     rng = np.random.default_rng(seed)
-    t0 = time.perf_counter()
-    net = Nodenet(seed=seed)
     n_nodes = max(2, n_links // LINKS_PER_NODE)
-    n_concept = n_nodes // 2
-    regs = net.create_nodes("register", net.root, n_nodes - n_concept)
-    cons = net.create_nodes("concept", net.root, n_concept)
-    for g in ("por", "ret", "sub", "sur", "cat", "exp", "sym", "ref"):
-        act = net.create_node("activator", net.root, params={"gate_type": g})
-        del act
-    nodes = regs + cons
-    gates_of = {u: "gen" for u in regs}
-    cgates = ("gen", "por", "ret", "sub", "sur", "cat", "exp", "sym", "ref")
-    src_idx = rng.integers(0, len(nodes), n_links)
-    dst_idx = rng.integers(0, len(nodes), n_links)
-    gate_choice = rng.integers(0, len(cgates), n_links)
-    seen = set()
-    srcs, gates, dsts, slots = [], [], [], []
-    for s, d, g in zip(src_idx.tolist(), dst_idx.tolist(), gate_choice.tolist(), strict=True):
-        su = nodes[s]
-        gate = gates_of.get(su) or cgates[g]
-        key = (s, gate, d)
-        if key in seen:
-            continue
-        seen.add(key)
-        srcs.append(su)
-        gates.append(gate)
-        dsts.append(nodes[d])
-        slots.append("gen")
-    weights = rng.uniform(-0.2, 0.3, len(srcs))
-    net.create_links(srcs, gates, dsts, slots, weights)
-    for u in rng.choice(len(nodes), max(1, len(nodes) // 10), replace=False).tolist():
+    n_regs = n_nodes - n_nodes // 2
+    src = rng.integers(0, n_nodes, n_links)
+    dst = rng.integers(0, n_nodes, n_links)
+    gate = np.where(src < n_regs, 0, rng.integers(0, len(GATES), n_links))
+    first = np.unique((src * len(GATES) + gate) * n_nodes + dst, return_index=True)[1]
+    first.sort()
+    return n_nodes, n_regs, src[first], dst[first], gate[first]
+
+
+def build_net(n_links: int, seed: int = 0, dtype: str = "float64") -> tuple[Nodenet, float]:
+    """The bench net of ``n_links`` links; returns it and the seconds its API calls took."""
+    n_nodes, n_regs, src, dst, gate = random_links(n_links, seed)
+    weights = np.random.default_rng(seed + 1).uniform(-0.2, 0.3, src.size)
+    t0 = time.perf_counter()
+    net = Nodenet(seed=seed, dtype=dtype)
+    nodes = net.create_nodes("register", net.root, n_regs)
+    nodes += net.create_nodes("concept", net.root, n_nodes - n_regs)
+    for g in GATES[1:]:
+        net.create_node("activator", net.root, params={"gate_type": g})
+    for k, g in enumerate(GATES):  # one call per gate type: no per-link names
+        m = gate == k
+        if m.any():
+            net.create_links_from_arrays(nodes, src[m], dst[m], g, "gen", weights[m])
+    seconds = time.perf_counter() - t0
+    active = np.random.default_rng(seed + 2).choice(n_nodes, max(1, n_nodes // 10), replace=False)
+    for u in active.tolist():
         net.set_gate_output(nodes[u], "gen", 1.0)
-    return net, time.perf_counter() - t0
+    return net, seconds
 
 
-def _time(fn, min_time: float = 0.1, min_reps: int = 10) -> float:
-    """Mean time of one call over a block of calls lasting at least ``min_time``."""
+def _block(fn: Callable[[], Any], min_time: float = 0.05, min_reps: int = 5) -> float:
+    """Mean seconds of one call over a block of calls lasting at least ``min_time``."""
     fn()
     reps, total = 0, 0.0
     while total < min_time or reps < min_reps:
@@ -65,50 +84,160 @@ def _time(fn, min_time: float = 0.1, min_reps: int = 10) -> float:
     return total / reps
 
 
-def _best_interleaved(a, b, rounds: int = 7) -> tuple[float, float]:
-    """Best block time of ``a`` and of ``b``, measured alternately so that load on this shared
-    machine hits both alike (the minimum is the least disturbed estimate)."""
-    ta, tb = [], []
+def interleaved(fns: dict[str, Callable[[], Any]], rounds: int = 9) -> dict[str, float]:
+    """The median block time of each candidate, blocks taken in turn ``rounds`` times."""
+    times: dict[str, list[float]] = {k: [] for k in fns}
     for _ in range(rounds):
-        ta.append(_time(a))
-        tb.append(_time(b))
-    return min(ta), min(tb)
+        for k, fn in fns.items():
+            times[k].append(_block(fn))
+    return {k: statistics.median(v) for k, v in times.items()}
 
 
-def bench_size(n_links: int) -> dict[str, float]:
-    net, build_s = build_net(n_links)
-    net.step()
-    live = net.links()
-    info = [net.link_info(lid) for lid in live[:1]]
-    del info
-    # the same matrix as a bare CSR product (slots x gates)
-    m = net.weight_matrix()
-    x = np.random.default_rng(1).uniform(size=m.shape[1])
-    batch = 10 if n_links <= 10_000 else 1
+def load() -> float:
+    return round(os.getloadavg()[0], 2)
 
-    def steps() -> None:
-        net.step(batch)
 
-    per_batch, bare = _best_interleaved(steps, lambda: m @ x)
-    per_step = per_batch / batch
-    return {
-        "links": net.link_count,
-        "nodes": net.node_count,
-        "step_ms": per_step * 1e3,
-        "step_us": per_step * 1e6,
-        "links_per_s": net.link_count / per_step,
-        "bare_csr_us": bare * 1e6,
-        "ratio_to_bare": per_step / bare,
+# ---------------------------------------------------------------------- the step
+def bench_size(n_links: int) -> dict[str, Any]:
+    """One size: both dtypes' steps, the raw kernel and the bare product, interleaved."""
+    from core.nodenet.stepper import CSR_MATVEC
+
+    n64, build_s = build_net(n_links)
+    n32, _ = build_net(n_links, dtype="float32")
+    n64.step(2), n32.step(2)
+    m = n64.weight_matrix()
+    rows, cols = m.shape
+    indptr, indices = m.indptr.astype(np.int32), m.indices.astype(np.int32)
+    x = np.random.default_rng(1).uniform(size=cols)
+    y = np.zeros(rows)
+    x32, y32, d32 = x.astype(np.float32), y.astype(np.float32), m.data.astype(np.float32)
+    batch = max(1, 10_000 // n_links)
+
+    def kernel() -> None:
+        y.fill(0.0)
+        CSR_MATVEC(rows, cols, indptr, indices, m.data, x, y)
+
+    def kernel32() -> None:
+        y32.fill(0.0)
+        CSR_MATVEC(rows, cols, indptr, indices, d32, x32, y32)
+
+    t = interleaved(
+        {
+            "step64": lambda: n64.step(batch),
+            "step32": lambda: n32.step(batch),
+            "kernel": kernel,
+            "kernel32": kernel32,
+            "bare": lambda: m @ x,
+        },
+        rounds=9 if n_links < 1_000_000 else 5,
+    )
+    s64, s32 = t["step64"] / batch * 1e6, t["step32"] / batch * 1e6
+    row = {
+        "links": n64.link_count,
+        "nodes": n64.node_count,
+        "step_us": s64,
+        "step32_us": s32,
+        "kernel_us": t["kernel"] * 1e6,
+        "kernel32_us": t["kernel32"] * 1e6,
+        "bare_csr_us": t["bare"] * 1e6,
+        "step_to_kernel": s64 / (t["kernel"] * 1e6),
+        "step32_to_kernel": s32 / (t["kernel"] * 1e6),
+        "step_to_bare": s64 / (t["bare"] * 1e6),
+        "links_per_s": n64.link_count / s64 * 1e6,
         "build_s": build_s,
+    }
+    theano = THEANO_US.get(n_links)
+    if theano is not None:
+        row["theano_us"] = theano
+        row["vs_theano"] = theano / s64
+        row["vs_theano32"] = theano / s32
+    return row
+
+
+def growth(rows: list[dict[str, Any]], key: str) -> float:
+    """The exponent b of step time ~ links^b over the table (least squares in log-log)."""
+    x = np.log([r["links"] for r in rows])
+    y = np.log([r[key] for r in rows])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+# ---------------------------------------------------------------------- many nets at once
+def bench_batch(k: int = 100, n_links: int = 1_000) -> dict[str, Any]:
+    """``k`` nets of ``n_links`` links stepped by one BatchStepper, against one net of
+    ``k · n_links`` links and against the ``k`` nets stepped one after another."""
+    nets = [build_net(n_links, seed=s)[0] for s in range(k)]
+    copies = [build_net(n_links, seed=s)[0] for s in range(k)]
+    big, _ = build_net(k * n_links, seed=k)
+    stepper = BatchStepper(nets)
+    stepper.step(2), big.step(2)
+    for c in copies:
+        c.step(2)
+
+    def alone() -> None:
+        for c in copies:
+            c.step()
+
+    t = interleaved({"batch": stepper.step, "big": big.step, "alone": alone}, rounds=7)
+    same = all(
+        a.snapshot().g_out.tobytes() == b.snapshot().g_out.tobytes()
+        for a, b in zip(nets, copies, strict=True)
+    )
+    return {
+        "nets": k,
+        "links_each": n_links,
+        "batch_us": t["batch"] * 1e6,
+        "one_big_net_us": t["big"] * 1e6,
+        "alone_us": t["alone"] * 1e6,
+        "batch_to_big": t["batch"] / t["big"],
+        "alone_to_batch": t["alone"] / t["batch"],
+        "groups": len(stepper.groups),
+        "bit_for_bit": same and nets[0].step_count == copies[0].step_count,
     }
 
 
+# ---------------------------------------------------------------------- bulk builds
+def bench_bulk(n_links: int = 1_000_000) -> dict[str, Any]:
+    """Building a net of ``n_links`` links through the array API, and saving and loading it
+    (load: reading JSON and checking it, then building the net)."""
+    import tempfile
+
+    from core.nodenet.persist import load_net_file, parse_net_text
+
+    times = []
+    for seed in range(3):
+        net, seconds = build_net(n_links, seed=seed)
+        times.append(seconds)
+    t0 = time.perf_counter()
+    text = dumps(net_to_model(net))
+    save_s = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "big.json"
+        path.write_text(text, encoding="utf-8")
+        t0 = time.perf_counter()
+        model = parse_net_text(path.read_text(encoding="utf-8"), str(path))
+        parse_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        back, _ = load_net_file(path)
+        load_s = time.perf_counter() - t0
+    del model
+    return {
+        "links": net.link_count,
+        "nodes": net.node_count,
+        "build_s": statistics.median(times),
+        "build_runs_s": times,
+        "save_s": save_s,
+        "load_s": load_s,
+        "load_parse_s": parse_s,
+        "load_build_s": load_s - parse_s,
+        "same_links": back.link_count == net.link_count,
+    }
+
+
+# ---------------------------------------------------------------------- propagation
 def bench_propagation(n_links: int) -> dict[str, float]:
     """Why the stepper calls scipy's private CSR kernel (docs/engine.md, "Propagation"): the
     kernel alone, the public ``csr_matrix @ x`` on the same arrays, and a whole step with each
     (the stepper's public fallback), measured alternately."""
-    import scipy.sparse as sp
-
     from core.nodenet import stepper
 
     private = stepper.CSR_MATVEC
@@ -120,8 +249,7 @@ def bench_propagation(n_links: int) -> dict[str, float]:
         slow, _ = build_net(n_links)
     finally:
         stepper.CSR_MATVEC = private
-    fast.step()
-    slow.step()
+    fast.step(), slow.step()
     m = fast.weight_matrix()
     rows, cols = m.shape
     indptr, indices = m.indptr.astype(np.int32), m.indices.astype(np.int32)
@@ -133,42 +261,78 @@ def bench_propagation(n_links: int) -> dict[str, float]:
         y.fill(0.0)
         private(rows, cols, indptr, indices, m.data, x, y)
 
-    t_private, t_public = _best_interleaved(kernel, lambda: pub @ x)
-    batch = 10 if n_links <= 10_000 else 1
-    s_private, s_public = _best_interleaved(lambda: fast.step(batch), lambda: slow.step(batch))
+    batch = max(1, 10_000 // n_links)
+    t = interleaved(
+        {
+            "private": kernel,
+            "public": lambda: pub @ x,
+            "step_private": lambda: fast.step(batch),
+            "step_public": lambda: slow.step(batch),
+        },
+        rounds=7,
+    )
     return {
         "links": fast.link_count,
-        "kernel_us": t_private * 1e6,
-        "public_us": t_public * 1e6,
-        "overhead_us": (t_public - t_private) * 1e6,
-        "step_private_us": s_private / batch * 1e6,
-        "step_public_us": s_public / batch * 1e6,
+        "kernel_us": t["private"] * 1e6,
+        "public_us": t["public"] * 1e6,
+        "overhead_us": (t["public"] - t["private"]) * 1e6,
+        "step_private_us": t["step_private"] / batch * 1e6,
+        "step_public_us": t["step_public"] / batch * 1e6,
     }
 
 
+# ---------------------------------------------------------------------- report
 def main() -> dict:
-    rows = [bench_size(n) for n in (1_000, 10_000, 100_000, 1_000_000)]
-    prop = [bench_propagation(n) for n in (1_000, 10_000, 100_000)]
-    out = {
-        "engine": rows,
-        "propagation": prop,
-        "micropsi2_theano_us": {"1k": 56, "10k": 64, "100k": 211},
-        "load_average": os.getloadavg()[0],
+    out: dict[str, Any] = {"load_average": {"start": load()}}
+    rows = [bench_size(n) for n in SIZES]
+    out["load_average"]["after_steps"] = load()
+    out["engine"] = rows
+    out["growth_exponent"] = {
+        "step64": growth(rows, "step_us"),
+        "step32": growth(rows, "step32_us"),
+        "kernel": growth(rows, "kernel_us"),
     }
-    print("\nEngine step time (mixed register/concept nets, ~10 links/node, activators on)")
+    print(f"\nEngine step (µs; medians of interleaved blocks; load average {load()})")
     print(
-        f"{'links':>9} {'nodes':>7} {'step µs':>10} {'links/s':>11} {'bare CSR µs':>12} "
-        f"{'ratio':>6} {'build s':>8}"
+        f"{'links':>9} {'f64 step':>9} {'f32 step':>9} {'raw kern':>9} {'bare CSR':>9} "
+        f"{'f64/kern':>8} {'f32/kern':>8} {'f64/bare':>8} {'theano':>7} {'×theano':>8} "
+        f"{'×th f32':>8} {'build s':>8}"
     )
     for r in rows:
+        th = r.get("theano_us")
         print(
-            f"{r['links']:>9} {r['nodes']:>7} {r['step_us']:>10.1f} {r['links_per_s']:>11.3g} "
-            f"{r['bare_csr_us']:>12.1f} {r['ratio_to_bare']:>6.2f} {r['build_s']:>8.3f}"
+            f"{r['links']:>9} {r['step_us']:>9.1f} {r['step32_us']:>9.1f} {r['kernel_us']:>9.1f} "
+            f"{r['bare_csr_us']:>9.1f} {r['step_to_kernel']:>8.2f} {r['step32_to_kernel']:>8.2f} "
+            f"{r['step_to_bare']:>8.2f} {th if th else '-':>7} "
+            f"{r.get('vs_theano', float('nan')):>8.2f} {r.get('vs_theano32', float('nan')):>8.2f} "
+            f"{r['build_s']:>8.3f}"
         )
+    g = out["growth_exponent"]
     print(
-        "micropsi2 theano engine on this machine: 56 µs (1k), 64 µs (10k), 211 µs (100k); "
-        "44 s to build 100k links"
+        f"growth exponent over 1e3..1e6 links: float64 step {g['step64']:.2f}, float32 step "
+        f"{g['step32']:.2f}, raw kernel {g['kernel']:.2f}"
     )
+    out["batch"] = bench_batch()
+    b = out["batch"]
+    out["load_average"]["after_batch"] = load()
+    print(
+        f"\nMany nets at once ({b['nets']} nets of {b['links_each']} links; load {load()}): "
+        f"batched {b['batch_us']:.0f} µs, one {b['nets'] * b['links_each']}-link net "
+        f"{b['one_big_net_us']:.0f} µs (ratio {b['batch_to_big']:.2f}), one after another "
+        f"{b['alone_us']:.0f} µs ({b['alone_to_batch']:.1f}× the batch); bit-for-bit "
+        f"{b['bit_for_bit']}"
+    )
+    out["bulk"] = bench_bulk()
+    k = out["bulk"]
+    out["load_average"]["after_bulk"] = load()
+    print(
+        f"\nBulk build of {k['links']} links, {k['nodes']} nodes (load {load()}): built "
+        f"{k['build_s']:.2f} s (median of {len(k['build_runs_s'])}); saved {k['save_s']:.1f} s; "
+        f"loaded {k['load_s']:.1f} s (reading and checking the JSON {k['load_parse_s']:.1f} s, "
+        f"building {k['load_build_s']:.1f} s)"
+    )
+    prop = [bench_propagation(n) for n in (1_000, 10_000, 100_000)]
+    out["propagation"] = prop
     print("\nPropagation: scipy's private CSR kernel against the public csr_matrix @ x")
     print(
         f"{'links':>9} {'kernel µs':>10} {'public µs':>10} {'overhead µs':>12} "
@@ -179,8 +343,9 @@ def main() -> dict:
             f"{r['links']:>9} {r['kernel_us']:>10.2f} {r['public_us']:>10.2f} "
             f"{r['overhead_us']:>12.2f} {r['step_private_us']:>8.1f} {r['step_public_us']:>16.1f}"
         )
+    out["load_average"]["end"] = load()
     RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "engine.json").write_text(json.dumps(out, indent=2))
+    (RESULTS / "engine.json").write_text(json.dumps(out, indent=2) + "\n")
     return out
 
 
