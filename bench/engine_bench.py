@@ -178,6 +178,12 @@ def bench_batch(k: int = 100, n_links: int = 1_000) -> dict[str, Any]:
             c.step()
 
     t = interleaved({"batch": stepper.step, "big": big.step, "alone": alone}, rounds=7)
+    behind = nets[0].step_count - copies[0].step_count  # the blocks ran different numbers
+    if behind > 0:
+        for c in copies:
+            c.step(behind)
+    else:
+        stepper.step(-behind)
     same = all(
         a.snapshot().g_out.tobytes() == b.snapshot().g_out.tobytes()
         for a, b in zip(nets, copies, strict=True)
@@ -191,7 +197,8 @@ def bench_batch(k: int = 100, n_links: int = 1_000) -> dict[str, Any]:
         "batch_to_big": t["batch"] / t["big"],
         "alone_to_batch": t["alone"] / t["batch"],
         "groups": len(stepper.groups),
-        "bit_for_bit": same and nets[0].step_count == copies[0].step_count,
+        "bit_for_bit": same
+        and all(a.step_count == b.step_count for a, b in zip(nets, copies, strict=True)),
     }
 
 
@@ -231,6 +238,47 @@ def bench_bulk(n_links: int = 1_000_000) -> dict[str, Any]:
         "load_build_s": load_s - parse_s,
         "same_links": back.link_count == net.link_count,
     }
+
+
+# ---------------------------------------------------------------------- sparse kernels
+def bench_kernels(n_links: int) -> dict[str, float]:
+    """The candidate kernels for ``s_in = W · g_out`` on one bench matrix (docs/engine.md,
+    "Propagation"): scipy's C CSR product (rows, the engine's choice) and CSC product
+    (columns: scattered writes, no running sum per row), in float64 and float32, and numpy's
+    ``bincount`` of the weighted sources."""
+    from scipy.sparse._sparsetools import csc_matvec, csr_matvec
+
+    net, _ = build_net(n_links)
+    m = net.weight_matrix()
+    rows, cols = m.shape
+    c = m.tocsc()
+    ip, ix = m.indptr.astype(np.int32), m.indices.astype(np.int32)
+    cp, ci = c.indptr.astype(np.int32), c.indices.astype(np.int32)
+    coo = m.tocoo()
+    src, dst, w = coo.col.astype(np.intp), coo.row.astype(np.intp), coo.data
+    x = np.random.default_rng(1).uniform(size=cols)
+    x32 = x.astype(np.float32)
+    d32, c32 = m.data.astype(np.float32), c.data.astype(np.float32)
+    y, y32 = np.zeros(rows), np.zeros(rows, np.float32)
+
+    def run(kernel, p, i, d, xx, yy):  # noqa: ANN001, ANN202
+        def f() -> None:
+            yy.fill(0)
+            kernel(rows, cols, p, i, d, xx, yy)
+
+        return f
+
+    t = interleaved(
+        {
+            "csr64": run(csr_matvec, ip, ix, m.data, x, y),
+            "csr32": run(csr_matvec, ip, ix, d32, x32, y32),
+            "csc64": run(csc_matvec, cp, ci, c.data, x, y),
+            "csc32": run(csc_matvec, cp, ci, c32, x32, y32),
+            "bincount": lambda: np.bincount(dst, weights=w * x[src], minlength=rows),
+        },
+        rounds=7 if n_links < 1_000_000 else 3,
+    )
+    return {"links": net.link_count, **{k + "_us": v * 1e6 for k, v in t.items()}}
 
 
 # ---------------------------------------------------------------------- propagation
@@ -331,6 +379,18 @@ def main() -> dict:
         f"loaded {k['load_s']:.1f} s (reading and checking the JSON {k['load_parse_s']:.1f} s, "
         f"building {k['load_build_s']:.1f} s)"
     )
+    kern = [bench_kernels(n) for n in SIZES]
+    out["kernels"] = kern
+    out["load_average"]["after_kernels"] = load()
+    print(f"\nSparse kernels for W · g_out (µs; load {load()})")
+    print(
+        f"{'links':>9} {'CSR f64':>9} {'CSR f32':>9} {'CSC f64':>9} {'CSC f32':>9} {'bincount':>9}"
+    )
+    for r in kern:
+        print(
+            f"{r['links']:>9} {r['csr64_us']:>9.1f} {r['csr32_us']:>9.1f} {r['csc64_us']:>9.1f} "
+            f"{r['csc32_us']:>9.1f} {r['bincount_us']:>9.1f}"
+        )
     prop = [bench_propagation(n) for n in (1_000, 10_000, 100_000)]
     out["propagation"] = prop
     print("\nPropagation: scipy's private CSR kernel against the public csr_matrix @ x")
