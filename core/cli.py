@@ -116,7 +116,8 @@ def cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     natives.load()
     net, monitors = load_net_file(args.net, prepare=natives.install)
     counts = collections.Counter(net.node(u).type for u in net.nodes())
-    out.write(f"net {net.name!r}: {net.node_count} nodes, {net.link_count} links\n")
+    kind = "" if net.dtype == "float64" else f" ({net.dtype})"
+    out.write(f"net {net.name!r}: {net.node_count} nodes, {net.link_count} links{kind}\n")
     out.write("nodes by type:\n")
     for t, n in sorted(counts.items()):
         out.write(f"  {t}: {n}\n")

@@ -83,3 +83,19 @@ def test_a_float64_snapshot_restores_into_a_float32_net() -> None:
     n32.restore(n64.snapshot())
     assert np.array_equal(n32.snapshot().g_out, n64.snapshot().g_out.astype(np.float32))
     assert n32.snapshot().g_out.dtype == np.float32
+
+
+def test_the_cli_runs_and_describes_a_float32_file(tmp_path) -> None:  # noqa: ANN001
+    import io
+
+    from core.cli import main
+    from core.nodenet.persist import save_net
+
+    net, _ = small("float32")
+    path = tmp_path / "f32.json"
+    save_net(net, path)
+    out, err = io.StringIO(), io.StringIO()
+    assert main(["info", str(path)], out, err) == 0, err.getvalue()
+    assert out.getvalue().splitlines()[0] == "net 'net': 3 nodes, 3 links (float32)"
+    out, err = io.StringIO(), io.StringIO()
+    assert main(["run", str(path), "--steps", "5"], out, err) == 0, err.getvalue()
