@@ -55,16 +55,14 @@ def build_net(n_links: int, seed: int = 0, dtype: str = "float64") -> tuple[Node
     """The bench net of ``n_links`` links; returns it and the seconds its API calls took."""
     n_nodes, n_regs, src, dst, gate = random_links(n_links, seed)
     weights = np.random.default_rng(seed + 1).uniform(-0.2, 0.3, src.size)
+    gates = np.array(GATES, object)[gate].tolist()
     t0 = time.perf_counter()
     net = Nodenet(seed=seed, dtype=dtype)
     nodes = net.create_nodes("register", net.root, n_regs)
     nodes += net.create_nodes("concept", net.root, n_nodes - n_regs)
     for g in GATES[1:]:
         net.create_node("activator", net.root, params={"gate_type": g})
-    for k, g in enumerate(GATES):  # one call per gate type: no per-link names
-        m = gate == k
-        if m.any():
-            net.create_links_from_arrays(nodes, src[m], dst[m], g, "gen", weights[m])
+    net.create_links_from_arrays(nodes, src, dst, gates, "gen", weights)
     seconds = time.perf_counter() - t0
     active = np.random.default_rng(seed + 2).choice(n_nodes, max(1, n_nodes // 10), replace=False)
     for u in active.tolist():

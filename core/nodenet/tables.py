@@ -407,7 +407,10 @@ class Tables:
         nodes.uid.extend(out)
         nodes.index.update(zip(out, range(i0, i0 + count), strict=True))
         nodes.n += count
-        nodes.name.extend(out[k] if x is None else x for k, x in enumerate(names))
+        if any(x is not None for x in names):
+            nodes.name.extend(out[k] if x is None else x for k, x in enumerate(names))
+        else:
+            nodes.name.extend(out)
         nodes.type.extend([t.name] * count)
         nodes.params.extend(params)
         nodes.state.extend({} for _ in range(count))
