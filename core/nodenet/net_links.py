@@ -253,6 +253,25 @@ class LinkMethods:
         with self.lock:
             return self._links_at(uid, "gate", gate)
 
+    def link_columns(self) -> dict[str, list[Any]]:
+        """Every live link as columns in creation order (the bulk form of :meth:`link_info`):
+        ``id``, ``source``, ``gate``, ``target``, ``slot``, ``weight``, ``st`` (4-tuples)."""
+        with self.lock:
+            t = self._t
+            lt = t.links
+            live = lt.live_ids()
+            src, dst = lt.src[live], lt.dst[live]
+            uid, names = np.array(t.nodes.uid, object), np.array(t.gate_types.names, object)
+            return {
+                "id": live.tolist(),
+                "source": uid[t.gates.node[src]].tolist(),
+                "gate": names[t.gates.type[src]].tolist(),
+                "target": uid[t.slots.node[dst]].tolist(),
+                "slot": names[t.slots.type[dst]].tolist(),
+                "weight": lt.w[live].tolist(),
+                "st": list(map(tuple, lt.st[live].tolist())),
+            }
+
     @property
     def link_count(self) -> int:
         return self._t.links.live

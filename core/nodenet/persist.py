@@ -206,7 +206,19 @@ def net_to_model(
                 )
             )
         nodes = [node_model(net, uid) for uid in net.nodes()]
-        links = [link_model(net, lid) for lid in net.links()]
+        cols = net.link_columns()  # checked values from the net: no need to validate again
+        links = [
+            LinkModel.model_construct(source=a, gate=b, target=c, slot=d, weight=w, st=st)
+            for a, b, c, d, w, st in zip(
+                cols["source"],
+                cols["gate"],
+                cols["target"],
+                cols["slot"],
+                cols["weight"],
+                cols["st"],
+                strict=True,
+            )
+        ]
         state = None
         if include_state:
             g_state: dict[str, dict[str, float]] = {}

@@ -221,3 +221,14 @@ def test_a_big_net_loads_through_the_bulk_path_to_the_same_net() -> None:
     assert dumps(net_to_model(back, include_state=True)) == text
     net.step(5), back.step(5)
     assert np.allclose(net.snapshot().g_out, back.snapshot().g_out, atol=1e-12)
+
+
+def test_link_columns_are_link_info_in_bulk() -> None:
+    net, uids = base_net(7)
+    from_arrays(net, uids, link_specs(net, uids, random.Random(7), 50))
+    net.delete_link(net.links()[3])
+    cols = net.link_columns()
+    infos = [net.link_info(lid) for lid in net.links()]
+    assert cols["id"] == [li.id for li in infos]
+    for key in ("source", "gate", "target", "slot", "weight", "st"):
+        assert cols[key] == [getattr(li, key) for li in infos], key
