@@ -55,9 +55,14 @@ def run_formal(s: Script, values: dict[str, float], wait: int = 3, blocked: Any 
 
 
 def run_recon(
-    s: Script, values: dict[str, float], wait: int = 3, conj: str = "clique", blocked: Any = ()
+    s: Script,
+    values: dict[str, float],
+    wait: int = 3,
+    conj: str = "clique",
+    blocked: Any = (),
+    dtype: str = "float64",
 ) -> str:
-    net = Nodenet(seed=0)
+    net = Nodenet(seed=0, dtype=dtype)
     sn = build_net(s, net, kind="recon", wait=wait, conjunction=conj, blocked=blocked)
     net.set_datasources(values)
     request(net, sn.source)
@@ -71,8 +76,9 @@ def run_module(
     conj: str = "clique",
     seed: int = 0,
     blocked: Any = (),
+    dtype: str = "float64",
 ) -> str:
-    net = Nodenet(seed=seed)
+    net = Nodenet(seed=seed, dtype=dtype)
     sn = build_net(s, net, kind="concept", wait=wait, conjunction=conj, blocked=blocked)
     net.set_datasources(values)
     sm.attach(net, sn.uid(s.top), sn.source, wait=wait)

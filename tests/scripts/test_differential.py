@@ -36,16 +36,18 @@ class Drawn:
     data=st.data(),
     conj=st.sampled_from(["clique", "weights"]),
     seed=st.integers(0, 1000),
+    dtype=st.sampled_from(["float64", "float32"]),
 )
-def test_module_recon_and_formal_agree(data, conj, seed):
+def test_module_recon_and_formal_agree(data, conj, seed, dtype):
     drawn = Drawn(data)
     script, values = random_script(drawn)
     # inhibited sub-plans, anywhere below the top; with the fig. 7a weights a blocked member
     # makes θ unreachable in the nets while the formal model only knows "and", so clique only
     blocked = random_blocked(drawn, script) if conj == "clique" else []
     formal = run_formal(script, values, blocked=blocked)
-    assert run_recon(script, values, conj=conj, blocked=blocked) == formal
-    assert run_module(script, values, conj=conj, seed=seed, blocked=blocked) == formal
+    # the same outcome in both number types (docs/semantics.md "Number type")
+    assert run_recon(script, values, conj=conj, blocked=blocked, dtype=dtype) == formal
+    assert run_module(script, values, conj=conj, seed=seed, blocked=blocked, dtype=dtype) == formal
 
 
 def test_generator_covers_every_construct():
