@@ -9,6 +9,7 @@ rebuild worth it.
 
 from __future__ import annotations
 
+import weakref
 from typing import Any
 
 import numpy as np
@@ -56,7 +57,8 @@ class LinkTable(Rows):
         self.st = np.zeros((0, 4))
         self.alive = np.zeros(0, bool)
         self.pos = np.zeros(0, np.int64)  # position in the CSR data, -1 if pending
-        self.key: dict[int, int] = {}  # (gate << 32 | slot) -> link id: one link per pair
+        self._key: dict[int, int] | None = {}  # (gate << 32 | slot) -> id; None: not built
+        self._sorted: np.ndarray | None = None  # the live links' keys, sorted, when built
         self.live = 0
         # links created since the last CSR build, as arrays for the step
         self.pending: list[int] = []
@@ -68,16 +70,46 @@ class LinkTable(Rows):
         self.csr_public: Any = None  # the same arrays as a scipy matrix, made on first use
         self.csr_dirty = True
         self.csr_holes = 0  # entries of deleted links still in the CSR data (as zeros)
+        # copies of weights a compiled step multiplies (a float32 or reduced CSR, a batch's
+        # block-diagonal matrix, pending weights): owner -> (array, link id -> entry or -1)
+        self.mirrors: weakref.WeakKeyDictionary[Any, list[tuple[np.ndarray, np.ndarray]]] = (
+            weakref.WeakKeyDictionary()
+        )
+
+    @property
+    def key(self) -> dict[int, int]:
+        """(gate row << 32 | slot row) -> link id of every live link (at most one per pair);
+        built on first use after a bulk edit."""
+        if self._key is None:
+            live = self.live_ids()
+            keys = (self.src[live].astype(np.int64) << 32) | self.dst[live]
+            self._key = dict(zip(keys.tolist(), live.tolist(), strict=True))
+        return self._key
+
+    def keys_taken(self, keys: np.ndarray) -> np.ndarray:
+        """Which of ``keys`` (gate << 32 | slot) a live link already joins."""
+        if not self.live:
+            return np.zeros(len(keys), bool)
+        if self._key is not None and len(keys) <= 4096:
+            k = self._key
+            return np.fromiter((x in k for x in keys.tolist()), bool, len(keys))
+        if self._sorted is None:
+            live = self.live_ids()
+            self._sorted = np.sort((self.src[live].astype(np.int64) << 32) | self.dst[live])
+        have = self._sorted
+        pos = np.minimum(np.searchsorted(have, keys), have.size - 1)
+        return have[pos] == keys
 
     def live_ids(self) -> np.ndarray:
         """Ids of the live links, in creation order."""
         return np.nonzero(self.alive[: self.n])[0]
 
-    def add(self, src_g: np.ndarray, dst_s: np.ndarray, w: np.ndarray, st: np.ndarray) -> list[int]:
+    def add(self, src_g: np.ndarray, dst_s: np.ndarray, w: np.ndarray, st: np.ndarray) -> range:
+        """Append links (checked by the caller); returns their ids."""
         n = len(src_g)
         self.reserve(n)
         l0 = self.n
-        ids = list(range(l0, l0 + n))
+        ids = range(l0, l0 + n)
         sl = slice(l0, l0 + n)
         self.src[sl] = src_g
         self.dst[sl] = dst_s
@@ -86,13 +118,21 @@ class LinkTable(Rows):
         self.alive[sl] = True
         self.pos[sl] = -1
         self.n += n
-        keys = (np.asarray(src_g, np.int64) << 32) | np.asarray(dst_s, np.int64)
-        self.key.update(zip(keys.tolist(), ids, strict=True))
+        if self._sorted is not None:  # merge (timsort: a sorted run and a new chunk)
+            new = (np.asarray(src_g, np.int64) << 32) | np.asarray(dst_s, np.int64)
+            self._sorted = np.sort(np.concatenate((self._sorted, new)), kind="stable")
+        if self._key is not None:
+            if n <= 4096:
+                keys = (np.asarray(src_g, np.int64) << 32) | np.asarray(dst_s, np.int64)
+                self._key.update(zip(keys.tolist(), ids, strict=True))
+            else:  # a bulk add: cheaper to build the lookup again when it is needed
+                self._key = None
         self.live += n
-        self.pending.extend(ids)
+        if self.csr_dirty or len(self.pending) + n > max(256, self.live // 8):
+            self.csr_dirty = True  # the next step builds the matrix of every link anyway
+        else:
+            self.pending.extend(ids)
         self.pend_dirty = True
-        if len(self.pending) > max(256, self.live // 8):
-            self.csr_dirty = True
         return ids
 
     def delete(self, ids: np.ndarray) -> None:
@@ -106,20 +146,37 @@ class LinkTable(Rows):
         if pend:
             self.pending = [x for x in self.pending if x not in pend]
             self.pend_dirty = True
-        keys = (self.src[ids].astype(np.int64) << 32) | self.dst[ids]
-        for key in keys.tolist():
-            del self.key[key]
+        self._sorted = None
+        if self._key is not None:
+            keys = (self.src[ids].astype(np.int64) << 32) | self.dst[ids]
+            for key in keys.tolist():
+                del self._key[key]
         self.live -= len(ids)
         if self.csr_holes > max(256, self.live // 4):
             self.csr_dirty = True
 
     def write_weights(self, ids: np.ndarray, w: np.ndarray) -> None:
-        """Set weights in the table and in the CSR data (pending links have no entry yet)."""
+        """Set weights in the table, in the CSR data (pending links have no entry yet) and in
+        every mirror of them."""
         self.w[ids] = w
         if self.csr is not None:
             pos = self.pos[ids]
             m = pos >= 0
             self.csr[4][pos[m]] = w[m]
+        for pairs in list(self.mirrors.values()):
+            for arr, where in pairs:
+                ok = ids < len(where)
+                j = where[ids[ok]]
+                m = j >= 0
+                arr[j[m]] = np.asarray(w)[ok][m]
+
+    def mirror(self, owner: Any, pairs: list[tuple[np.ndarray, np.ndarray]]) -> None:
+        """Keep ``arr[where[id]] == w[id]`` for every link id with ``where[id] >= 0``, for each
+        ``(arr, where)`` of ``pairs`` (until ``owner`` is gone or registers others)."""
+        if pairs:
+            self.mirrors[owner] = pairs
+        else:
+            self.mirrors.pop(owner, None)
 
     def build_csr(self, rows: int, cols: int) -> None:
         """The CSR matrix (``rows`` slots × ``cols`` gates) of every live link."""

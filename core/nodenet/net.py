@@ -17,13 +17,14 @@ from typing import Any
 import numpy as np
 
 from . import checks
-from .errors import NodenetError
+from .batch import BatchStepper
+from .errors import BulkError, NodenetError
 from .net_links import LinkInfo, LinkMethods
 from .net_values import ValueMethods
 from .registry import SHIPPED, NodeTypeRegistry
 from .state import NetState, apply, capture
 from .stepper import Stepper
-from .tables import ROOT, Tables
+from .tables import ROOT, Tables, check_dtype
 from .types import NodeType
 from .view import KernelView, NodeView
 
@@ -59,10 +60,15 @@ class Nodenet(ValueMethods, LinkMethods):
     matrix-vector product plus vectorised node functions (docs/semantics.md). Public methods
     validate every argument before changing anything and raise :class:`NodenetError`. A net
     starts with every node type of ``registry`` (default: every type the project ships).
+    ``dtype`` is the number type of its activations (``float64`` or ``float32``).
     """
 
     def __init__(
-        self, seed: int = 0, name: str = "net", registry: NodeTypeRegistry | None = None
+        self,
+        seed: int = 0,
+        name: str = "net",
+        registry: NodeTypeRegistry | None = None,
+        dtype: str = "float64",
     ) -> None:
         self.lock = threading.RLock()
         self.name = name
@@ -71,10 +77,16 @@ class Nodenet(ValueMethods, LinkMethods):
         self.step_count = 0
         self.native_errors: list[str] = []
         self.types: dict[str, NodeType] = {}
-        self._t = Tables(self.types)
+        self._t = Tables(self.types, check_dtype(dtype))
         self._stepper = Stepper(self._t)
         for t in (registry or SHIPPED).types().values():
             self._add_type(t)
+
+    @property
+    def dtype(self) -> str:
+        """The number type of activations: ``float64`` (default) or ``float32`` (docs/semantics.md
+        "Number type"); parameters, weights and DataSources are float64 in both."""
+        return self._t.dtype.name
 
     @property
     def version(self) -> int:
@@ -266,6 +278,51 @@ class Nodenet(ValueMethods, LinkMethods):
                 [None] * count,
             )
 
+    def create_nodes_from(
+        self,
+        type: str,
+        nodespace: str | None,
+        names: Sequence[str | None],
+        positions: Sequence[Sequence[float]],
+        params: Sequence[Mapping[str, Any] | None],
+        uids: Sequence[str | None],
+    ) -> list[str]:
+        """Create nodes of one type, each with its own name, position, parameters and uid
+        (the bulk path of the loaders). Each is checked as :meth:`create_node` checks one,
+        with the same errors (a ``BulkError`` whose ``index`` is the bad entry); none is
+        created if one is bad."""
+        with self.lock:
+            t = self._t
+            nt = t.ntype(type)
+            ns = t.space(nodespace)
+            count = len(names)
+            if not (len(positions) == len(params) == len(uids) == count):
+                raise NodenetError("names, positions, params and uids must have the same length")
+            codes = t.gate_types.code
+            seen: set[str] = set()
+            pos, pars = [], []
+            empty: dict[str, Any] | None = None
+            for k in range(count):
+                try:
+                    pos.append(checks.position(positions[k]))
+                    p = params[k]
+                    if not p:  # the defaults, checked once
+                        if empty is None:
+                            empty = nt.check_params(None, codes)
+                        pars.append(dict(empty))
+                    else:
+                        pars.append(nt.check_params(p, codes))
+                    checks.name(names[k], "node name")
+                    u = uids[k]
+                    if u is not None:
+                        t.check_new_uid(u)
+                        if u in seen:
+                            raise NodenetError(f"uid {u!r} is already in use")
+                        seen.add(u)
+                except NodenetError as exc:
+                    raise BulkError(str(exc), k, "node") from None
+            return t.add_nodes(nt, ns, list(names), pos, pars, list(uids))
+
     def delete_node(self, uid: str) -> None:
         """Delete a node and all its links."""
         self.delete_nodes([uid])
@@ -376,10 +433,13 @@ class Nodenet(ValueMethods, LinkMethods):
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise NodenetError(f"number of steps must be a non-negative integer, got {n!r}")
         with self.lock:
-            stepper = self._stepper
-            for _ in range(int(n)):
-                stepper.step(self)
-                self.step_count += 1
+            self._stepper.steps(self, int(n))
+
+    @classmethod
+    def batch(cls, nets: Sequence[Nodenet]) -> BatchStepper:
+        """A stepper that steps ``nets`` together with the results of stepping each alone
+        (``core.nodenet.batch.BatchStepper``; docs/engine.md "Many nets at once")."""
+        return BatchStepper(nets)
 
     def snapshot(self) -> NetState:
         """The complete dynamic state (activations, node states, weights, rng, step)."""

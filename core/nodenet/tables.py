@@ -7,8 +7,13 @@ these tables; the rest of the project goes through :class:`core.nodenet.Nodenet`
 
 :class:`Tables` joins the entity tables and does the edits that touch several of them; it checks
 ids (unknown uid, gate or slot raise :class:`NodenetError`), not values (``net.py`` does that).
-Changes are announced through three counters the readers compare: ``version`` (anything a
-reader may cache), ``plan_rev`` (the plan must be rebuilt) and ``params_rev`` (gate parameters).
+Changes are announced through counters the readers compare: ``version`` (anything a reader may
+cache), ``plan_rev`` (the plan must be rebuilt), ``params_rev`` (gate parameters), ``rev`` (moved
+on by both and by every other change the compiled step depends on: links, DataSource tables) and
+``out_rev`` (a gate output or the activator table was written from outside a step).
+
+The dynamic values (gate inputs and outputs, slot inputs) have the net's ``dtype`` (float64 or
+float32, docs/semantics.md "Number type"); parameters, weights and DataSources stay float64.
 """
 
 from __future__ import annotations
@@ -50,10 +55,10 @@ class SpaceTable:
 
 
 class NodeTable(Rows):
-    """Nodes: per-node lists (uid, name, type, parameters, state, links) and arrays (node
-    space, position, alive, first gate ``g0`` and first slot ``s0``)."""
+    """Nodes: per-node lists (uid, name, type, parameters, state) and arrays (node space,
+    position, alive, first gate ``g0``, first slot ``s0``, type code ``tcode``)."""
 
-    ARRAYS = ("ns", "pos", "alive", "g0", "s0")
+    ARRAYS = ("ns", "pos", "alive", "g0", "s0", "tcode")
     MIN_CAP = 64
 
     def __init__(self) -> None:
@@ -62,7 +67,6 @@ class NodeTable(Rows):
         self.type: list[str] = []
         self.params: list[dict[str, Any]] = []
         self.state: list[dict[str, Any]] = []
-        self.links: list[set[int]] = []
         self.index: dict[str, int] = {}
         self.n = 0  # rows in use, dead ones included
         self.uid_counter = 0  # for fresh uids n1, n2, ...
@@ -72,6 +76,7 @@ class NodeTable(Rows):
         self.alive = np.zeros(0, bool)
         self.g0 = np.zeros(0, np.int32)
         self.s0 = np.zeros(0, np.int32)
+        self.tcode = np.zeros(0, np.int32)  # Tables.type_code of the node's type
 
     def live(self) -> np.ndarray:
         """Rows of the live nodes, in creation order."""
@@ -79,24 +84,12 @@ class NodeTable(Rows):
 
 
 class GateTable(Rows):
-    """Gates: node, gate type, parameters (θ, min, max, amp, f_act code), input, output, and
-    scratch space of the gate function (``alpha``, ``mask``)."""
+    """Gates: node, gate type, parameters (θ, min, max, amp, f_act code), input and output (in
+    the net's dtype)."""
 
-    ARRAYS = (
-        "node",
-        "type",
-        "theta",
-        "minimum",
-        "maximum",
-        "amp",
-        "fact",
-        "inp",
-        "out",
-        "alpha",
-        "mask",
-    )
+    ARRAYS = ("node", "type", "theta", "minimum", "maximum", "amp", "fact", "inp", "out")
 
-    def __init__(self) -> None:
+    def __init__(self, dtype: np.dtype) -> None:
         self.n = 0
         self.cap = 0
         self.node = np.zeros(0, np.int32)
@@ -106,10 +99,8 @@ class GateTable(Rows):
         self.maximum = np.zeros(0)
         self.amp = np.zeros(0)
         self.fact = np.zeros(0, np.int8)
-        self.inp = np.zeros(0)
-        self.out = np.zeros(0)
-        self.alpha = np.zeros(0)
-        self.mask = np.zeros(0, bool)
+        self.inp = np.zeros(0, dtype)
+        self.out = np.zeros(0, dtype)
 
 
 class SlotTable(Rows):
@@ -117,12 +108,12 @@ class SlotTable(Rows):
 
     ARRAYS = ("node", "type", "inp")
 
-    def __init__(self) -> None:
+    def __init__(self, dtype: np.dtype) -> None:
         self.n = 0
         self.cap = 0
         self.node = np.zeros(0, np.int32)
         self.type = np.zeros(0, np.int32)
-        self.inp = np.zeros(0)
+        self.inp = np.zeros(0, dtype)
 
 
 class ActivatorTable:
@@ -151,6 +142,7 @@ class IOTable:
         self.ds_vals = np.zeros(0)
         self.dt_keys: dict[tuple[int, str], int] = {}
         self.dt_vals = np.zeros(0)
+        self.on_grow: Any = None  # called when an array was replaced by a larger one
 
     def _entry(self, kind: str, owner: int, name: str) -> int:
         keys: dict[tuple[int, str], int] = getattr(self, kind + "_keys")
@@ -160,6 +152,8 @@ class IOTable:
             vals = getattr(self, kind + "_vals")
             if k >= len(vals):
                 setattr(self, kind + "_vals", grow(vals, max(16, 2 * len(vals))))
+                if self.on_grow is not None:
+                    self.on_grow()
         return k
 
     def ds_index(self, owner: int, name: str) -> int:
@@ -171,27 +165,74 @@ class IOTable:
         return self._entry("dt", owner, name)
 
 
+DTYPES = ("float64", "float32")
+
+
+def check_dtype(dtype: Any) -> np.dtype:
+    """The number type of a net's dynamic values: float64 (default) or float32."""
+    try:
+        name = dtype if isinstance(dtype, str) else np.dtype(dtype).name
+    except TypeError:
+        name = None
+    if name not in DTYPES:
+        raise NodenetError(f"dtype must be one of {', '.join(DTYPES)}, got {dtype!r}")
+    return np.dtype(name)
+
+
 class Tables:
     """All structure tables of one net, and the edits that touch several of them."""
 
-    def __init__(self, types: dict[str, NodeType]) -> None:
+    def __init__(self, types: dict[str, NodeType], dtype: Any = "float64") -> None:
         self.types = types  # the net's node types by name (shared with the net)
+        self.dtype = np.dtype(dtype)
         self.gate_types = GateTypes()
         self.spaces = SpaceTable()
         self.nodes = NodeTable()
-        self.gates = GateTable()
-        self.slots = SlotTable()
+        self.gates = GateTable(self.dtype)
+        self.slots = SlotTable(self.dtype)
         self.links = LinkTable()
         self.io = IOTable()
+        self.io.on_grow = self.touch
         self.act = ActivatorTable()
         self.version = 0  # bumped on every structural change (Nodenet.version)
-        self.plan_rev = 0  # bumped whenever the compiled plan is out of date
-        self.params_rev = 0  # bumped whenever gate parameters changed
+        self._plan_rev = 0
+        self._params_rev = 0
+        # moves on with every change a compiled step depends on (structure, parameters, links,
+        # the DataSource/DataTarget arrays); weights and values are not among them
+        self.rev = 0
+        self.out_rev = 0  # bumped when gate outputs or activators are written from outside a step
+        self.type_code: dict[str, int] = {}  # node-type name -> code in NodeTable.tcode
+        self._adj: tuple[np.ndarray, np.ndarray] | None = None  # node -> link ids, when built
 
     # ------------------------------------------------------------------ change counters
+    @property
+    def plan_rev(self) -> int:
+        """Bumped whenever the compiled plan is out of date."""
+        return self._plan_rev
+
+    @plan_rev.setter
+    def plan_rev(self, value: int) -> None:
+        self._plan_rev = value
+        self.rev += 1
+
+    @property
+    def params_rev(self) -> int:
+        """Bumped whenever gate parameters changed."""
+        return self._params_rev
+
+    @params_rev.setter
+    def params_rev(self, value: int) -> None:
+        self._params_rev = value
+        self.rev += 1
+
+    def touch(self) -> None:
+        """Something a compiled step depends on changed (links, the CSR matrix)."""
+        self.rev += 1
+
     def structure_changed(self) -> None:
-        self.plan_rev += 1
-        self.params_rev += 1
+        self._plan_rev += 1
+        self._params_rev += 1
+        self.rev += 1
         self.version += 1
 
     # ------------------------------------------------------------------ lookups
@@ -285,6 +326,17 @@ class Tables:
             if uid not in self.nodes.index and uid not in self.spaces.index:
                 return uid
 
+    def _fresh_uids(self, count: int) -> list[str] | None:
+        """``count`` fresh node uids n<k+1>..n<k+count> at once, or None if one is taken."""
+        c = self.nodes.uid_counter
+        cand = [f"n{k}" for k in range(c + 1, c + count + 1)]
+        if not self.nodes.index.keys().isdisjoint(cand) or not self.spaces.index.keys().isdisjoint(
+            cand
+        ):
+            return None
+        self.nodes.uid_counter = c + count
+        return cand
+
     def check_new_uid(self, uid: Any) -> None:
         if not isinstance(uid, str) or not uid:
             raise NodenetError(f"uid must be a non-empty string, got {describe(uid)}")
@@ -350,19 +402,21 @@ class Tables:
         gates.reserve(count * ng)
         slots.reserve(count * nsl)
         i0, g0, s0 = nodes.n, gates.n, slots.n
-        out: list[str] = []
-        for k in range(count):
-            uid = uids[k] or self.fresh_uid("n")
-            nodes.uid.append(uid)
-            nodes.index[uid] = i0 + k
-            nodes.n += 1
-            nodes.name.append(names[k] if names[k] is not None else uid)
-            out.append(uid)
+        out = self._fresh_uids(count) if not any(uids) else None
+        if out is None:  # given uids (or fresh ones that collide): one by one
+            out = [u or self.fresh_uid("n") for u in uids]
+        nodes.uid.extend(out)
+        nodes.index.update(zip(out, range(i0, i0 + count), strict=True))
+        nodes.n += count
+        if any(x is not None for x in names):
+            nodes.name.extend(out[k] if x is None else x for k, x in enumerate(names))
+        else:
+            nodes.name.extend(out)
         nodes.type.extend([t.name] * count)
         nodes.params.extend(params)
         nodes.state.extend({} for _ in range(count))
-        nodes.links.extend(set() for _ in range(count))
         sl = slice(i0, i0 + count)
+        nodes.tcode[sl] = self.type_code.setdefault(t.name, len(self.type_code))
         nodes.ns[sl] = ns
         nodes.pos[sl] = np.asarray(positions, dtype=float).reshape(count, 2)
         nodes.alive[sl] = True
@@ -394,10 +448,7 @@ class Tables:
     def delete_nodes(self, rows: Sequence[int]) -> None:
         """Delete nodes (rows checked) with all their links; their gates go quiet."""
         nodes, gates = self.nodes, self.gates
-        doomed: set[int] = set()
-        for i in rows:
-            doomed |= nodes.links[i]
-        self.delete_links(sorted(doomed))
+        self.delete_links(self.links_of(rows).tolist())
         for i in rows:
             t = self.types[nodes.type[i]]
             g0, s0 = int(nodes.g0[i]), int(nodes.s0[i])
@@ -418,33 +469,53 @@ class Tables:
     # ------------------------------------------------------------------ links
     def add_links(
         self, src_g: np.ndarray, dst_s: np.ndarray, w: np.ndarray, st: np.ndarray
-    ) -> list[int]:
+    ) -> range:
         """Append links between gate and slot rows (checked, and not yet linked)."""
         ids = self.links.add(src_g, dst_s, w, st)
-        gn = self.gates.node[src_g].tolist()
-        sn = self.slots.node[dst_s].tolist()
-        node_links = self.nodes.links
-        for k, lid in enumerate(ids):
-            node_links[gn[k]].add(lid)
-            node_links[sn[k]].add(lid)
+        self._adj = None
         self.version += 1
+        self.rev += 1
         return ids
 
     def delete_links(self, ids: Sequence[int]) -> None:
         """Delete links (ids checked and distinct)."""
         if not ids:
             return
-        links = self.links
-        arr = np.asarray(ids, np.int64)
-        src, dst = links.src[arr], links.dst[arr]
-        node_links = self.nodes.links
-        for lid, gn, sn in zip(
-            ids, self.gates.node[src].tolist(), self.slots.node[dst].tolist(), strict=True
-        ):
-            node_links[gn].discard(lid)
-            node_links[sn].discard(lid)
-        links.delete(arr)
+        self.links.delete(np.asarray(ids, np.int64))
+        self._adj = None
         self.version += 1
+        self.rev += 1
+
+    def links_of(self, rows: Sequence[int]) -> np.ndarray:
+        """The ids of the live links touching the nodes at ``rows``, sorted (a lookup built
+        from the link arrays on first use after links changed)."""
+        if self._adj is None:
+            lt = self.links
+            live = lt.live_ids()
+            owner = np.concatenate(
+                (self.gates.node[lt.src[live]], self.slots.node[lt.dst[live]])
+            ).astype(np.int64)
+            lid = np.concatenate((live, live))
+            order = np.argsort(owner, kind="stable")
+            ptr = np.zeros(self.nodes.n + 1, np.int64)
+            np.cumsum(np.bincount(owner, minlength=self.nodes.n), out=ptr[1:])
+            self._adj = (ptr, lid[order])
+        ptr, ids = self._adj
+        parts = [ids[ptr[i] : ptr[i + 1]] for i in rows if i < len(ptr) - 1]
+        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
+
+    def gate_offsets(self, end: str) -> np.ndarray:
+        """(type code, gate-type code) -> position of that gate (or slot) in the type, -1 if
+        the type has none: the vectorised form of ``gate_index`` / ``slot_index``."""
+        codes = self.gate_types.code
+        table = np.full((max(len(self.type_code), 1), len(codes)), -1, np.int64)
+        for name, tc in self.type_code.items():
+            nt = self.types.get(name)
+            if nt is None:
+                continue
+            for k, g in enumerate(nt.gates if end == "gate" else nt.slots):
+                table[tc, codes[g]] = k
+        return table
 
     def link_key(self, gate: int, slot: int) -> int:
         return (gate << 32) | slot

@@ -3,6 +3,8 @@
 Random nets with every standard node type (plus two native modules), random gate parameters,
 weights, activators, nested node spaces and DataSource values are stepped by both; random edits
 between steps exercise the engine's incremental paths (pending links, CSR rebuilds, tombstones).
+Each test runs in both number types: float64 nets agree with the float64 reference to 1e-9,
+float32 nets to ``TOL32`` (docs/semantics.md "Number type").
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import math
 import random
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -19,28 +22,35 @@ from .helpers import register_natives
 from .reference import Reference
 
 TOL = 1e-9
+# float32 against the float64 reference: |engine - reference| <= TOL32 · (1 + |reference|)
+TOL32 = 1e-3
+DTYPES = ("float64", "float32")
 FACTS = ("threshold", "sigmoid", "tanh", "relu", "absolute", "step", "identity")
 TYPES = ("register", "concept", "sensor", "actuator", "activator", "associator", "scaler", "clock")
 FAST_TYPES = ("register", "concept", "activator", "associator")
 # Mostly dyadic values: sums of them are exact in any order, so ties with θ (x == θ) really occur
 # and are decided identically by both implementations; a few generic values break the grid.
 GRID = [k / 4 for k in range(-8, 9)] + [0.3, -0.7, 1.1]
+# float32 nets get only the dyadic values: sums of generic values round differently in float32
+# and float64, so a tie with θ in one is a near miss in the other (a jump, not a rounding error)
+DYADIC = GRID[:-3]
 DS_NAMES = ("a", "b", "fb")
 DT_NAMES = ("a", "b", "c", "")
-
-grid = st.sampled_from(GRID)
 
 
 class Twin:
     """An engine net and its reference copy, edited in lockstep."""
 
-    def __init__(self, data: st.DataObject, fast: bool = False) -> None:
+    def __init__(self, data: st.DataObject, fast: bool = False, dtype: str = "float64") -> None:
         self.data = data
+        self.tol = TOL if dtype == "float64" else TOL32
+        self.grid = GRID if dtype == "float64" else DYADIC
+        self.grid_st = st.sampled_from(self.grid)
         # fast: only the parameters the engine's fast paths accept (copy types, threshold, θ = 0,
         # minimum <= 0), so that those paths are the ones compared
         self.fast = fast
         self.types = FAST_TYPES if fast else TYPES
-        self.net = Nodenet(seed=0)
+        self.net = Nodenet(seed=0, dtype=dtype)
         register_natives(self.net)
         self.rng = random.Random(data.draw(st.integers(0, 2**32 - 1), label="seed"))
         # Copied from the empty net and mirrored from then on, so it sees every edit.
@@ -64,17 +74,17 @@ class Twin:
         if type_name == "associator":
             return {"rate": self.draw(st.sampled_from([0.1, 0.5, 1.0])), "max_weight": 1.5}
         if type_name == "scaler":
-            return {"k": self.draw(grid)}
+            return {"k": self.draw(self.grid_st)}
         return {}
 
     def random_gate_params(self) -> dict:
-        lo, hi = sorted((self.draw(grid), self.draw(grid)))
+        lo, hi = sorted((self.draw(self.grid_st), self.draw(self.grid_st)))
         if self.fast:
             lo = min(lo, 0.0)
             amp = self.draw(st.sampled_from([0.0, 0.5, 1.0, 2.0, -1.0]))
             return {"minimum": lo, "maximum": hi, "amp": amp}
         out = {
-            "theta": self.draw(grid),
+            "theta": self.draw(self.grid_st),
             "minimum": lo,
             "maximum": hi,
             "amp": self.draw(st.sampled_from([0.0, 0.5, 1.0, 2.0, -1.0])),
@@ -129,7 +139,7 @@ class Twin:
         chosen = self.rng.sample(pairs, min(count, len(pairs)))
         if not chosen:
             return
-        weights = [self.rng.choice(GRID) for _ in chosen]
+        weights = [self.rng.choice(self.grid) for _ in chosen]
         sts = [(self.rng.random(), 0.0, -1.0, float(k)) for k in range(len(chosen))]
         src, gates, dst, slots = (list(c) for c in zip(*chosen, strict=True))
         ids = self.net.create_links(src, gates, dst, slots, weights, sts)
@@ -150,7 +160,7 @@ class Twin:
             return
         spaces = [ns for ns in self.net.nodespaces() if self.net.nodespace_owns_io(ns)]
         ns = self.draw(st.sampled_from(spaces))
-        values = {name: self.draw(grid) for name in DS_NAMES if self.draw(st.booleans())}
+        values = {name: self.draw(self.grid_st) for name in DS_NAMES if self.draw(st.booleans())}
         self.net.set_datasources(values, ns)
         self.ref.set_datasources(values, ns)
         self.edits.append(f"datasources {ns} {values}")
@@ -169,7 +179,7 @@ class Twin:
         for uid in self.net.nodes():
             for g in self.net.node_type(uid).gates:
                 if self.rng.random() < 0.5:
-                    v = self.rng.choice(GRID)
+                    v = self.rng.choice(self.grid)
                     self.net.set_gate_output(uid, g, v)
                     self.ref.set_gate_output(uid, g, v)
 
@@ -220,7 +230,7 @@ class Twin:
             self.edits.append(f"delete {len(doomed)} links")
         elif kind == "weights" and links:
             chosen = self.rng.sample(links, self.rng.randint(1, len(links)))
-            weights = [self.rng.choice(GRID) for _ in chosen]
+            weights = [self.rng.choice(self.grid) for _ in chosen]
             net.set_link_weights(chosen, weights)
             for lid, w in zip(chosen, weights, strict=True):
                 ref.set_weight(lid, w)
@@ -258,6 +268,21 @@ class Twin:
                 self.edits.append(f"params {uid} {params}")
 
     # ------------------------------------------------------------------ comparing
+    def resync(self) -> None:
+        """float32 only: put the reference's values into the engine, so the next comparison
+        checks the steps in between, not rounding amplified over a whole run (a loop with gains
+        up to 4 doubles a difference every few steps; docs/semantics.md "Number type")."""
+        if self.tol == TOL:
+            return
+        net = self.net
+        for uid, node in self.ref.nodes.items():
+            for g, gp in node.gates.items():
+                net.set_gate_output(uid, g, gp["out"])
+            for s, v in node.slots.items():
+                net.set_slot_input(uid, s, v)
+        for lid, lk in self.ref.links.items():
+            net.set_link_weight(lid, lk.weight)
+
     def compare(self, after_step: bool = True) -> None:
         """Assert that engine and reference agree on every observable value.
 
@@ -265,16 +290,21 @@ class Twin:
         after a step (set_activator may show its value at once).
         """
         net, ref = self.net, self.ref
+        tol = self.tol
+
+        def close(a: float, b: float) -> bool:
+            return math.isclose(a, b, rel_tol=tol if tol > TOL else 0.0, abs_tol=tol)
+
         where = f"step {net.step_count}, edits: {self.edits[-6:]}"
         assert net.step_count == ref.step_count
         assert net.nodes() == list(ref.nodes), where
         for uid, node in ref.nodes.items():
             for g, gp in node.gates.items():
                 got = net.gate(uid, g)
-                assert math.isclose(got, gp["out"], abs_tol=TOL), (uid, g, got, gp["out"], where)
+                assert close(got, gp["out"]), (uid, g, got, gp["out"], where)
             for s, v in node.slots.items():
                 got = net.slot(uid, s)
-                assert math.isclose(got, v, abs_tol=TOL), (uid, s, got, v, where)
+                assert close(got, v), (uid, s, got, v, where)
         assert net.links() == sorted(ref.links), where
         for lid, lk in ref.links.items():
             li = net.link_info(lid)
@@ -285,19 +315,19 @@ class Twin:
                 lk.slot,
                 lk.st,
             ), where
-            assert math.isclose(li.weight, lk.weight, abs_tol=TOL), (lid, li, lk.weight, where)
+            assert close(li.weight, lk.weight), (lid, li, lk.weight, where)
         for ns in net.nodespaces():
             if net.nodespace_owns_io(ns):
                 got_dt = net.datatargets(ns)
                 want_dt = ref.datatargets_of(ns)
                 for name in set(got_dt) | set(want_dt):
                     g, w = got_dt.get(name, 0.0), want_dt.get(name, 0.0)
-                    assert math.isclose(g, w, abs_tol=TOL), (ns, name, g, w, where)
+                    assert close(g, w), (ns, name, g, w, where)
             if after_step and net.step_count:
                 for gt in net.gate_types:
                     got = net.activator(ns, gt)
                     want = ref.activator_values.get((ns, gt), 1.0)
-                    assert math.isclose(got, want, abs_tol=TOL), (ns, gt, got, want, where)
+                    assert close(got, want), (ns, gt, got, want, where)
         assert len(net.native_errors) == len(ref.native_errors), where
 
 
@@ -309,9 +339,10 @@ RUNS = {"cases": 0, "steps": 0}
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
+@pytest.mark.parametrize("dtype", DTYPES)
 @given(st.data(), st.booleans())
-def test_engine_matches_reference_with_edits(data: st.DataObject, fast: bool) -> None:
-    twin = Twin(data, fast)
+def test_engine_matches_reference_with_edits(dtype: str, data: st.DataObject, fast: bool) -> None:
+    twin = Twin(data, fast, dtype)
     twin.build()
     twin.compare()
     for _ in range(data.draw(st.integers(4, 10), label="rounds")):
@@ -319,6 +350,7 @@ def test_engine_matches_reference_with_edits(data: st.DataObject, fast: bool) ->
         twin.net.step(k)
         twin.ref.step(k)
         twin.compare()
+        twin.resync()
         if data.draw(st.booleans(), label="edit?"):
             twin.random_edit()
             twin.compare(after_step=False)  # an edit alone must not change any activation
@@ -327,14 +359,16 @@ def test_engine_matches_reference_with_edits(data: st.DataObject, fast: bool) ->
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@pytest.mark.parametrize("dtype", DTYPES)
 @given(st.data(), st.booleans())
-def test_engine_matches_reference_static(data: st.DataObject, fast: bool) -> None:
+def test_engine_matches_reference_static(dtype: str, data: st.DataObject, fast: bool) -> None:
     """Long runs without edits: 50 steps on one structure."""
-    twin = Twin(data, fast)
+    twin = Twin(data, fast, dtype)
     twin.build()
     for _ in range(10):
         twin.net.step(5)
         twin.ref.step(5)
         twin.compare()
+        twin.resync()
     RUNS["cases"] += 1
     RUNS["steps"] += twin.net.step_count
