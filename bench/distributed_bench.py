@@ -24,19 +24,11 @@ TICKS = 200  # ticks of the lock-step overhead comparison
 
 
 def _runs(net_path: str) -> list[dict[str, Any]]:
+    from core.distributed.sweep import SweepSpec, expand
+
     agent = {"name": "seeker", "kind": "net", "net": net_path, "locomotion": "wheels"}
-    return [
-        {
-            "run": i,
-            "agent": agent,
-            "params": {},
-            "seed": i,
-            "steps": STEPS,
-            "monitors": [],
-            "world": None,
-        }
-        for i in range(RUNS)
-    ]
+    spec = SweepSpec(agents=[agent], seeds=list(range(RUNS)), steps=STEPS)
+    return expand(spec, Path(net_path).parent)
 
 
 def throughput(ray: Any, runs: list[dict[str, Any]]) -> dict[str, Any]:

@@ -1,28 +1,37 @@
-"""The three kinds of distributed component as plain classes (no Ray here).
+"""The world's side of a distributed run as plain classes (no Ray here).
 
-``WorldHost`` owns a world and one ``WorldAdapter`` per agent, ``AgentHost`` owns one agent's
-node net, ``GrowthHost`` runs plant growth. ``core.distributed.actors`` wraps each in a Ray
-actor; keeping them Ray-free lets the in-process path and the tests share the exact code.
+``WorldHost`` owns a world and one ``WorldAdapter`` per agent (and may host a group of the
+agents' minds itself), ``GrowthHost`` runs plant growth; the minds are in minds.py.
+``core.distributed.actors`` wraps each in a Ray actor; keeping them Ray-free lets the
+in-process path and the tests share the exact code.
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from core.nodenet.persist import dumps as dumps_net
-from core.nodenet.persist import loads_net, net_to_model
-from core.nodenet.state import NetState
-from core.world import Mailbox, World, WorldAdapter, WorldSpec
+from core.world import Mailbox, World, WorldAdapter
+from core.world.codec import world_to_model
 from core.world.growth import GrowthState, grow
 from core.world.persistence import parse_world_text, world_from_model
 
-__all__ = ["AgentHost", "Binding", "GrowthHost", "Mailbox", "RemoteGrowth", "WorldHost"]
+from .minds import AgentGroup, AgentHost, HostState
+
+__all__ = [
+    "AgentHost",
+    "Binding",
+    "GrowthHost",
+    "HostState",
+    "Mailbox",
+    "RemoteGrowth",
+    "WorldHost",
+]
 
 
 def world_from_text(text: str) -> World:
@@ -32,13 +41,15 @@ def world_from_text(text: str) -> World:
 
 @dataclass(frozen=True)
 class Binding:
-    """How a net is bound to an agent body: the adapter's settings and the net's I/O names."""
+    """How a net is bound to an agent body: the adapter's settings, the net's I/O names and
+    the actuator feedback already given (``seen``: a resumed run does not give it again)."""
 
     agent_id: int
     datasources: tuple[str, ...]
     datatargets: tuple[str, ...]
     threshold: float = 0.5
     near_slots: int = 3
+    seen: Mapping[str, int] = field(default_factory=dict)
 
 
 def body_row(world: World, aid: int) -> tuple[float, ...]:
@@ -47,19 +58,32 @@ def body_row(world: World, aid: int) -> tuple[float, ...]:
     return (b.x, b.y, b.heading, b.food, b.water, b.integrity, float(b.alive))
 
 
-class WorldHost:
-    """A world with its agents' adapters; the agents' nets live elsewhere.
+def _single(values: list[Any]) -> Any:
+    """Ray hands back one object for ``num_returns=1``, a tuple for more."""
+    return values[0] if len(values) == 1 else tuple(values)
 
-    Lock-step: ``sense_all`` → (nets think) → ``act_step``. Asynchronous: ``start_clock`` steps
-    the world on its own clock while agents call ``sense`` and ``act`` whenever they like.
+
+class WorldHost:
+    """A world with its agents' adapters; the agents' minds live in groups elsewhere, or in a
+    group hosted here (``host``).
+
+    Lock-step, one call per tick: ``advance(targets...)`` applies every agent's DataTargets,
+    steps the world, takes a checkpoint when asked and senses for the next tick, returning
+    the readings of each remote group. Asynchronous: ``start_clock`` steps the world on its
+    own clock while agents call ``sense`` and ``act`` whenever they like.
     """
 
     def __init__(self, world_text: str, growth: Any | None = None) -> None:
         self.world = world_from_text(world_text)
         if growth is not None:
             self.world.growth = growth
+        self.bindings: dict[int, Binding] = {}
         self.adapters: dict[int, WorldAdapter] = {}
         self.mailboxes: dict[int, Mailbox] = {}
+        self.groups: list[list[int]] = []  # agent ids of each remote group
+        self.hosted: AgentGroup | None = None
+        self._hosted_readings: dict[int, dict[str, float]] = {}
+        self._last_readings: dict[int, dict[str, float]] = {}
         self._clock: threading.Thread | None = None
         self._stop = threading.Event()
         self.clock_error: str | None = None
@@ -67,10 +91,31 @@ class WorldHost:
     def bind(self, b: Binding) -> None:
         box = Mailbox(b.datasources, b.datatargets)
         with self.world.lock:
-            self.adapters[b.agent_id] = WorldAdapter(
+            adapter = WorldAdapter(
                 self.world, b.agent_id, box, threshold=b.threshold, near_slots=b.near_slots
             )
+            adapter.set_feedback_state(dict(b.seen))
+            self.bindings[b.agent_id] = b
+            self.adapters[b.agent_id] = adapter
             self.mailboxes[b.agent_id] = box
+
+    def layout(
+        self, groups: Sequence[Sequence[int]], hosted: Sequence[Mapping[str, Any]] = ()
+    ) -> Any:
+        """Which agents each remote group thinks for (their readings come back from ``sense``
+        and ``advance`` one object per group), and the minds hosted here (``AgentHost``
+        arguments). Returns the readings for the first tick (as ``sense_groups``)."""
+        self.groups = [list(g) for g in groups]
+        self.hosted = AgentGroup(hosted) if hosted else None
+        return self.sense_groups()
+
+    def node(self) -> str:
+        import ray
+
+        return ray.get_runtime_context().get_node_id()
+
+    def ping(self) -> bool:
+        return True
 
     # ------------------------------------------------------------- lock-step
     def sense_all(self) -> dict[int, dict[str, float]]:
@@ -81,6 +126,26 @@ class WorldHost:
                 adapter.sense()
                 out[aid] = self.mailboxes[aid].readings
             return out
+
+    def sense_groups(self) -> Any:
+        """Sense every agent (binding order); keep the hosted minds' readings here and return
+        one readings dict per remote group (a single dict for one group, None for none)."""
+        self._last_readings = self.sense_all()
+        return self._split()
+
+    def regroup(self, groups: Sequence[Sequence[int]]) -> Any:
+        """A new set of remote groups (an agent restarted in a group of its own), with the
+        readings of the last sense split among them: sensing again would use up feedback."""
+        self.groups = [list(g) for g in groups]
+        return self._split()
+
+    def _split(self) -> Any:
+        readings = self._last_readings
+        hosted = self.hosted.hosts if self.hosted is not None else {}
+        self._hosted_readings = {a: r for a, r in readings.items() if a in hosted}
+        if not self.groups:
+            return None
+        return _single([{a: readings[a] for a in g if a in readings} for g in self.groups])
 
     def act_step(
         self, targets: Mapping[int, Mapping[str, float] | None], full: bool = False
@@ -95,6 +160,66 @@ class WorldHost:
             self.world.step()
             return self.report(full)
 
+    def advance(
+        self, full: bool, snapshot: bool, previous: Any, *targets: Mapping[int, Any] | None
+    ) -> Any:
+        """One lock-step tick in one call: the hosted minds think on the readings of the last
+        sense, every agent's DataTargets (``targets``: one dict per remote group) are applied
+        in binding order, the world steps, and the next tick is sensed. Returns (report,
+        info, readings of each remote group...); info holds the hosted minds' errors and,
+        with ``snapshot``, the checkpoint of this tick (``checkpoint``). ``previous`` is the
+        last tick's report: passed as an object reference it keeps the ticks in order on
+        this threaded actor (and a tick after a failed one never runs)."""
+        merged: dict[int, Any] = {}
+        for part in targets:
+            if part:
+                merged.update(part)
+        info: dict[str, Any] = {"errors": {}, "minds": None}
+        if self.hosted is not None:
+            mine, info = self.hosted.think(self._hosted_readings, snapshot)
+            merged.update(mine)
+        report = self.act_step(merged, full)
+        if snapshot:
+            info["checkpoint"] = self.checkpoint()
+        return _single([report, info, *self._readings_out()])
+
+    def _readings_out(self) -> list[Any]:
+        out = self.sense_groups()
+        if out is None:
+            return []
+        return [out] if len(self.groups) == 1 else list(out)
+
+    def checkpoint(self) -> dict[str, Any]:
+        """The world's part of a checkpoint: its file content (as JSON data) and the actuator
+        feedback each adapter has given (taken before the next tick's sense)."""
+        with self.world.lock:
+            return {
+                "world": world_to_model(self.world).model_dump(mode="json"),
+                "seen": {aid: a.feedback_state() for aid, a in self.adapters.items()},
+            }
+
+    def restore(
+        self,
+        world_text: str,
+        bindings: Sequence[Binding],
+        groups: Sequence[Sequence[int]],
+        growth: Any | None = None,
+        pipelined: bool = False,
+        hosted: Sequence[Mapping[str, Any]] = (),
+    ) -> Any:
+        """Go back to a checkpoint: the world from its text, the adapters with the feedback
+        they had given, the remote ``groups`` and hosted minds as ``layout`` takes them,
+        growth from ``growth`` (a new actor's handle; None keeps the current one); returns
+        the readings of the next tick (as ``layout``)."""
+        self.stop_clock()
+        old_growth = self.world.growth
+        self.world = world_from_text(world_text)
+        self.world.growth = RemoteGrowth(growth, pipelined) if growth is not None else old_growth
+        self.adapters, self.mailboxes, self.bindings = {}, {}, {}
+        for b in bindings:
+            self.bind(b)
+        return self.layout(groups, hosted)
+
     def report(self, full: bool = False) -> dict[str, Any]:
         """The tick and each agent's body; with ``full`` also the world's numeric state and
         every agent's latest action results (for exact comparisons)."""
@@ -107,6 +232,18 @@ class WorldHost:
                 out["state"] = self.world.state_arrays()
                 out["results"] = {aid: self.world.results(aid) for aid in self.world.agents.row_of}
             return out
+
+    # the hosted minds, for the coordinator (same calls as a group actor's)
+    def hosted_snapshot(self, aid: int) -> Mapping[str, Any]:
+        assert self.hosted is not None
+        return self.hosted.snapshot(aid)
+
+    def hosted_step_count(self, aid: int) -> int:
+        assert self.hosted is not None
+        return self.hosted.step_count(aid)
+
+    def hosted_tick_counts(self) -> dict[int, int]:
+        return self.hosted.tick_counts() if self.hosted is not None else {}
 
     # ---------------------------------------------------------- asynchronous
     def sense(self, aid: int) -> dict[str, float]:
@@ -137,12 +274,18 @@ class WorldHost:
         """Stop an agent's wheels and requests (its controller went away)."""
         self.act(aid, self.mailboxes[aid].idle)
 
+    def set_growth(self, growth: Any, pipelined: bool = True) -> None:
+        """Plant growth from another actor (a new one after the old one died)."""
+        with self.world.lock:
+            self.world.growth = RemoteGrowth(growth, pipelined)
+
     def start_clock(self, rate: float | None, until: int | None = None) -> None:
         """Step the world in a thread at ``rate`` ticks/s (None: as fast as it goes) until tick
         ``until`` (None: until ``stop_clock``)."""
         if self._clock is not None and self._clock.is_alive():
             return
         self._stop.clear()
+        self.clock_error = None
         self._clock = threading.Thread(
             target=self._run_clock, args=(rate, until), name="world-clock", daemon=True
         )
@@ -170,6 +313,11 @@ class WorldHost:
             self._clock.join(10.0)
         return self.world.tick
 
+    def clock_state(self) -> tuple[int, bool, str | None]:
+        """(tick, clock running, the error that stopped it) in one call."""
+        running = self._clock is not None and self._clock.is_alive()
+        return self.world.tick, running, self.clock_error
+
     def clock_running(self) -> bool:
         return self._clock is not None and self._clock.is_alive()
 
@@ -181,128 +329,6 @@ class WorldHost:
 
         with self.world.lock:
             return dumps(self.world)
-
-
-@dataclass(frozen=True, eq=False)
-class HostState(NetState):
-    """A net agent's NetState plus the world ticks it has lived through (a restart needs both)."""
-
-    ticks: int = 0
-
-    def __getitem__(self, key: str) -> Any:
-        return self.ticks if key == "ticks" else super().__getitem__(key)
-
-
-class AgentHost:
-    """One agent's mind: it reads sensor values and answers with actuator requests.
-
-    ``kind`` "net": a node net stepped ``net_steps`` times per round; "motivated": a
-    core.agents Agent (motivation, memory, planning) on the net, which needs ``world_spec``,
-    its body's ``agent_id``, its ``seed`` and optionally a saved ``state``. ``ticks`` counts the
-    world ticks it has lived through.
-    """
-
-    def __init__(
-        self,
-        net_text: str,
-        net_steps: int = 1,
-        snapshot: Mapping | None = None,
-        kind: str = "net",
-        agent_id: int = 0,
-        seed: int = 0,
-        world_spec: WorldSpec | None = None,
-        state: Mapping | None = None,
-    ) -> None:
-        self.kind = kind
-        self.net_steps = int(net_steps)
-        self._stop = threading.Event()
-        self.ticks = 0
-        self.agent: Any = None
-        if kind == "motivated":
-            from core.agents import Agent
-            from core.agents.state import restore_agent_state
-
-            if snapshot is not None:  # a motivated mind's snapshot is its whole net and state
-                net_text, state = snapshot["net"], snapshot["agent"]
-                self.ticks = int(snapshot["ticks"])
-            assert world_spec is not None, "a motivated agent needs its world's spec"
-            self.net = loads_net(net_text)[0]
-            self.agent = Agent(
-                self.net, None, agent_id, seed, spec=world_spec, near_slots=world_spec.near_slots
-            )
-            if state is not None:
-                restore_agent_state(self.agent, dict(state))
-        else:
-            self.net = loads_net(net_text)[0]
-            if snapshot is not None:
-                self.net.restore(snapshot)
-                self.ticks = int(getattr(snapshot, "ticks", 0))
-
-    def think(
-        self, readings: Mapping[str, float], snapshot: bool = False, elapsed: int = 1
-    ) -> tuple[dict[str, float], dict | None]:
-        """Take the readings, think one round (``elapsed`` world ticks after the last),
-        return the DataTargets (and, if asked, a snapshot taken after this round)."""
-        if self.agent is not None:
-            targets = self.agent.think(elapsed, readings)
-        else:
-            self.net.set_datasources(readings)
-            self.net.step(self.net_steps)
-            targets = self.net.datatargets()
-        self.ticks += elapsed
-        return targets, (self.snapshot() if snapshot else None)
-
-    def snapshot(self) -> Mapping[str, Any]:
-        """What a restarted actor needs to go on: a net agent's ``HostState``; a motivated
-        agent's whole net and controller state."""
-        if self.agent is None:
-            return HostState(**self.net.snapshot(), ticks=self.ticks)
-        from core.agents.state import agent_state
-
-        text = dumps_net(net_to_model(self.net, (), include_state=True))
-        return {
-            "net": text,
-            "agent": agent_state(self.agent),
-            "step": self.net.step_count,
-            "ticks": self.ticks,
-        }
-
-    def step_count(self) -> int:
-        return self.net.step_count
-
-    def tick_count(self) -> int:
-        """World ticks this agent has lived through (its rounds in lock-step)."""
-        return self.ticks
-
-    def run(
-        self, world: Any, aid: int, rate: float | None, until: int, since: int | None = None
-    ) -> int:
-        """The agent's own loop in asynchronous mode: sense, think, act, at most ``rate`` times
-        a second (None: as often as the world ticks) and at most once per world tick, until the
-        agent has seen tick ``until``. ``world`` is the world actor's handle; ``since`` the
-        tick this agent's life began (default: now). Returns the number of rounds run."""
-        import ray
-
-        period = 0.0 if rate is None else 1.0 / rate
-        loops = 0
-        self._stop.clear()
-        seen = ray.get(world.tick.remote()) if since is None else since
-        while not self._stop.is_set():
-            tick, readings = ray.get(world.sense_after.remote(aid, seen))
-            if readings is None:
-                continue
-            targets, _ = self.think(readings, elapsed=tick - seen)
-            seen = tick
-            ray.get(world.act.remote(aid, targets))
-            loops += 1
-            if tick >= until:
-                break
-            if period:
-                self._stop.wait(period)
-        return loops
-
-    def stop(self) -> None:
-        self._stop.set()
 
 
 class GrowthHost:
@@ -317,6 +343,14 @@ class GrowthHost:
 
     def call_count(self) -> int:
         return self.calls
+
+    def ping(self) -> bool:
+        return True
+
+    def node(self) -> str:
+        import ray
+
+        return ray.get_runtime_context().get_node_id()
 
 
 class RemoteGrowth:
@@ -343,6 +377,7 @@ class RemoteGrowth:
         amount = state.amount
         if self._pending is not None:
             ref, sent = self._pending
+            self._pending = None  # a lost actor is not waited for twice
             grown = ray.get(ref)
             if grown.shape == amount.shape:  # objects added or removed since: skip that tick
                 amount = np.where(

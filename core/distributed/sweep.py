@@ -71,6 +71,9 @@ class SweepSpec(BaseModel):
         description="a DataSource name (body.food) or a net monitor (gate:NODE[:GATE], ...)",
     )
     retries: int = Field(1, ge=0, description="attempts after a failed one, per run")
+    native_modules: str | None = Field(
+        None, description="folder of native-module files the nets use, relative to the spec file"
+    )
     output: str = Field("sweep.csv", description="CSV file, relative to the spec file")
 
     @field_validator("agents")
@@ -120,16 +123,61 @@ def load_spec(path: str | Path) -> SweepSpec:
         raise ValueError(f"{p}: {where}: {e['msg']}") from None
 
 
-def expand(spec: SweepSpec, base: Path) -> list[dict[str, Any]]:
-    """The runs of a sweep as plain dicts (what a task receives), in table order."""
+def _read_text(path: Path, where: str) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ValueError(f"{where}: cannot read {str(path)!r} ({reason})") from None
+
+
+def expand(
+    spec: SweepSpec, base: Path, native_modules: str | Path | None = None
+) -> list[dict[str, Any]]:
+    """The runs of a sweep as plain dicts (what a task receives), in table order. Every file
+    travels by content, read here once (a worker never opens a path of this machine): each
+    agent's net, the world (its agents' nets included) and the native modules (the spec's
+    ``native_modules`` folder, or ``native_modules`` given here). Nets are checked here too;
+    ValueError names the field (a JSON path into the spec) and the problem."""
+    from core.nodenet.persist import loads_net
+    from core.world.persistence import load_world_model
+
+    from .ship import NativeBundle
+
+    at = "--native-modules" if native_modules else "$.native_modules"
+    folder = native_modules or (base / spec.native_modules if spec.native_modules else None)
+    if folder is not None and not Path(folder).is_dir():
+        raise ValueError(f"{at}: no such folder {str(folder)!r}")
+    try:
+        bundle = NativeBundle.read(folder)
+        registry = bundle.registry() if bundle is not None else None
+    except (OSError, ValueError) as exc:  # unreadable, or a module that does not load
+        raise ValueError(f"{at}: {exc}") from None
+    natives = None if bundle is None else {"folder": str(folder), "files": bundle.files}
+    world = None
+    if spec.world:
+        try:
+            model = load_world_model(base / spec.world)
+        except ValueError as exc:  # WorldFileError: the file and the JSON path
+            raise ValueError(f"$.world: {exc}") from None
+        world = {"name": spec.world, "text": model.model_dump_json()}
     keys = list(spec.parameters)
     combos = list(itertools.product(*(spec.parameters[k] for k in keys)))
-    world = str((base / spec.world).resolve()) if spec.world else None
     runs = []
-    for agent in spec.agents:
+    for i, agent in enumerate(spec.agents):
         entry = agent.model_dump()
+        where = f"$.agents[{i}].net"
         if agent.net:
-            entry["net"] = str((base / agent.net).resolve())
+            entry["net_text"] = _read_text(base / agent.net, where)
+        else:  # the default agent net: this machine's, so every worker runs the same one
+            from core.agents.build import DEFAULT_NET
+
+            entry["net_text"] = DEFAULT_NET.read_text("utf-8") if DEFAULT_NET.exists() else None
+        if entry["net_text"] is not None:
+            try:
+                loads_net(entry["net_text"], agent.net or "default agent net", registry=registry)
+            except ValueError as exc:  # NetFileError: the JSON path inside the net
+                raise ValueError(f"{where}: {exc}") from None
         for combo in combos:
             for seed in spec.seeds:
                 runs.append(
@@ -141,6 +189,7 @@ def expand(spec: SweepSpec, base: Path) -> list[dict[str, Any]]:
                         "steps": spec.steps,
                         "monitors": list(spec.monitors),
                         "world": world,
+                        "native_modules": natives,
                     }
                 )
     return runs
@@ -164,11 +213,24 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
     import numpy as np
 
     from core.nodenet.monitors import Monitors, parse_monitor
-    from core.nodenet.persist import load_net
-    from core.world import Lockstep, WorldAdapter, default_world, load_world
+    from core.nodenet.persist import loads_net
+    from core.world import Lockstep, WorldAdapter, default_world
+    from core.world.persistence import parse_world_text, world_from_model
+
+    from .ship import NativeBundle, registry_of
 
     agent, params, seed, steps = run["agent"], run["params"], run["seed"], run["steps"]
-    world = load_world(run["world"]) if run["world"] else default_world()
+    natives = run.get("native_modules")
+    registry = registry_of(NativeBundle(tuple(map(tuple, natives["files"]))) if natives else None)
+
+    def load_net(text: str) -> Any:
+        return loads_net(text, agent["net"] or "default agent net", registry=registry)[0]
+
+    if run["world"]:
+        name = run["world"]["name"]
+        world = world_from_model(parse_world_text(run["world"]["text"], name), name)
+    else:
+        world = default_world()
     overrides = {k[6:]: v for k, v in params.items() if k.startswith("world.")}
     if overrides:
         world.config = WorldConfig(**{**world.config.model_dump(), **overrides})
@@ -182,12 +244,12 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
         body = RandomAgent(world, aid, seed=seed)
         tick = body.tick
     elif kind == "motivated":
-        net = load_net(agent["net"]) if agent["net"] else _default_agent_net()
+        net = load_net(agent["net_text"]) if agent["net_text"] else _default_agent_net()
         aid = place_agent(world, seed)
         body = Agent(net, world, aid, seed=seed)
         tick = body.tick
     else:
-        net = load_net(agent["net"])
+        net = load_net(agent["net_text"])
         net.rng = np.random.default_rng(seed)
         world.reset(seed)  # seeds the generator that places the agent
         aid = world.add_agent(locomotion=agent["locomotion"])
@@ -255,12 +317,12 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
 
 
 def _default_agent_net() -> Any:
-    """The shipped default agent net; built afresh where the checkout's saved_nets/ is absent
-    (an installed package): ``build_agent_net()`` is what wrote that file."""
-    from core.agents.build import DEFAULT_NET, build_agent_net
-    from core.nodenet.persist import load_net
+    """The default agent net built afresh: what a run gets when the driver had no
+    saved_nets/agent_default.json to send (an installed package); ``build_agent_net()`` is
+    what wrote that file, so it is the same net."""
+    from core.agents.build import build_agent_net
 
-    return load_net(DEFAULT_NET) if DEFAULT_NET.exists() else build_agent_net()
+    return build_agent_net()
 
 
 def _scalar(v: Any) -> bool:
@@ -280,6 +342,8 @@ def _base_row(run: dict[str, Any]) -> dict[str, Any]:
 
 
 def _short(exc: BaseException) -> str:
+    if isinstance(exc, RunError):  # already "Type: message", from a worker
+        return str(exc)[:300]
     lines = [ln for ln in str(exc).strip().splitlines() if ln.strip()]
     return f"{type(exc).__name__}: {lines[-1] if lines else ''}"[:300]
 
@@ -293,11 +357,16 @@ def run_sweep(
     serial: bool = False,
     progress: Callable[[int, int, int, int], None] | None = None,
     task: Callable[[dict[str, Any]], dict[str, Any]] = run_one,
+    resources: dict[str, float] | None = None,
+    runtime_env: dict[str, Any] | None = None,
+    native_modules: str | Path | None = None,
 ) -> list[dict[str, Any]]:
     """Run every run of ``spec`` (Ray tasks, or in this process with ``serial``) and return
     the rows in run order. A failed attempt (an exception, or the worker process dying) is
-    retried up to ``spec.retries`` times; ``attempts`` and ``retried_after`` say so."""
-    runs = expand(spec, base)
+    retried up to ``spec.retries`` times; ``attempts`` and ``retried_after`` say so.
+    ``resources``: custom Ray resources each task asks for (pins tasks to the nodes that
+    have them); ``runtime_env``: added to what ships the project's code to a cluster."""
+    runs = expand(spec, base, native_modules)
     attempts = [0] * len(runs)
     errors: list[list[str]] = [[] for _ in runs]
     rows: list[dict[str, Any] | None] = [None] * len(runs)
@@ -335,14 +404,18 @@ def run_sweep(
 
     from core.distributed.cluster import ensure_ray
 
-    ray = ensure_ray(address, num_cpus=workers)
+    ray = ensure_ray(address, num_cpus=workers, runtime_env=runtime_env)
     # Ray's own retries would hide the retry; ours is counted and shown in the table.
-    remote = ray.remote(num_cpus=1, max_retries=0)(task)
+    remote = ray.remote(num_cpus=1, max_retries=0, resources=dict(resources or {}) or None)(
+        _ray_task
+    )
+    slim, contents = _share(runs)
+    shared = ray.put(contents)  # every file once in the object store, not once per task
     pending: dict[Any, int] = {}
 
     def submit(i: int) -> None:
         attempts[i] += 1
-        pending[remote.remote(runs[i])] = i
+        pending[remote.remote(task, slim[i], shared)] = i
 
     for i in range(len(runs)):
         submit(i)
@@ -355,7 +428,7 @@ def run_sweep(
         try:
             result = ray.get(ref)
         except Exception as exc:  # RayTaskError, WorkerCrashedError, ...
-            errors[i].append(_short(exc))
+            errors[i].append(_short(getattr(exc, "cause", None) or exc))
             if attempts[i] <= spec.retries:
                 retried += 1
                 submit(i)
@@ -363,6 +436,56 @@ def run_sweep(
             result = None
         finish(i, result)
     return [r for r in rows if r is not None]
+
+
+class RunError(Exception):
+    """A run's exception on a worker, as one line (``Type: message``): it always travels
+    back to the driver whole, whatever the original exception holds."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+_SHARED = ("agent", "net_text"), ("world", "text"), ("native_modules", "files")
+
+
+def _share(runs: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Runs whose file contents are replaced by keys into one dict of contents."""
+    from .ship import digest_text
+
+    contents: dict[str, Any] = {}
+    slim = []
+    for run in runs:
+        run = dict(run)
+        for part, key in _SHARED:
+            if run.get(part) and run[part].get(key) is not None:
+                value = run[part][key]
+                digest = digest_text(json.dumps(value))
+                contents[digest] = value
+                run[part] = {**run[part], key: {"shared": digest}}
+        slim.append(run)
+    return slim, contents
+
+
+def _unshare(run: dict[str, Any], contents: dict[str, Any]) -> dict[str, Any]:
+    run = dict(run)
+    for part, key in _SHARED:
+        value = (run.get(part) or {}).get(key)
+        if isinstance(value, dict) and "shared" in value:
+            run[part] = {**run[part], key: contents[value["shared"]]}
+    return run
+
+
+def _ray_task(
+    task: Callable[[dict[str, Any]], dict[str, Any]],
+    run: dict[str, Any],
+    contents: dict[str, Any],
+) -> dict[str, Any]:
+    """A sweep task on a worker: the run with its files put back, its error as one line."""
+    try:
+        return task(_unshare(run, contents))
+    except Exception as exc:
+        raise RunError(_short(exc)) from None
 
 
 def table_text(rows: Sequence[dict[str, Any]]) -> str:
@@ -396,7 +519,8 @@ def _bar_update(bar: Any) -> Callable[[int, int, int, int], None]:
 
 def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``python -m core sweep SPEC``: run the sweep, write its table, print a summary."""
-    from core.distributed.cluster import RayMissing
+    from core.distributed.cluster import ClusterUnreachable, RayMissing
+    from core.distributed.options import cluster_options
     from core.nodenet.persist import atomic_write_text
 
     try:
@@ -405,20 +529,30 @@ def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         raise CliError(str(exc)) from None
     if args.workers is not None and args.workers < 1:
         raise CliError("--workers must be >= 1")
+    cluster = cluster_options(args)
+    if args.workers is not None and cluster.address:
+        raise CliError("--workers sizes a local Ray; a cluster at --address has its own size")
     base = Path(args.spec).resolve().parent
     output = Path(args.output) if args.output else base / spec.output
     show = (err.isatty() or args.progress) and not args.quiet
     try:
-        with progress_bar(len(expand(spec, base)), "runs", err, show) as bar:
+        count = len(expand(spec, base, args.native_modules))
+    except ValueError as exc:
+        raise CliError(f"{args.spec}: {exc}") from None
+    try:
+        with progress_bar(count, "runs", err, show) as bar:
             rows = run_sweep(
                 spec,
                 base,
-                address=args.address,
+                address=cluster.address,
                 workers=args.workers,
                 serial=args.serial,
                 progress=_bar_update(bar) if show else None,
+                resources=cluster.resources,
+                runtime_env=cluster.runtime_env,
+                native_modules=args.native_modules,
             )
-    except RayMissing as exc:
+    except (RayMissing, ClusterUnreachable) as exc:
         raise CliError(str(exc)) from None
     atomic_write_text(output, table_text(rows))
     retried = sum(r["attempts"] > 1 for r in rows)
@@ -438,11 +572,16 @@ def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def add_sweep_parser(sub: Any) -> None:
     """Add ``sweep`` to the CLI's subcommands (called by core.cli.build_parser)."""
+    from core.distributed.options import add_cluster_options
+
     s = sub.add_parser("sweep", help="run agents x parameters x seeds; write a CSV table")
     s.add_argument("spec", help="sweep file (.json or .toml); see docs/distributed.md")
-    s.add_argument("--address", help="Ray cluster to attach to (default: start Ray locally)")
+    add_cluster_options(s)
     s.add_argument("--workers", type=int, help="local worker processes (default: CPU count)")
     s.add_argument("--output", help="CSV file (default: the spec's output, next to the spec)")
+    s.add_argument(
+        "--native-modules", metavar="DIR", help="native-module folder (default: the spec's)"
+    )
     s.add_argument("--serial", action="store_true", help="run in this process, without Ray")
     s.add_argument("--progress", action="store_true", help="progress bar even when not a tty")
     s.add_argument("--quiet", action="store_true", help="no progress bar")

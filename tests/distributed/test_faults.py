@@ -16,7 +16,8 @@ def two_seekers(seed: int = 0) -> tuple[str, list[AgentSpec]]:
 def test_lockstep_world_goes_on_without_a_killed_agent_and_it_restarts(ray_session) -> None:
     text, specs = two_seekers()
     victim, other = specs[0].agent_id, specs[1].agent_id
-    with DistributedLockstep(text, specs, snapshot_every=5) as sim:
+    # max_restarts=0: nothing restarts by itself; restart_agent brings the mind back by hand
+    with DistributedLockstep(text, specs, snapshot_every=5, max_restarts=0) as sim:
         sim.tick(12)
         sim.kill_agent(victim)
         reports = sim.tick(6)
@@ -41,7 +42,9 @@ def test_lockstep_world_goes_on_without_a_killed_agent_and_it_restarts(ray_sessi
 def test_async_world_clock_survives_a_killed_agent(ray_session) -> None:
     text, specs = two_seekers(seed=1)
     victim = specs[0].agent_id
-    with AsyncSimulation(text, specs, rate=100.0, agent_rate=None, snapshot_every=5) as sim:
+    with AsyncSimulation(
+        text, specs, rate=100.0, agent_rate=None, snapshot_every=5, max_restarts=0
+    ) as sim:
         sim.start(ticks=100_000)  # stopped below
         deadline = time.monotonic() + 30
         while sim.world_tick() < 20 and time.monotonic() < deadline:

@@ -24,12 +24,13 @@ def test_core_sweep_is_a_deprecated_alias() -> None:
 def test_default_agent_net_is_built_where_saved_nets_is_absent(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    run = sweep.expand(
-        sweep.SweepSpec(agents=[{"name": "m"}], seeds=[2], steps=6, monitors=["body.food"]),
-        tmp_path,
-    )[0]
+    spec = sweep.SweepSpec(agents=[{"name": "m"}], seeds=[2], steps=6, monitors=["body.food"])
+    run = sweep.expand(spec, tmp_path)[0]
+    assert run["agent"]["net_text"] == build.DEFAULT_NET.read_text("utf-8")  # sent by content
     from_file = sweep.run_one(run)
     monkeypatch.setattr(build, "DEFAULT_NET", tmp_path / "no" / "agent_default.json")
+    run = sweep.expand(spec, tmp_path)[0]
+    assert run["agent"]["net_text"] is None  # nothing to send: the worker builds it
     built = sweep.run_one(run)
     # build_agent_net() is what wrote the shipped file: the same agent, the same row
     assert built == from_file and built["steps_survived"] == 6
