@@ -95,6 +95,14 @@ def cmd_world_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         except OSError as exc:
             raise CliError(f"--trace {args.trace}: cannot write ({exc.strerror or exc})") from None
     trace = _Trace(fh, fmt or "csv") if fh is not None else None
+    if getattr(args, "ray", False) or getattr(args, "address", None):
+        from core.distributed.run import run_on_ray  # the same run on Ray (docs/distributed.md)
+
+        try:
+            return run_on_ray(sim, args, out, err, trace)
+        finally:
+            if fh is not None:
+                fh.close()
     show = err.isatty() and not args.quiet
     bar = progress_bar(args.ticks, "ticks", err, show)
     try:
@@ -140,4 +148,7 @@ def add_world_parser(sub: Any) -> None:
     r.add_argument("--save", metavar="FILE", help="save the world (agents included) at the end")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--native-modules", default="native_modules", help="native-module folder")
+    from core.distributed.run import add_ray_options  # imports no Ray
+
+    add_ray_options(r)
     r.set_defaults(func=cmd_world_run)

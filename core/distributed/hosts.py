@@ -84,6 +84,7 @@ class WorldHost:
         self.hosted: AgentGroup | None = None
         self._hosted_readings: dict[int, dict[str, float]] = {}
         self._last_readings: dict[int, dict[str, float]] = {}
+        self._seen_before: dict[int, dict[str, int]] | None = None  # lock-step only
         self._clock: threading.Thread | None = None
         self._stop = threading.Event()
         self.clock_error: str | None = None
@@ -130,6 +131,8 @@ class WorldHost:
     def sense_groups(self) -> Any:
         """Sense every agent (binding order); keep the hosted minds' readings here and return
         one readings dict per remote group (a single dict for one group, None for none)."""
+        # The feedback given up to the last tick: a checkpoint of that tick keeps this.
+        self._seen_before = {aid: a.feedback_state() for aid, a in self.adapters.items()}
         self._last_readings = self.sense_all()
         return self._split()
 
@@ -179,9 +182,10 @@ class WorldHost:
             mine, info = self.hosted.think(self._hosted_readings, snapshot)
             merged.update(mine)
         report = self.act_step(merged, full)
+        readings = self._readings_out()
         if snapshot:
             info["checkpoint"] = self.checkpoint()
-        return _single([report, info, *self._readings_out()])
+        return _single([report, info, *readings])
 
     def _readings_out(self) -> list[Any]:
         out = self.sense_groups()
@@ -191,12 +195,13 @@ class WorldHost:
 
     def checkpoint(self) -> dict[str, Any]:
         """The world's part of a checkpoint: its file content (as JSON data) and the actuator
-        feedback each adapter has given (taken before the next tick's sense)."""
+        feedback each adapter has given up to this tick (in lock-step the next tick's sense
+        has run already: what it gave is left out, a resumed run gives it again)."""
         with self.world.lock:
-            return {
-                "world": world_to_model(self.world).model_dump(mode="json"),
-                "seen": {aid: a.feedback_state() for aid, a in self.adapters.items()},
-            }
+            seen = self._seen_before
+            if seen is None:
+                seen = {aid: a.feedback_state() for aid, a in self.adapters.items()}
+            return {"world": world_to_model(self.world).model_dump(mode="json"), "seen": seen}
 
     def restore(
         self,
@@ -241,6 +246,9 @@ class WorldHost:
     def hosted_step_count(self, aid: int) -> int:
         assert self.hosted is not None
         return self.hosted.step_count(aid)
+
+    def hosted_minds(self) -> dict[int, dict[str, Any]]:
+        return self.hosted.minds() if self.hosted is not None else {}
 
     def hosted_tick_counts(self) -> dict[int, int]:
         return self.hosted.tick_counts() if self.hosted is not None else {}

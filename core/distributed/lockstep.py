@@ -201,6 +201,7 @@ class DistributedLockstep:
                 winfo = ray.get(winfo_ref)
                 infos = ray.get(info_refs)
             except ray.exceptions.RayError as exc:
+                self._drain(batch)
                 return exc
             for info in [winfo, *infos]:
                 for aid, error in info["errors"].items():
@@ -213,6 +214,18 @@ class DistributedLockstep:
             self.tick_count = report["tick"]
             out.append(report)
         return None
+
+    def _drain(self, batch: list) -> None:
+        """Take the errors of a failed batch's other results (those ticks are replayed), so
+        that Ray does not report them as unhandled."""
+        ray = self.ray
+        refs = [r for _, _, report, winfo, infos in batch for r in (report, winfo, *infos)]
+        ready, _ = ray.wait(refs, num_returns=len(refs), timeout=30)
+        for ref in ready:
+            try:
+                ray.get(ref)
+            except ray.exceptions.RayError:
+                pass
 
     def _mind_failed(self, aid: int, tick: int, error: str) -> None:
         self.failed_minds[aid] = error
@@ -394,6 +407,16 @@ class DistributedLockstep:
     # ------------------------------------------------------------ inspection
     def checkpoint(self) -> Checkpoint:
         """The last complete checkpoint (the start before the first)."""
+        return self._ckpt
+
+    def take_checkpoint(self) -> Checkpoint:
+        """A checkpoint of the current tick, now (``text()`` saves the run as a world file)."""
+        ray = self.ray
+        world = ray.get(self.world.checkpoint.remote())
+        minds = dict(ray.get(self.world.hosted_minds.remote()))
+        for g in self._live():
+            minds.update(ray.get(g.actor.minds.remote()))
+        self._checkpoint(self.tick_count, world, minds)
         return self._ckpt
 
     def net_snapshot(self, aid: int) -> Any:

@@ -211,6 +211,10 @@ class AgentGroup:
             }
         return targets, {"errors": errors, "minds": minds}
 
+    def minds(self) -> dict[int, dict[str, Any]]:
+        """Every working agent's ``AgentHost.mind_update`` (for a checkpoint taken now)."""
+        return {aid: h.mind_update() for aid, h in self.hosts.items() if aid not in self.failed}
+
     def snapshot(self, aid: int) -> Mapping[str, Any]:
         return self.hosts[aid].snapshot()
 

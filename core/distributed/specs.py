@@ -99,6 +99,7 @@ class AgentSpec:
             tuple(net.datatarget_names()),
             mind.threshold,
             mind.near_slots,
+            seed=mind.seed,
             state=mind.state,
             net_steps=mind.net_steps,
             natives=natives,
