@@ -51,6 +51,15 @@ def group_class() -> Any:
     return import_ray().remote(max_restarts=0)(_GroupActor)
 
 
-def placed(cls: Any, resources: Mapping[str, float] | None) -> Any:
-    """``cls`` asking for the run's custom ``resources`` (which pin it to their nodes)."""
-    return cls.options(resources=dict(resources)) if resources else cls
+def placed(cls: Any, resources: Mapping[str, float] | None, spread: bool = False) -> Any:
+    """``cls`` asking for the run's custom ``resources`` (which pin it to their nodes).
+
+    The actors hold no CPU: a run's actors take turns (the world steps while the minds
+    wait, and the other way round), and an actor that waits for a free CPU would hold up
+    the run for ever. ``spread`` places a run's many actors on as many nodes as it can."""
+    options: dict[str, Any] = {"num_cpus": 0}
+    if resources:
+        options["resources"] = dict(resources)
+    if spread:
+        options["scheduling_strategy"] = "SPREAD"
+    return cls.options(**options)

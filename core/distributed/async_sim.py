@@ -87,7 +87,7 @@ class AsyncSimulation:
         self.since = self.until = 0
 
     def _spawn(self, spec: AgentSpec, snapshot: Any) -> Any:
-        cls = placed(self._agent_cls, self.resources)
+        cls = placed(self._agent_cls, self.resources, spread=True)
         return cls.remote(snapshot=snapshot, **spec.host_args(self.net_steps))
 
     def _new_world(self, text: str, seen: dict[int, dict[str, int]]) -> Any:

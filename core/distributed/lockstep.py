@@ -147,7 +147,9 @@ class DistributedLockstep:
         self.world = placed(world_cls, self.resources).remote(ckpt.text(), self.growth, False)
         self.ray.get([self.world.bind.remote(b) for b in self._bindings(ckpt)])
         for g in self._live():
-            g.actor = placed(group_class(), self.resources).remote(self._entries(g.aids, ckpt))
+            g.actor = placed(group_class(), self.resources, spread=True).remote(
+                self._entries(g.aids, ckpt)
+            )
         live = self._live()
         ref = self.world.layout.options(num_returns=max(1, len(live))).remote(
             [g.aids for g in live], self._entries(self._hosted, ckpt)
@@ -329,7 +331,7 @@ class DistributedLockstep:
                 self._kill(g.actor)
                 g.actor = None
                 if not g.down:
-                    g.actor = placed(group_class(), self.resources).remote(
+                    g.actor = placed(group_class(), self.resources, spread=True).remote(
                         self._entries(g.aids, ckpt)
                     )
             elif not g.down:
@@ -391,7 +393,9 @@ class DistributedLockstep:
             raise ValueError(f"agent {aid} is not down")
         g.down, g.restarts = False, 0
         self.failed_minds.pop(aid, None)
-        g.actor = placed(group_class(), self.resources).remote(self._entries(g.aids, self._ckpt))
+        g.actor = placed(group_class(), self.resources, spread=True).remote(
+            self._entries(g.aids, self._ckpt)
+        )
         live = self._live()
         ref = self.world.regroup.options(num_returns=max(1, len(live))).remote(
             [x.aids for x in live]
