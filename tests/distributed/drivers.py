@@ -14,8 +14,9 @@ from typing import Any
 
 def where(row: dict[str, Any]) -> dict[str, Any]:
     """A sweep row with the node that ran it and the file its ``core`` package came from."""
-    import core
     import ray
+
+    import core
 
     return {**row, "node": ray.get_runtime_context().get_node_id(), "code": core.__file__}
 
