@@ -52,7 +52,7 @@ def cluster_options(args: argparse.Namespace) -> ClusterOptions:
     env = None
     if args.runtime_env:
         text = args.runtime_env
-        if not text.lstrip().startswith("{"):
+        if not text.lstrip().startswith(("{", "[")):  # else the name of a JSON file
             try:
                 text = Path(text).read_text(encoding="utf-8")
             except OSError as exc:

@@ -153,7 +153,7 @@ def expand(
         registry = bundle.registry() if bundle is not None else None
     except (OSError, ValueError) as exc:  # unreadable, or a module that does not load
         raise ValueError(f"{at}: {exc}") from None
-    natives = None if bundle is None else {"folder": str(folder), "files": bundle.files}
+    natives = None if bundle is None else {"folder": Path(folder).name, "files": bundle.files}
     world = None
     if spec.world:
         try:
