@@ -1,7 +1,22 @@
-"""Distributed benchmark (``make bench``): agent-steps per second with 1, 2 and 4 Ray worker
-processes, and the per-tick cost of the distributed lock-step run against the in-process one.
+"""Distributed benchmark (``make bench``): what a lock-step tick costs on Ray for 1, 10 and
+100 agents against the same run in process, and how a sweep speeds up on 1 and 2 workers.
 
-Writes bench/results/distributed.json; ``main()`` returns the same dict.
+Lock-step configurations, all on one local Ray, seeker nets on wheels on the island:
+
+* ``in-process``: ``core.world.Lockstep`` (the baseline, measured in the same run);
+* ``3 round trips``: the protocol ``DistributedLockstep`` used before (one actor per agent;
+  per tick the coordinator asks the world for the readings, every agent for its targets and
+  the world to act and step), rebuilt here from the same actors as the reference;
+* ``world hosts minds``: ``DistributedLockstep(groups=0)``, one call per tick;
+* ``2 groups``: ``DistributedLockstep(groups=2)``, the world's call and one group call;
+
+each with plant growth in its own actor (the default) and no checkpoints; ``world hosts
+minds`` once more with a checkpoint every 50 ticks; and the first and third again with plant
+growth in the world's process (``growth_actor=False``: one call per tick in all). Sweeps: 8 runs of
+300 ticks, in process (``--serial``) and on a local Ray of 1 and 2 CPUs (workers warmed up).
+
+Writes bench/results/distributed.json; ``main()`` returns the same dict. The load average
+is recorded because the machine is shared.
 """
 
 from __future__ import annotations
@@ -13,113 +28,207 @@ from pathlib import Path
 from typing import Any
 
 from core.distributed.demo import demo_world, seeker_net
-from core.distributed.sweep import run_one
 from core.nodenet.persist import save_net
 
 RESULTS = Path(__file__).resolve().parent / "results" / "distributed.json"
-WORKERS = (1, 2, 4)
-RUNS = 8  # independent agent runs per measurement (each its own world)
-STEPS = 300  # world ticks per run
-TICKS = 200  # ticks of the lock-step overhead comparison
+AGENTS = (1, 10, 100)
+TICKS = {1: 400, 10: 150, 100: 40}
+OLD_MAX_AGENTS = 10  # one process per agent: 100 of them do not fit two cores
+SWEEP_RUNS, SWEEP_STEPS = 8, 300
 
 
-def _runs(net_path: str) -> list[dict[str, Any]]:
-    from core.distributed.sweep import SweepSpec, expand
+def _setup(n: int) -> tuple[str, list[Any]]:
+    from core.distributed.sim import AgentSpec, world_text
 
-    agent = {"name": "seeker", "kind": "net", "net": net_path, "locomotion": "wheels"}
-    spec = SweepSpec(agents=[agent], seeds=list(range(RUNS)), steps=STEPS)
-    return expand(spec, Path(net_path).parent)
-
-
-def throughput(ray: Any, runs: list[dict[str, Any]]) -> dict[str, Any]:
-    """Agent-steps/s in this process, then on pools of 1, 2 and 4 worker actors."""
-    t0 = time.perf_counter()
-    steps = sum(run_one(r)["steps_survived"] for r in runs)
-    serial = steps / (time.perf_counter() - t0)
-    out: dict[str, Any] = {"in_process": serial, "workers": {}}
-
-    @ray.remote(num_cpus=1)
-    class Worker:
-        def run(self, run: dict[str, Any]) -> int:
-            return run_one(run)["steps_survived"]
-
-    for w in WORKERS:
-        pool = [Worker.remote() for _ in range(w)]
-        ray.get([p.run.remote(runs[0] | {"steps": 1}) for p in pool])  # warm: imports, island
-        t0 = time.perf_counter()
-        refs = [pool[i % w].run.remote(r) for i, r in enumerate(runs)]
-        steps = sum(ray.get(refs))
-        out["workers"][w] = steps / (time.perf_counter() - t0)
-        for p in pool:
-            ray.kill(p)
-    return out
+    world, ids = demo_world(0, wheeled=n, grid=0)
+    return world_text(world), [AgentSpec.from_net(a, seeker_net("mushroom", a)) for a in ids]
 
 
-def overhead(ray: Any) -> dict[str, float]:
-    """Seconds per tick for one agent on the island: in process vs world/growth/agent actors."""
-    from core.distributed.sim import AgentSpec, DistributedLockstep, world_text
+def in_process(text: str, specs: list[Any], ticks: int) -> tuple[float, Any]:
     from core.nodenet.persist import loads_net
     from core.world import Lockstep, WorldAdapter
     from core.world.persistence import parse_world_text, world_from_model
 
-    world, ids = demo_world(0, wheeled=1, grid=0)
-    text = world_text(world)
-    spec = AgentSpec.from_net(ids[0], seeker_net())
     w = world_from_model(parse_world_text(text))
-    loop = Lockstep(w, [WorldAdapter(w, ids[0], loads_net(spec.net_text)[0])])
+    loop = Lockstep(w, [WorldAdapter(w, s.agent_id, loads_net(s.net_text)[0]) for s in specs])
+    loop.tick(2)  # warm
     t0 = time.perf_counter()
-    loop.tick(TICKS)
-    local = (time.perf_counter() - t0) / TICKS
-    with DistributedLockstep(text, [spec], snapshot_every=10**9) as sim:
-        sim.tick(5)  # warm the actors
+    loop.tick(ticks)
+    return (time.perf_counter() - t0) / ticks, w.state_arrays()
+
+
+def three_round_trips(
+    ray: Any, text: str, specs: list[Any], ticks: int, growth_actor: bool = True
+) -> tuple[float, Any]:
+    """The previous protocol: sense (1 call), think (a call per agent), act and step (1 call)."""
+    from core.distributed.actors import actor_classes
+
+    world_cls, agent_cls, growth_cls = actor_classes()
+    growth = growth_cls.options(num_cpus=0).remote() if growth_actor else None
+    world = world_cls.options(num_cpus=0).remote(text, growth, False)
+    ray.get([world.bind.remote(s.binding()) for s in specs])
+    agents = {s.agent_id: agent_cls.options(num_cpus=0).remote(**s.host_args(1)) for s in specs}
+
+    def tick() -> None:
+        readings = ray.get(world.sense_all.remote())
+        refs = {aid: a.think.remote(readings[aid], False) for aid, a in agents.items()}
+        targets = {aid: ray.get(ref)[0] for aid, ref in refs.items()}
+        ray.get(world.act_step.remote(targets, False))
+
+    try:
+        for _ in range(2):
+            tick()
         t0 = time.perf_counter()
-        sim.tick(TICKS)
-        dist = (time.perf_counter() - t0) / TICKS
-    return {
-        "in_process_ms": local * 1e3,
-        "distributed_ms": dist * 1e3,
-        "overhead_ms": (dist - local) * 1e3,
-    }
+        for _ in range(ticks):
+            tick()
+        per_tick = (time.perf_counter() - t0) / ticks
+        state = ray.get(world.report.remote(True))["state"]
+    finally:
+        for h in [world, *([growth] if growth else []), *agents.values()]:
+            ray.kill(h)
+    return per_tick, state
+
+
+def lockstep(text: str, specs: list[Any], ticks: int, **options: Any) -> tuple[float, Any]:
+    from core.distributed.sim import DistributedLockstep
+
+    options.setdefault("snapshot_every", 10**9)
+    with DistributedLockstep(text, specs, **options) as sim:
+        sim.tick(2)
+        t0 = time.perf_counter()
+        sim.tick(ticks)
+        per_tick = (time.perf_counter() - t0) / ticks
+        return per_tick, sim.report(full=True)["state"]
+
+
+def _same(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    import numpy as np
+
+    return all(
+        a[k] == b[k] if k in ("tick", "rng") else np.array_equal(a[k], b[k], equal_nan=True)
+        for k in a
+    )
+
+
+def ticks_table(ray: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for n in AGENTS:
+        text, specs = _setup(n)
+        ticks = TICKS[n]
+        rows: dict[str, float] = {}
+        base, ref = in_process(text, specs, ticks)
+        rows["in-process"] = base
+        runs: dict[str, tuple[Any, ...]] = {}
+        if n <= OLD_MAX_AGENTS:
+            runs["3 round trips"] = (three_round_trips, ray, text, specs, ticks)
+        runs["world hosts minds"] = (lockstep, text, specs, ticks, {"groups": 0})
+        runs["2 groups"] = (lockstep, text, specs, ticks, {"groups": 2})
+        runs["world hosts minds, checkpoints/50"] = (
+            lockstep,
+            text,
+            specs,
+            ticks,
+            {"groups": 0, "snapshot_every": 50},
+        )
+        if n <= OLD_MAX_AGENTS:  # the same two without the growth actor's call in each tick
+            runs["3 round trips, growth in the world"] = (
+                three_round_trips,
+                ray,
+                text,
+                specs,
+                ticks,
+                False,
+            )
+        runs["world hosts minds and growth"] = (
+            lockstep,
+            text,
+            specs,
+            ticks,
+            {"groups": 0, "growth_actor": False},
+        )
+        for name, (fn, *args) in runs.items():
+            options = args.pop() if isinstance(args[-1], dict) else {}
+            per_tick, state = fn(*args, **options)
+            assert _same(state, ref), f"{name}, {n} agents: not the in-process run"
+            rows[name] = per_tick
+        out[str(n)] = {
+            "ticks": ticks,
+            "ms_per_tick": {k: v * 1e3 for k, v in rows.items()},
+            "agent_steps_per_s": {k: n / v for k, v in rows.items()},
+            "overhead_ms": {k: (v - base) * 1e3 for k, v in rows.items() if k != "in-process"},
+        }
+    return out
+
+
+def sweep_table(net: Path) -> dict[str, Any]:
+    """Agent-steps/s of one sweep in process and on a local Ray of 1 and 2 CPUs."""
+    import ray as ray_module
+
+    from core.distributed.cluster import ensure_ray
+    from core.distributed.sweep import SweepSpec, run_sweep
+
+    agent = {"name": "seeker", "kind": "net", "net": net.name, "locomotion": "wheels"}
+    spec = SweepSpec(agents=[agent], seeds=list(range(SWEEP_RUNS)), steps=SWEEP_STEPS)
+    warm = SweepSpec(agents=[agent], seeds=[0, 1], steps=1)
+
+    def steps_per_s(**kw: Any) -> float:
+        t0 = time.perf_counter()
+        rows = run_sweep(spec, net.parent, **kw)
+        return sum(r["steps_survived"] for r in rows) / (time.perf_counter() - t0)
+
+    run_sweep(warm, net.parent, serial=True)  # imports, the island's file
+    out = {"in-process": steps_per_s(serial=True)}
+    for workers in (1, 2):
+        ray_module.shutdown()
+        ensure_ray(num_cpus=workers)
+        run_sweep(warm, net.parent)  # start the worker processes
+        out[f"{workers} worker{'s' * (workers > 1)}"] = steps_per_s()
+    ray_module.shutdown()
+    return out
 
 
 def main() -> dict[str, Any]:
     from core.distributed.cluster import ensure_ray
 
-    ray = ensure_ray(num_cpus=max(WORKERS))
-    tmp = RESULTS.parent / ".bench_seeker.json"
+    load_before = os.getloadavg()[0]
+    ray = ensure_ray(num_cpus=2)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    save_net(seeker_net(), tmp)
+    net = RESULTS.parent / ".bench_seeker.json"
+    save_net(seeker_net(), net)
     try:
-        tp = throughput(ray, _runs(str(tmp)))
-        oh = overhead(ray)
+        ticks = ticks_table(ray)
+        sweep = sweep_table(net)
     finally:
-        tmp.unlink(missing_ok=True)
+        net.unlink(missing_ok=True)
         ray.shutdown()
     result = {
         "machine_cpus": os.cpu_count(),
-        # The machine is shared: the load says how much the scaling numbers can be trusted.
-        "load_average_1min": os.getloadavg()[0],
-        "runs": RUNS,
-        "steps_per_run": STEPS,
-        "agent_steps_per_s": {
-            "in_process": tp["in_process"],
-            **{f"{w}_workers": v for w, v in tp["workers"].items()},
-        },
-        "per_tick": oh,
+        # The machine is shared: the load says how much the figures can be trusted.
+        "load_average_1min": {"before": load_before, "after": os.getloadavg()[0]},
+        "lockstep": ticks,
+        "sweep_agent_steps_per_s": sweep,
     }
     print(
-        f"agent-steps/s ({RUNS} runs x {STEPS} ticks, seeker net on the island, "
-        f"{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.1f})"
+        f"lock-step on a local Ray, seeker nets on the island ({os.cpu_count()} CPUs, load "
+        f"{load_before:.1f} before, {os.getloadavg()[0]:.1f} after)"
     )
-    print(f"{'processes':>12} | {'agent-steps/s':>13} | {'speed-up':>8}")
-    base = tp["workers"][1]
-    print(f"{'in-process':>12} | {tp['in_process']:13.0f} | {'':>8}")
-    for w, v in tp["workers"].items():
-        print(f"{w:>12} | {v:13.0f} | {v / base:7.2f}x")
+    names = list(ticks[str(AGENTS[0])]["ms_per_tick"])
     print(
-        f"per tick, 1 agent ({TICKS} ticks): in-process {oh['in_process_ms']:.3f} ms, "
-        f"distributed {oh['distributed_ms']:.3f} ms, overhead {oh['overhead_ms']:.3f} ms"
+        f"{'agents':>6} | {'configuration':<34} | {'ms/tick':>8} | {'overhead':>8} | {'agent-steps/s':>13}"
     )
+    for n, row in ticks.items():
+        for name in names:
+            if name not in row["ms_per_tick"]:
+                continue
+            over = row["overhead_ms"].get(name)
+            print(
+                f"{n:>6} | {name:<34} | {row['ms_per_tick'][name]:8.2f} | "
+                f"{'' if over is None else f'{over:8.2f}':>8} | {row['agent_steps_per_s'][name]:13.0f}"
+            )
+    print(f"sweep: {SWEEP_RUNS} runs x {SWEEP_STEPS} ticks, agent-steps/s")
+    base = sweep["1 worker"]
+    for name, v in sweep.items():
+        print(f"{name:>12} | {v:8.0f} | {v / base:5.2f}x of 1 worker")
     RESULTS.write_text(json.dumps(result, indent=1) + "\n")
     return result
 
