@@ -1,8 +1,9 @@
 """A real Ray cluster of two nodes on this machine's loopback interface (a head and a worker
 node with its own temp dir and a ``node2`` resource). Drivers in their own processes join it
-the ways a researcher does (``127.0.0.1:PORT``, ``auto``, ``ray://``), pin their work to the
-worker node, and move their files away once it is submitted; the results must be the
-in-process ones exactly, and the workers must run the code the driver shipped."""
+the ways a researcher does (``127.0.0.1:PORT`` for a sweep, ``auto`` for a lock-step run,
+``ray://`` for ``world run``), pin their work to the worker node, and move their files away
+once it is submitted; the results must be the in-process ones exactly, and the workers must
+run the code the driver shipped."""
 
 from __future__ import annotations
 
@@ -129,8 +130,10 @@ def test_a_lockstep_run_on_the_worker_node_without_the_drivers_files(
         w = local.world
         expected.append({str(a): list(_body(w, a)) for a in w.agents.row_of})
     out = tmp_path / "result.json"
-    args = ["-m", "tests.distributed.drivers", "lockstep", str(world), cluster["address"]]
-    run([*args, str(tmp_path / "gone"), str(TICKS), str(out)], driver_env(cluster))
+    args = ["-m", "tests.distributed.drivers", "lockstep", str(world), "auto"]
+    # auto: the cluster this machine started last, found through Ray's temp dir
+    env = driver_env(cluster, RAY_TMPDIR=cluster["tmpdir"])
+    run([*args, str(tmp_path / "gone"), str(TICKS), str(out)], env)
     got = json.loads(out.read_text())
     assert not folder.exists()
     assert got["bodies"] == expected
@@ -146,20 +149,14 @@ def _body(world: Any, aid: int) -> tuple[float, ...]:
     return (b.x, b.y, b.heading, b.food, b.water, b.integrity, float(b.alive))
 
 
-@pytest.mark.parametrize("how", ["auto", "ray://"])
-def test_world_run_joins_by_auto_and_by_ray_client(
-    cluster: dict[str, Any], tmp_path: Path, how: str
-) -> None:
-    """``python -m core world run --address auto|ray://...``: the trace is the in-process one."""
+def test_world_run_joins_by_ray_client(cluster: dict[str, Any], tmp_path: Path) -> None:
+    """``python -m core world run --address ray://...``: the trace is the in-process one."""
     island = ROOT / "saved_worlds" / "island.json"
     local = tmp_path / "local.csv"
     args = ["world", "run", str(island), "--ticks", "20", "--quiet"]
     assert main([*args, "--trace", str(local)], io.StringIO(), io.StringIO()) == 0
     remote = tmp_path / "remote.csv"
-    if how == "auto":  # the cluster this machine started last: found through Ray's temp dir
-        address, env = "auto", driver_env(cluster, RAY_TMPDIR=cluster["tmpdir"])
-    else:
-        address, env = cluster["client"], driver_env(cluster)
+    address, env = cluster["client"], driver_env(cluster)
     extra = ["--trace", str(remote), "--address", address, "--resources", '{"node2": 1}']
     done = run(["-m", "core", *args, *extra], env)
     assert remote.read_text() == local.read_text()
