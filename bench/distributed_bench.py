@@ -10,7 +10,8 @@ Lock-step configurations, all on one local Ray, seeker nets on wheels on the isl
 * ``world hosts minds``: ``DistributedLockstep(groups=0)``, one call per tick;
 * ``2 groups``: ``DistributedLockstep(groups=2)``, the world's call and one group call;
 
-each with plant growth in its own actor (the default) and no checkpoints; ``world hosts
+each with plant growth in its own actor (the default) and no checkpoints, the fastest of
+three rounds; ``world hosts
 minds`` once more with a checkpoint every 50 ticks; and the first and third again with plant
 growth in the world's process (``growth_actor=False``: one call per tick in all). Sweeps: 8 runs of
 300 ticks, in process (``--serial``) and on a local Ray of 1 and 2 CPUs (workers warmed up).
@@ -32,8 +33,9 @@ from core.nodenet.persist import save_net
 
 RESULTS = Path(__file__).resolve().parent / "results" / "distributed.json"
 AGENTS = (1, 10, 100)
-TICKS = {1: 400, 10: 150, 100: 40}
+TICKS = {1: 200, 10: 100, 100: 30}
 OLD_MAX_AGENTS = 10  # one process per agent: 100 of them do not fit two cores
+REPEATS = 3  # timed rounds per configuration; the fastest counts (the machine is shared)
 SWEEP_RUNS, SWEEP_STEPS = 8, 300
 
 
@@ -52,9 +54,17 @@ def in_process(text: str, specs: list[Any], ticks: int) -> tuple[float, Any]:
     w = world_from_model(parse_world_text(text))
     loop = Lockstep(w, [WorldAdapter(w, s.agent_id, loads_net(s.net_text)[0]) for s in specs])
     loop.tick(2)  # warm
-    t0 = time.perf_counter()
-    loop.tick(ticks)
-    return (time.perf_counter() - t0) / ticks, w.state_arrays()
+    return _best(lambda: loop.tick(ticks), ticks), w.state_arrays()
+
+
+def _best(run: Any, ticks: int) -> float:
+    """Seconds per tick of the fastest of REPEATS rounds of ``run()`` (``ticks`` each)."""
+    times = []
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        run()
+        times.append((time.perf_counter() - t0) / ticks)
+    return min(times)
 
 
 def three_round_trips(
@@ -78,10 +88,7 @@ def three_round_trips(
     try:
         for _ in range(2):
             tick()
-        t0 = time.perf_counter()
-        for _ in range(ticks):
-            tick()
-        per_tick = (time.perf_counter() - t0) / ticks
+        per_tick = _best(lambda: [tick() for _ in range(ticks)], ticks)
         state = ray.get(world.report.remote(True))["state"]
     finally:
         for h in [world, *([growth] if growth else []), *agents.values()]:
@@ -95,9 +102,7 @@ def lockstep(text: str, specs: list[Any], ticks: int, **options: Any) -> tuple[f
     options.setdefault("snapshot_every", 10**9)
     with DistributedLockstep(text, specs, **options) as sim:
         sim.tick(2)
-        t0 = time.perf_counter()
-        sim.tick(ticks)
-        per_tick = (time.perf_counter() - t0) / ticks
+        per_tick = _best(lambda: sim.tick(ticks), ticks)
         return per_tick, sim.report(full=True)["state"]
 
 

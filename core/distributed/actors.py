@@ -46,6 +46,13 @@ def actor_classes() -> tuple[Any, Any, Any]:
 
 
 @cache
+def lockstep_world_class() -> Any:
+    """The world actor of a lock-step run: not threaded, so the ticks submitted ahead run
+    one after the other, in order, without waiting for the coordinator in between."""
+    return import_ray().remote(max_restarts=0)(_WorldActor)
+
+
+@cache
 def group_class() -> Any:
     """The Ray actor class of an ``AgentGroup`` (one call per tick for all its minds)."""
     return import_ray().remote(max_restarts=0)(_GroupActor)

@@ -58,19 +58,14 @@ def body_row(world: World, aid: int) -> tuple[float, ...]:
     return (b.x, b.y, b.heading, b.food, b.water, b.integrity, float(b.alive))
 
 
-def _single(values: list[Any]) -> Any:
-    """Ray hands back one object for ``num_returns=1``, a tuple for more."""
-    return values[0] if len(values) == 1 else tuple(values)
-
-
 class WorldHost:
-    """A world with its agents' adapters; the agents' minds live in groups elsewhere, or in a
-    group hosted here (``host``).
+    """A world with its agents' adapters; the agents' minds live in group actors this host
+    asks every tick, or in a group kept here (``layout``).
 
-    Lock-step, one call per tick: ``advance(targets...)`` applies every agent's DataTargets,
-    steps the world, takes a checkpoint when asked and senses for the next tick, returning
-    the readings of each remote group. Asynchronous: ``start_clock`` steps the world on its
-    own clock while agents call ``sense`` and ``act`` whenever they like.
+    Lock-step: ``advance`` is one whole tick (minds think, requests, world step, next
+    sense); ``advance_many`` runs a window of ticks in one call, so the coordinator is not
+    involved between them. Asynchronous: ``start_clock`` steps the world on its own clock
+    while agents call ``sense`` and ``act`` whenever they like.
     """
 
     def __init__(self, world_text: str, growth: Any | None = None) -> None:
@@ -80,9 +75,9 @@ class WorldHost:
         self.bindings: dict[int, Binding] = {}
         self.adapters: dict[int, WorldAdapter] = {}
         self.mailboxes: dict[int, Mailbox] = {}
-        self.groups: list[list[int]] = []  # agent ids of each remote group
+        self.groups: list[tuple[Any, list[int]]] = []  # (group actor, its agents' ids)
         self.hosted: AgentGroup | None = None
-        self._hosted_readings: dict[int, dict[str, float]] = {}
+        self.generation = 0
         self._last_readings: dict[int, dict[str, float]] = {}
         self._seen_before: dict[int, dict[str, int]] | None = None  # lock-step only
         self._clock: threading.Thread | None = None
@@ -101,14 +96,20 @@ class WorldHost:
             self.mailboxes[b.agent_id] = box
 
     def layout(
-        self, groups: Sequence[Sequence[int]], hosted: Sequence[Mapping[str, Any]] = ()
-    ) -> Any:
-        """Which agents each remote group thinks for (their readings come back from ``sense``
-        and ``advance`` one object per group), and the minds hosted here (``AgentHost``
-        arguments). Returns the readings for the first tick (as ``sense_groups``)."""
-        self.groups = [list(g) for g in groups]
+        self,
+        groups: Sequence[tuple[Any, Sequence[int]]] = (),
+        hosted: Sequence[Mapping[str, Any]] = (),
+        generation: int = 0,
+    ) -> int:
+        """Where the minds are: ``groups``, (a group actor's handle, its agents' ids) each,
+        asked by this host every tick; ``hosted``, ``AgentHost`` arguments of the minds kept
+        here. ``generation`` counts the run's restores (a group ignores the calls of an
+        earlier one). Senses for the first tick; returns the tick."""
+        self.groups = [(h, list(aids)) for h, aids in groups]
         self.hosted = AgentGroup(hosted) if hosted else None
-        return self.sense_groups()
+        self.generation = generation
+        self.sense_groups()
+        return self.world.tick
 
     def node(self) -> str:
         import ray
@@ -128,27 +129,17 @@ class WorldHost:
                 out[aid] = self.mailboxes[aid].readings
             return out
 
-    def sense_groups(self) -> Any:
-        """Sense every agent (binding order); keep the hosted minds' readings here and return
-        one readings dict per remote group (a single dict for one group, None for none)."""
-        # The feedback given up to the last tick: a checkpoint of that tick keeps this.
+    def sense_groups(self) -> None:
+        """Sense every agent (binding order) for the next tick; the feedback given up to the
+        last tick is kept for a checkpoint of that tick."""
         self._seen_before = {aid: a.feedback_state() for aid, a in self.adapters.items()}
         self._last_readings = self.sense_all()
-        return self._split()
 
-    def regroup(self, groups: Sequence[Sequence[int]]) -> Any:
-        """A new set of remote groups (an agent restarted in a group of its own), with the
-        readings of the last sense split among them: sensing again would use up feedback."""
-        self.groups = [list(g) for g in groups]
-        return self._split()
-
-    def _split(self) -> Any:
-        readings = self._last_readings
-        hosted = self.hosted.hosts if self.hosted is not None else {}
-        self._hosted_readings = {a: r for a, r in readings.items() if a in hosted}
-        if not self.groups:
-            return None
-        return _single([{a: readings[a] for a in g if a in readings} for g in self.groups])
+    def regroup(self, groups: Sequence[tuple[Any, Sequence[int]]]) -> int:
+        """A new set of remote groups (a mind restarted in an actor of its own). The last
+        readings stay: sensing again would use up feedback."""
+        self.groups = [(h, list(aids)) for h, aids in groups]
+        return self.world.tick
 
     def act_step(
         self, targets: Mapping[int, Mapping[str, float] | None], full: bool = False
@@ -163,35 +154,45 @@ class WorldHost:
             self.world.step()
             return self.report(full)
 
-    def advance(
-        self, full: bool, snapshot: bool, previous: Any, *targets: Mapping[int, Any] | None
-    ) -> Any:
-        """One lock-step tick in one call: the hosted minds think on the readings of the last
-        sense, every agent's DataTargets (``targets``: one dict per remote group) are applied
-        in binding order, the world steps, and the next tick is sensed. Returns (report,
-        info, readings of each remote group...); info holds the hosted minds' errors and,
-        with ``snapshot``, the checkpoint of this tick (``checkpoint``). ``previous`` is the
-        last tick's report: passed as an object reference it keeps the ticks in order on
-        this threaded actor (and a tick after a failed one never runs)."""
-        merged: dict[int, Any] = {}
-        for part in targets:
-            if part:
-                merged.update(part)
-        info: dict[str, Any] = {"errors": {}, "minds": None}
+    def advance(self, full: bool = False, snapshot: bool = False) -> tuple[dict, dict]:
+        """One lock-step tick: every mind thinks on the last readings (the remote groups in
+        parallel with the ones hosted here), every agent's DataTargets are applied in binding
+        order, the world steps and senses for the next tick. Returns (report, info): info
+        holds the errors of minds that failed now and, with ``snapshot``, this tick's
+        checkpoint (``checkpoint``) and every mind's state (``minds``)."""
+        readings = self._last_readings
+        refs = []
+        if self.groups:
+            for handle, aids in self.groups:
+                mine = {a: readings[a] for a in aids if a in readings}
+                refs.append(
+                    handle.think.options(num_returns=2).remote(mine, snapshot, self.generation)
+                )
+        targets: dict[int, Any] = {}
+        info: dict[str, Any] = {"errors": {}, "minds": {} if snapshot else None}
+        parts = []
         if self.hosted is not None:
-            mine, info = self.hosted.think(self._hosted_readings, snapshot)
-            merged.update(mine)
-        report = self.act_step(merged, full)
-        readings = self._readings_out()
+            hosted = {a: r for a, r in readings.items() if a in self.hosted.hosts}
+            parts.append(self.hosted.think(hosted, snapshot))
+        if refs:
+            import ray
+
+            got = ray.get([ref for pair in refs for ref in pair])
+            parts.extend(zip(got[0::2], got[1::2], strict=True))
+        for mine, part in parts:
+            targets.update(mine)
+            info["errors"].update(part["errors"])
+            if snapshot:
+                info["minds"].update(part["minds"] or {})
+        report = self.act_step(targets, full)
+        self.sense_groups()
         if snapshot:
             info["checkpoint"] = self.checkpoint()
-        return _single([report, info, *readings])
+        return report, info
 
-    def _readings_out(self) -> list[Any]:
-        out = self.sense_groups()
-        if out is None:
-            return []
-        return [out] if len(self.groups) == 1 else list(out)
+    def advance_many(self, full: bool, snapshots: Sequence[bool]) -> list[tuple[dict, dict]]:
+        """``len(snapshots)`` ticks in one call: each tick's (report, info) as ``advance``."""
+        return [self.advance(full, snapshot) for snapshot in snapshots]
 
     def checkpoint(self) -> dict[str, Any]:
         """The world's part of a checkpoint: its file content (as JSON data) and the actuator
@@ -207,15 +208,15 @@ class WorldHost:
         self,
         world_text: str,
         bindings: Sequence[Binding],
-        groups: Sequence[Sequence[int]],
+        groups: Sequence[tuple[Any, Sequence[int]]],
         growth: Any | None = None,
         pipelined: bool = False,
         hosted: Sequence[Mapping[str, Any]] = (),
-    ) -> Any:
+        generation: int = 0,
+    ) -> int:
         """Go back to a checkpoint: the world from its text, the adapters with the feedback
-        they had given, the remote ``groups`` and hosted minds as ``layout`` takes them,
-        growth from ``growth`` (a new actor's handle; None keeps the current one); returns
-        the readings of the next tick (as ``layout``)."""
+        they had given, the minds as ``layout`` takes them (a new ``generation``), growth
+        from ``growth`` (a new actor's handle; None keeps the current one); returns the tick."""
         self.stop_clock()
         old_growth = self.world.growth
         self.world = world_from_text(world_text)
@@ -223,7 +224,7 @@ class WorldHost:
         self.adapters, self.mailboxes, self.bindings = {}, {}, {}
         for b in bindings:
             self.bind(b)
-        return self.layout(groups, hosted)
+        return self.layout(groups, hosted, generation)
 
     def report(self, full: bool = False) -> dict[str, Any]:
         """The tick and each agent's body; with ``full`` also the world's numeric state and

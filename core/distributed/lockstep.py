@@ -1,10 +1,10 @@
 """``DistributedLockstep``: ``core.world.Lockstep`` over Ray actors, bit for bit.
 
-Per tick the world actor senses every agent, the minds think (in groups: one actor and one
-call per group), the world applies their requests in agent order and steps (plant growth in
-its own actor), all in one call: ``advance``. The coordinator submits a window of ticks at
-once; Ray passes each tick's readings and requests between the actors directly, so a tick
-costs the world's call and, with remote groups, one group call, not three round trips.
+Per tick the minds think (in groups: one actor and one call per group, in parallel; or in
+the world's own actor), the world applies their requests in agent order and steps (plant
+growth in its own actor) and senses for the next tick. The world's actor runs the ticks
+itself, asking the groups, and the coordinator submits a window of ticks as one call: it is
+not involved between ticks, only when a window's results come back.
 
 Every ``snapshot_every`` ticks the run takes a ``Checkpoint`` (a world file with every mind
 in it), kept here, outside the actors. When any actor dies (or the world raises) the dead
@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from .actors import actor_classes, group_class, placed
+from .actors import actor_classes, group_class, lockstep_world_class, placed
 from .cluster import ensure_ray
 from .specs import ActorFailure, AgentSpec, Checkpoint, RunFailed
 
@@ -58,9 +58,9 @@ class DistributedLockstep:
     ``core.agents.Simulation``) under the same world text and nets.
 
     ``groups``: how many actors host the minds (None: one per CPU of the cluster, at most
-    one per agent; 0: all minds in the world's actor, one call per tick in all).
-    ``resources``: custom Ray resources every actor asks for (pins the run to the nodes
-    that have them). ``window``: ticks submitted ahead.
+    one per agent, and a single one is the world's own actor; 0: all minds in the world's
+    actor). ``resources``: custom Ray resources every actor asks for (pins the run to the
+    nodes that have them). ``window``: ticks per call to the world's actor.
     """
 
     def __init__(
@@ -97,6 +97,8 @@ class DistributedLockstep:
         self._ckpt = Checkpoint.start(world_text, self.agents, net_steps)
         self.world: Any = None
         self.growth: Any = None
+        self.generation = 0  # counts the restores; calls of an earlier one are ignored
+        self._full = False
         self._boot()
         self.tick_count = self.ray.get(self.world.tick.remote())
         self._ckpt.tick = self.tick_count
@@ -107,6 +109,8 @@ class DistributedLockstep:
         if groups is None:
             cpus = int(self.ray.cluster_resources().get("CPU", 1))
             groups = min(len(aids), max(1, cpus))
+            if groups == 1:  # one group of its own would only add a call per tick
+                groups = 0
         if groups < 0:
             raise ValueError("groups must be >= 0")
         if groups == 0:
@@ -131,97 +135,79 @@ class DistributedLockstep:
     def _live(self) -> list[_Group]:
         return [g for g in self._groups if not g.down]
 
-    def _readings(self, ref: Any) -> list[Any]:
-        """The per-group readings refs of a world call returning ``max(1, R)`` objects."""
-        live = self._live()
-        if not live:
-            return []
-        return [ref] if len(live) == 1 else list(ref)
+    def _layout(self) -> list[tuple[Any, list[int]]]:
+        return [(g.actor, g.aids) for g in self._live()]
 
     def _boot(self) -> None:
         """Create every actor from the last checkpoint (the start, at first)."""
-        world_cls, _, growth_cls = actor_classes()
+        _, _, growth_cls = actor_classes()
         ckpt = self._ckpt
         if self.growth_actor:
             self.growth = placed(growth_cls, self.resources).remote()
-        self.world = placed(world_cls, self.resources).remote(ckpt.text(), self.growth, False)
+        self.world = placed(lockstep_world_class(), self.resources).remote(
+            ckpt.text(), self.growth, False
+        )
         self.ray.get([self.world.bind.remote(b) for b in self._bindings(ckpt)])
         for g in self._live():
-            g.actor = placed(group_class(), self.resources, spread=True).remote(
-                self._entries(g.aids, ckpt)
-            )
-        live = self._live()
-        ref = self.world.layout.options(num_returns=max(1, len(live))).remote(
-            [g.aids for g in live], self._entries(self._hosted, ckpt)
-        )
-        self._pending = self._readings(ref)
-        self._prev = ref if len(live) <= 1 else ref[0]
+            g.actor = self._new_group(g, ckpt)
+        hosted = self._entries(self._hosted, ckpt)
+        self.ray.get(self.world.layout.remote(self._layout(), hosted, self.generation))
+
+    def _new_group(self, g: _Group, ckpt: Checkpoint) -> Any:
+        cls = placed(group_class(), self.resources, spread=True)
+        return cls.remote(self._entries(g.aids, ckpt), self.generation)
 
     # ------------------------------------------------------------------ ticks
     def tick(self, n: int = 1, full: bool = False) -> list[dict[str, Any]]:
         """Run n ticks; returns each tick's world report (bodies; with ``full`` the whole
         numeric state and action results). After a failure the run resumes from the last
         checkpoint: the reports are those of the resumed run."""
+        self._full = full
         start = self.tick_count
         target = start + n
         out: list[dict[str, Any]] = []
         while self.tick_count < target:
-            batch = self._submit(min(self.window, target - self.tick_count), full)
-            failed = self._collect(batch, out)
+            # one window in flight while the last one's results are read
+            windows = [self._submit(self.tick_count, min(self.window, target - self.tick_count))]
+            failed = None
+            while windows and failed is None:
+                first, k, _ = windows[0]
+                if first + k < target and len(windows) == 1:
+                    windows.append(self._submit(first + k, min(self.window, target - first - k)))
+                failed = self._collect(windows.pop(0), out)
             if failed is not None:
+                self._drain(windows)
                 self._recover(failed)
                 out = [r for r in out if r["tick"] <= self.tick_count]
         return [r for r in out if r["tick"] > start]
 
-    def _submit(self, k: int, full: bool) -> list[tuple[int, bool, Any, Any, list[Any]]]:
-        live = self._live()
-        batch = []
-        readings = self._pending
-        for j in range(k):
-            tick = self.tick_count + j + 1
-            snap = tick % self.snapshot_every == 0
-            targets, infos = [], []
-            for g, r in zip(live, readings, strict=True):
-                t, i = g.actor.think.options(num_returns=2).remote(r, snap)
-                targets.append(t)
-                infos.append(i)
-            outs = self.world.advance.options(num_returns=2 + len(live)).remote(
-                full, snap, self._prev, *targets
-            )
-            report, winfo, *readings = outs
-            self._prev = report
-            batch.append((tick, snap, report, winfo, infos))
-        self._pending = readings
-        return batch
+    def _submit(self, after: int, k: int) -> tuple[int, int, Any]:
+        """The ``k`` ticks after tick ``after`` as one call to the world's actor (which asks
+        the groups itself, tick by tick): (after, k, its result)."""
+        snaps = [(after + j + 1) % self.snapshot_every == 0 for j in range(k)]
+        return after, k, self.world.advance_many.remote(self._full, snaps)
 
-    def _collect(self, batch: list, out: list[dict[str, Any]]) -> BaseException | None:
-        """Take the batch's results tick by tick; the first failure is returned."""
+    def _collect(self, window: tuple[int, int, Any], out: list[dict[str, Any]]) -> Any:
+        """Take a window's results tick by tick; returns the error when the call failed."""
         ray = self.ray
-        for tick, snap, report_ref, winfo_ref, info_refs in batch:
-            try:
-                report = ray.get(report_ref)
-                winfo = ray.get(winfo_ref)
-                infos = ray.get(info_refs)
-            except ray.exceptions.RayError as exc:
-                self._drain(batch)
-                return exc
-            for info in [winfo, *infos]:
-                for aid, error in info["errors"].items():
-                    self._mind_failed(int(aid), tick, error)
-            if snap:
-                minds: dict[int, dict[str, Any]] = {}
-                for info in [winfo, *infos]:
-                    minds.update(info["minds"] or {})
-                self._checkpoint(tick, winfo["checkpoint"], minds)
-            self.tick_count = report["tick"]
+        try:
+            results = ray.get(window[2])
+        except ray.exceptions.RayError as exc:
+            return exc
+        for report, info in results:
+            tick = report["tick"]
+            for aid, error in info["errors"].items():
+                self._mind_failed(int(aid), tick, error)
+            if "checkpoint" in info:
+                self._checkpoint(tick, info["checkpoint"], info["minds"])
+            self.tick_count = tick
             out.append(report)
         return None
 
-    def _drain(self, batch: list) -> None:
-        """Take the errors of a failed batch's other results (those ticks are replayed), so
-        that Ray does not report them as unhandled."""
+    def _drain(self, windows: list[tuple[int, int, Any]]) -> None:
+        """Wait out the windows submitted after a failed one (their errors are expected)."""
         ray = self.ray
-        refs = [r for _, _, report, winfo, infos in batch for r in (report, winfo, *infos)]
+        refs = [w[2] for w in windows]
         ready, _ = ray.wait(refs, num_returns=len(refs), timeout=30)
         for ref in ready:
             try:
@@ -317,41 +303,45 @@ class DistributedLockstep:
             pass
 
     def _rollback(self, dead: list[str | int]) -> None:
-        """Every actor back to the last checkpoint; dead ones replaced first."""
+        """Every actor back to the last checkpoint; dead ones replaced first. Calls sent
+        before (still queued at a group) belong to the old generation and are ignored."""
         ray = self.ray
-        world_cls, _, growth_cls = actor_classes()
+        _, _, growth_cls = actor_classes()
         ckpt = self._ckpt
-        text = ckpt.text()
+        self.generation += 1
         new_growth = None
         if "growth" in dead:
             self._kill(self.growth)
             self.growth = new_growth = placed(growth_cls, self.resources).remote()
+        waits = []
         for g in self._groups:
             if g.index in dead:
                 self._kill(g.actor)
-                g.actor = None
-                if not g.down:
-                    g.actor = placed(group_class(), self.resources, spread=True).remote(
-                        self._entries(g.aids, ckpt)
-                    )
+                g.actor = None if g.down else self._new_group(g, ckpt)
             elif not g.down:
-                g.actor.restore.remote(self._entries(g.aids, ckpt))
-        live = self._live()
+                waits.append(g.actor.restore.remote(self._entries(g.aids, ckpt), self.generation))
         hosted = self._entries(self._hosted, ckpt)
+        text = ckpt.text()
         if "world" in dead:
             self._kill(self.world)
-            self.world = placed(world_cls, self.resources).remote(text, self.growth, False)
+            self.world = placed(lockstep_world_class(), self.resources).remote(
+                text, self.growth, False
+            )
             ray.get([self.world.bind.remote(b) for b in self._bindings(ckpt)])
-            ref = self.world.layout.options(num_returns=max(1, len(live))).remote(
-                [g.aids for g in live], hosted
-            )
+            waits.append(self.world.layout.remote(self._layout(), hosted, self.generation))
         else:
-            ref = self.world.restore.options(num_returns=max(1, len(live))).remote(
-                text, self._bindings(ckpt), [g.aids for g in live], new_growth, False, hosted
+            waits.append(
+                self.world.restore.remote(
+                    text,
+                    self._bindings(ckpt),
+                    self._layout(),
+                    new_growth,
+                    False,
+                    hosted,
+                    self.generation,
+                )
             )
-        self._pending = self._readings(ref)
-        self._prev = ref if len(live) <= 1 else ref[0]
-        ray.get(self._prev)
+        ray.get(waits)
         self.tick_count = ckpt.tick
 
     # --------------------------------------------------------------- by hand
@@ -393,14 +383,8 @@ class DistributedLockstep:
             raise ValueError(f"agent {aid} is not down")
         g.down, g.restarts = False, 0
         self.failed_minds.pop(aid, None)
-        g.actor = placed(group_class(), self.resources, spread=True).remote(
-            self._entries(g.aids, self._ckpt)
-        )
-        live = self._live()
-        ref = self.world.regroup.options(num_returns=max(1, len(live))).remote(
-            [x.aids for x in live]
-        )
-        self._pending = self._readings(ref)
+        g.actor = self._new_group(g, self._ckpt)
+        self.ray.get(self.world.regroup.remote(self._layout()))
         for f in reversed(self.failures):
             if f.agent_id == aid and f.restarted_at is None:
                 f.restarted_at = self.tick_count

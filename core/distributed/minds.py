@@ -179,22 +179,29 @@ class AgentGroup:
     body idles. Ray-free, so the world's host can keep a group in its own process.
     """
 
-    def __init__(self, entries: Sequence[Mapping[str, Any]] = ()) -> None:
+    def __init__(self, entries: Sequence[Mapping[str, Any]] = (), generation: int = 0) -> None:
         self.hosts: dict[int, AgentHost] = {}
         self.failed: dict[int, str] = {}
-        self.restore(entries)
+        self.restore(entries, generation)
 
-    def restore(self, entries: Sequence[Mapping[str, Any]]) -> None:
-        """Build the minds afresh (from a checkpoint's minds or the start)."""
+    def restore(self, entries: Sequence[Mapping[str, Any]], generation: int = 0) -> None:
+        """Build the minds afresh (from a checkpoint's minds or the start); calls of an
+        earlier ``generation`` (sent before a restore) are ignored from now on."""
         self.hosts = {int(e["agent_id"]): AgentHost(**e) for e in entries}
         self.failed = {}
+        self.generation = generation
 
     def think(
-        self, readings: Mapping[int, Mapping[str, float]] | None, snapshot: bool = False
+        self,
+        readings: Mapping[int, Mapping[str, float]] | None,
+        snapshot: bool = False,
+        generation: int | None = None,
     ) -> tuple[dict[int, dict[str, float]], dict[str, Any]]:
         """One round for every agent that has readings: (DataTargets per agent, info) where
         info holds the ``errors`` of agents that failed now and, with ``snapshot``, every
         agent's ``minds`` (``AgentHost.mind_update``) after this round."""
+        if generation is not None and generation < self.generation:
+            return {}, {"errors": {}, "minds": None}  # from before the last restore
         targets: dict[int, dict[str, float]] = {}
         errors: dict[int, str] = {}
         for aid, host in self.hosts.items():

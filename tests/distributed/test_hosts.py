@@ -36,7 +36,7 @@ def test_world_host_with_hosted_minds_is_the_in_process_run() -> None:
     host, specs = hosted_world(text)
     for tick in range(1, 26):
         local.tick()
-        report, info = host.advance(True, tick % 5 == 0, None)
+        report, info = host.advance(True, tick % 5 == 0)
         assert report["tick"] == tick
         assert same_state(local.world.state_arrays(), report["state"]), tick
         assert info["errors"] == {}
@@ -67,13 +67,13 @@ def test_a_failing_mind_is_reported_once_and_its_body_idles() -> None:
     def broken(*args: object, **kw: object) -> None:
         raise RuntimeError("a bug in the mind\nsecond line")
 
-    host.advance(False, False, None)
+    host.advance(False, False)
     host.hosted.hosts[victim].think = broken  # type: ignore[method-assign]
-    _, info = host.advance(False, False, None)
+    _, info = host.advance(False, False)
     assert info["errors"] == {victim: "RuntimeError: second line"}
     rows = []
     for _ in range(4):
-        report, info = host.advance(False, True, None)
+        report, info = host.advance(False, True)
         assert info["errors"] == {}  # reported once
         assert victim not in info["minds"] and len(info["minds"]) == len(specs) - 1
         rows.append(report["bodies"][victim])
