@@ -99,6 +99,9 @@ class SweepSpec(BaseModel):
     retries: Annotated[int, Strict(), Field(ge=0, le=MAX_RETRIES)] = Field(
         1, description="attempts after a failed one, per run"
     )
+    native_modules: FileName | None = Field(
+        None, description="folder of native-module files the nets use, relative to the spec file"
+    )
     output: FileName = Field("sweep.csv", description="CSV file, relative to the spec")
 
     @field_validator("agents")
@@ -171,10 +174,16 @@ def load_spec(path: str | Path, check: bool = True) -> SweepSpec:
     return spec
 
 
-def check_spec(spec: SweepSpec, base: Path, path: str = "<spec>") -> None:
-    """Open what the runs will open: the world file, every agent's net, the monitors (each
-    must fit at least one agent's net) and every combination of world parameters with the
-    world's own settings. Raises :class:`SweepSpecError` at the first problem."""
+def check_spec(
+    spec: SweepSpec,
+    base: Path,
+    path: str = "<spec>",
+    native_modules: str | Path | None = None,
+) -> None:
+    """Open what the runs will open: the native modules (``native_modules``, else the spec's
+    folder), the world file, every agent's net, the monitors (each must fit at least one
+    agent's net) and every combination of world parameters with the world's own settings.
+    Raises :class:`SweepSpecError` at the first problem."""
     from core.nodenet.errors import NetFileError
     from core.nodenet.monitors import parse_monitor
     from core.nodenet.persist import load_net_file
@@ -182,6 +191,12 @@ def check_spec(spec: SweepSpec, base: Path, path: str = "<spec>") -> None:
 
     def refuse(where: str, problem: str) -> None:
         raise SweepSpecError(path, where, problem)
+
+    try:
+        registry = _native_registry(spec, base, native_modules)
+    except ValueError as exc:
+        where, _, problem = str(exc).partition(": ")
+        refuse(where, problem)
 
     try:
         world = load_world(base / spec.world) if spec.world else default_world()
@@ -195,7 +210,7 @@ def check_spec(spec: SweepSpec, base: Path, path: str = "<spec>") -> None:
             nets.append(_default_agent_net())
             continue
         try:
-            nets.append(load_net_file(base / agent.net)[0])
+            nets.append(load_net_file(base / agent.net, registry=registry)[0])
         except NetFileError as exc:
             refuse(f"$.agents[{k}].net", str(exc))
     for k, m in enumerate(spec.monitors):
@@ -235,16 +250,77 @@ def _default_agent_net() -> Any:
     return load_net(DEFAULT_NET) if DEFAULT_NET.exists() else build_agent_net()
 
 
-def expand(spec: SweepSpec, base: Path) -> list[dict[str, Any]]:
-    """The runs of a sweep as plain dicts (what a task receives), in table order."""
+def _native_folder(
+    spec: SweepSpec, base: Path, native_modules: str | Path | None
+) -> tuple[str, Path | None]:
+    at = "--native-modules" if native_modules else "$.native_modules"
+    folder = native_modules or (base / spec.native_modules if spec.native_modules else None)
+    return at, None if folder is None else Path(folder)
+
+
+def _native_registry(spec: SweepSpec, base: Path, native_modules: str | Path | None) -> Any:
+    """The registry of the sweep's native modules (None without); ValueError ``WHERE: why``."""
+    from .ship import NativeBundle
+
+    at, folder = _native_folder(spec, base, native_modules)
+    if folder is not None and not folder.is_dir():
+        raise ValueError(f"{at}: no such folder {str(folder)!r}")
+    try:
+        bundle = NativeBundle.read(folder)
+        return bundle.registry() if bundle is not None else None
+    except (OSError, ValueError) as exc:  # unreadable, or a module that does not load
+        raise ValueError(f"{at}: {exc}") from None
+
+
+def _read_text(path: Path, where: str) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ValueError(f"{where}: cannot read {str(path)!r} ({reason})") from None
+
+
+def expand(
+    spec: SweepSpec, base: Path, native_modules: str | Path | None = None
+) -> list[dict[str, Any]]:
+    """The runs of a sweep as plain dicts (what a task receives), in table order. Every file
+    travels by content, read here once (a worker never opens a path of this machine): each
+    agent's net, the world (its agents' nets included) and the native modules (the spec's
+    ``native_modules`` folder, or ``native_modules`` given here). Nets are checked here too;
+    ValueError names the field (a JSON path into the spec) and the problem."""
+    from core.nodenet.persist import loads_net
+    from core.world.persistence import load_world_model
+
+    from .ship import NativeBundle
+
+    _, folder = _native_folder(spec, base, native_modules)
+    registry = _native_registry(spec, base, native_modules)
+    bundle = NativeBundle.read(folder) if folder is not None else None
+    natives = None if bundle is None else {"folder": folder.name, "files": bundle.files}
+    world = None
+    if spec.world:
+        try:
+            model = load_world_model(base / spec.world)
+        except ValueError as exc:  # WorldFileError: the file and the JSON path
+            raise ValueError(f"$.world: {exc}") from None
+        world = {"name": spec.world, "text": model.model_dump_json()}
     keys = list(spec.parameters)
     combos = list(itertools.product(*(spec.parameters[k] for k in keys)))
-    world = str((base / spec.world).resolve()) if spec.world else None
     runs = []
-    for agent in spec.agents:
+    for i, agent in enumerate(spec.agents):
         entry = agent.model_dump()
+        where = f"$.agents[{i}].net"
         if agent.net:
-            entry["net"] = str((base / agent.net).resolve())
+            entry["net_text"] = _read_text(base / agent.net, where)
+        else:  # the default agent net: this machine's, so every worker runs the same one
+            from core.agents.build import DEFAULT_NET
+
+            entry["net_text"] = DEFAULT_NET.read_text("utf-8") if DEFAULT_NET.exists() else None
+        if entry["net_text"] is not None:
+            try:
+                loads_net(entry["net_text"], agent.net or "default agent net", registry=registry)
+            except ValueError as exc:  # NetFileError: the JSON path inside the net
+                raise ValueError(f"{where}: {exc}") from None
         for combo in combos:
             for seed in spec.seeds:
                 runs.append(
@@ -256,6 +332,7 @@ def expand(spec: SweepSpec, base: Path) -> list[dict[str, Any]]:
                         "steps": spec.steps,
                         "monitors": list(spec.monitors),
                         "world": world,
+                        "native_modules": natives,
                     }
                 )
     return runs

@@ -10,19 +10,20 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import json
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
 from core.console import CliError, positive_arg, progress_bar
+from core.errors import ProjectError
 from core.world.config import WorldConfig
 
 from .spec import (
     AgentEntry,
     SweepSpec,
     SweepSpecError,
-    _default_agent_net,
     check_spec,
     expand,
     load_spec,
@@ -46,11 +47,24 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
     import numpy as np
 
     from core.nodenet.monitors import Monitors, parse_monitor
-    from core.nodenet.persist import load_net
-    from core.world import Lockstep, WorldAdapter, default_world, load_world
+    from core.nodenet.persist import loads_net
+    from core.world import Lockstep, WorldAdapter, default_world
+    from core.world.persistence import parse_world_text, world_from_model
+
+    from .ship import NativeBundle, registry_of
 
     agent, params, seed, steps = run["agent"], run["params"], run["seed"], run["steps"]
-    world = load_world(run["world"]) if run["world"] else default_world()
+    natives = run.get("native_modules")
+    registry = registry_of(NativeBundle(tuple(map(tuple, natives["files"]))) if natives else None)
+
+    def load_net(text: str) -> Any:
+        return loads_net(text, agent["net"] or "default agent net", registry=registry)[0]
+
+    if run["world"]:
+        name = run["world"]["name"]
+        world = world_from_model(parse_world_text(run["world"]["text"], name), name)
+    else:
+        world = default_world()
     # A run is one agent, the sweep's, in the world file's terrain and objects: the file's own
     # agents (saved_worlds/island.json has two) are taken out.
     for aid in [int(i) for i in world.agents.ids]:
@@ -68,12 +82,12 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
         body = RandomAgent(world, aid, seed=seed)
         tick = body.tick
     elif kind == "motivated":
-        net = load_net(agent["net"]) if agent["net"] else _default_agent_net()
+        net = load_net(agent["net_text"]) if agent["net_text"] else _build_default_net()
         aid = place_agent(world, seed)
         body = Agent(net, world, aid, seed=seed)
         tick = body.tick
     else:
-        net = load_net(agent["net"])
+        net = load_net(agent["net_text"])
         net.rng = np.random.default_rng(seed)
         world.reset(seed)  # seeds the generator that places the agent
         aid = world.add_agent(locomotion=agent["locomotion"])
@@ -140,6 +154,15 @@ def run_one(run: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
+def _build_default_net() -> Any:
+    """The default agent net built afresh: what a run gets when the driver had no
+    saved_nets/agent_default.json to send (an installed package); ``build_agent_net()`` is
+    what wrote that file, so it is the same net."""
+    from core.agents.build import build_agent_net
+
+    return build_agent_net()
+
+
 def _scalar(v: Any) -> bool:
     return isinstance(v, bool | int | float | str)
 
@@ -162,6 +185,8 @@ def _short(exc: BaseException) -> str:
     cause = getattr(exc, "cause", None)
     if isinstance(cause, BaseException) and type(exc).__name__.startswith("RayTaskError"):
         exc = cause
+    if isinstance(exc, RunError):  # already "Type: message", from a worker
+        return str(exc)[:300]
     lines = [ln for ln in str(exc).strip().splitlines() if ln.strip()]
     return f"{type(exc).__name__}: {lines[-1] if lines else ''}"[:300]
 
@@ -175,14 +200,19 @@ def run_sweep(
     serial: bool = False,
     progress: Callable[[int, int, int, int], None] | None = None,
     task: Callable[[dict[str, Any]], dict[str, Any]] = run_one,
+    resources: dict[str, float] | None = None,
+    runtime_env: dict[str, Any] | None = None,
+    native_modules: str | Path | None = None,
 ) -> list[dict[str, Any]]:
     """Run every run of ``spec`` (Ray tasks, or in this process with ``serial``) and return
     the rows in run order. A failed attempt (an exception, or the worker process dying) is
     retried up to ``spec.retries`` times; ``attempts`` and ``retried_after`` say so.
+    ``resources``: custom Ray resources each task asks for (pins tasks to the nodes that
+    have them); ``runtime_env``: added to what ships the project's code to a cluster.
 
     The spec is checked first (:func:`check_spec`): a bad one raises before anything runs."""
-    check_spec(spec, base)
-    runs = expand(spec, base)
+    check_spec(spec, base, native_modules=native_modules)
+    runs = expand(spec, base, native_modules)
     attempts = [0] * len(runs)
     errors: list[list[str]] = [[] for _ in runs]
     rows: list[dict[str, Any] | None] = [None] * len(runs)
@@ -220,14 +250,18 @@ def run_sweep(
 
     from core.distributed.cluster import ensure_ray
 
-    ray = ensure_ray(address, num_cpus=workers)
+    ray = ensure_ray(address, num_cpus=workers, runtime_env=runtime_env)
     # Ray's own retries would hide the retry; ours is counted and shown in the table.
-    remote = ray.remote(num_cpus=1, max_retries=0)(task)
+    remote = ray.remote(num_cpus=1, max_retries=0, resources=dict(resources or {}) or None)(
+        _ray_task
+    )
+    slim, contents = _share(runs)
+    shared = ray.put(contents)  # every file once in the object store, not once per task
     pending: dict[Any, int] = {}
 
     def submit(i: int) -> None:
         attempts[i] += 1
-        pending[remote.remote(runs[i])] = i
+        pending[remote.remote(task, slim[i], shared)] = i
 
     for i in range(len(runs)):
         submit(i)
@@ -248,6 +282,56 @@ def run_sweep(
             result = None
         finish(i, result)
     return [r for r in rows if r is not None]
+
+
+class RunError(ProjectError):
+    """A run's exception on a worker, as one line (``Type: message``): it always travels
+    back to the driver whole, whatever the original exception holds."""
+
+    def __str__(self) -> str:  # already one short line (_short): not cut a second time
+        return str(self.args[0]) if self.args else ""
+
+
+_SHARED = ("agent", "net_text"), ("world", "text"), ("native_modules", "files")
+
+
+def _share(runs: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Runs whose file contents are replaced by keys into one dict of contents."""
+    from .ship import digest_text
+
+    contents: dict[str, Any] = {}
+    slim = []
+    for run in runs:
+        run = dict(run)
+        for part, key in _SHARED:
+            if run.get(part) and run[part].get(key) is not None:
+                value = run[part][key]
+                digest = digest_text(json.dumps(value))
+                contents[digest] = value
+                run[part] = {**run[part], key: {"shared": digest}}
+        slim.append(run)
+    return slim, contents
+
+
+def _unshare(run: dict[str, Any], contents: dict[str, Any]) -> dict[str, Any]:
+    run = dict(run)
+    for part, key in _SHARED:
+        value = (run.get(part) or {}).get(key)
+        if isinstance(value, dict) and "shared" in value:
+            run[part] = {**run[part], key: contents[value["shared"]]}
+    return run
+
+
+def _ray_task(
+    task: Callable[[dict[str, Any]], dict[str, Any]],
+    run: dict[str, Any],
+    contents: dict[str, Any],
+) -> dict[str, Any]:
+    """A sweep task on a worker: the run with its files put back, its error as one line."""
+    try:
+        return task(_unshare(run, contents))
+    except Exception as exc:
+        raise RunError(_short(exc)) from None
 
 
 def table_text(rows: Sequence[dict[str, Any]]) -> str:
@@ -279,37 +363,25 @@ def _bar_update(bar: Any) -> Callable[[int, int, int, int], None]:
     return show
 
 
-def address_problem(address: str, timeout: float = 5.0) -> str | None:
-    """Why the Ray cluster at ``address`` (``HOST:PORT`` or ``ray://HOST:PORT``; ``auto`` is
-    left to Ray) cannot be reached, or None. Ray itself retries a dead address for minutes."""
-    import socket
-
-    if address == "auto":
-        return None
-    rest = address.removeprefix("ray://")
-    host, sep, port = rest.rpartition(":")
-    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        return "expected HOST:PORT or ray://HOST:PORT"
-    try:
-        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
-            return None
-    except OSError as exc:
-        return f"cannot connect ({exc.strerror or exc})"
-
-
 def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``python -m core sweep SPEC``: run the sweep, write its table, print a summary."""
-    from core.distributed.cluster import RayMissing
+    from core.distributed.cluster import ClusterUnreachable, RayMissing, check_address
+    from core.distributed.options import cluster_options
     from core.nodenet.persist import atomic_write_text
 
     try:
-        spec = load_spec(args.spec)
+        spec = load_spec(args.spec, check=False)
+        check_spec(spec, Path(args.spec).resolve().parent, args.spec, args.native_modules)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    if args.address and not args.serial:
-        problem = address_problem(args.address)
-        if problem:
-            raise CliError(f"--address {args.address}: {problem}")
+    cluster = cluster_options(args)
+    if args.workers is not None and cluster.address:
+        raise CliError("--workers sizes a local Ray; a cluster at --address has its own size")
+    if cluster.address and not args.serial:
+        try:  # before anything runs: Ray itself would retry a dead address for minutes
+            check_address(cluster.address)
+        except ClusterUnreachable as exc:
+            raise CliError(str(exc)) from None
     base = Path(args.spec).resolve().parent
     output = Path(args.output) if args.output else base / spec.output
     if not output.resolve().parent.is_dir():
@@ -317,16 +389,23 @@ def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         raise CliError(f"{option}: no such folder {str(output.parent)!r} for the table")
     show = (err.isatty() or args.progress) and not args.quiet
     try:
-        with progress_bar(len(expand(spec, base)), "runs", err, show) as bar:
+        count = len(expand(spec, base, args.native_modules))
+    except ValueError as exc:
+        raise CliError(f"{args.spec}: {exc}") from None
+    try:
+        with progress_bar(count, "runs", err, show) as bar:
             rows = run_sweep(
                 spec,
                 base,
-                address=args.address,
+                address=cluster.address,
                 workers=args.workers,
                 serial=args.serial,
                 progress=_bar_update(bar) if show else None,
+                resources=cluster.resources,
+                runtime_env=cluster.runtime_env,
+                native_modules=args.native_modules,
             )
-    except RayMissing as exc:
+    except (RayMissing, ClusterUnreachable) as exc:
         raise CliError(str(exc)) from None
     atomic_write_text(output, table_text(rows))
     retried = sum(r["attempts"] > 1 for r in rows)
@@ -346,13 +425,18 @@ def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def add_sweep_parser(sub: Any) -> None:
     """Add ``sweep`` to the CLI's subcommands (called by core.cli.build_parser)."""
+    from core.distributed.options import add_cluster_options
+
     s = sub.add_parser("sweep", help="run agents x parameters x seeds; write a CSV table")
     s.add_argument("spec", help="sweep file (.json or .toml); see docs/distributed.md")
-    s.add_argument("--address", help="Ray cluster to attach to (default: start Ray locally)")
+    add_cluster_options(s)
     s.add_argument(
         "--workers", type=positive_arg, help="local worker processes (default: CPU count)"
     )
     s.add_argument("--output", help="CSV file (default: the spec's output, next to the spec)")
+    s.add_argument(
+        "--native-modules", metavar="DIR", help="native-module folder (default: the spec's)"
+    )
     s.add_argument("--serial", action="store_true", help="run in this process, without Ray")
     s.add_argument("--progress", action="store_true", help="progress bar even when not a tty")
     s.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -163,14 +163,23 @@ def test_an_address_nobody_answers_is_refused_at_once(tmp_path: Path, no_runs: l
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     for address, message in [
-        (f"127.0.0.1:{port}", "cannot connect (Connection refused)"),
-        (f"ray://127.0.0.1:{port}", "cannot connect (Connection refused)"),
-        ("nowhere", "expected HOST:PORT or ray://HOST:PORT"),
-        ("127.0.0.1:99999", "expected HOST:PORT or ray://HOST:PORT"),
+        (
+            f"127.0.0.1:{port}",
+            f"cannot reach the Ray cluster at 127.0.0.1:{port} (Connection refused)",
+        ),
+        (
+            f"ray://127.0.0.1:{port}",
+            f"cannot reach the Ray cluster at ray://127.0.0.1:{port} (Connection refused)",
+        ),
+        ("nowhere", "--address 'nowhere': expected HOST:PORT, auto or ray://HOST:PORT"),
+        (
+            "127.0.0.1:99999",
+            "--address '127.0.0.1:99999': expected HOST:PORT, auto or ray://HOST:PORT",
+        ),
     ]:
         err = io.StringIO()
         assert main(["sweep", str(path), "--address", address], io.StringIO(), err) == 2
-        assert err.getvalue() == f"error: --address {address}: {message}\n"
+        assert err.getvalue() == f"error: {message}\n"
     assert no_runs == []
 
 
