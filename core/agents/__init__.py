@@ -1,9 +1,11 @@
-"""Agents (paper §2, §4.3): motivated agents (urges, modulators, protocol memory, planning),
-reflex nets, and ``Simulation``: a world file's agents running in lock-step."""
+"""Agents (paper §1, §2, §4, §4.3): motivated agents (grounded perception, urges, modulators,
+protocol memory, planning, signalling), reflex nets, and ``Simulation``: a world file's agents
+running in lock-step."""
 
 from .agent import Agent, place_agent
 from .build import DEFAULT_NET, build_agent_net
-from .memory import ProtocolMemory, Situation, perceive
+from .memory import ProtocolMemory, Situation
+from .recognition import Recogniser, Recognition
 from .motivation import (
     MODULATORS,
     MOTIVATIONAL_DATASOURCES,
@@ -26,6 +28,8 @@ __all__ = [
     "Plan",
     "ProtocolMemory",
     "RandomAgent",
+    "Recogniser",
+    "Recognition",
     "Simulation",
     "Situation",
     "Step",
@@ -33,7 +37,6 @@ __all__ = [
     "build_agent_net",
     "island",
     "make_plan",
-    "perceive",
     "place_agent",
     "run_agent",
     "search",

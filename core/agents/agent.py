@@ -1,11 +1,14 @@
-"""Agents: one node net coupled to one body in core.world (paper §2, §4.3).
+"""Agents: one node net coupled to one body in core.world (paper §1, §2, §4, §4.3).
 
 A motivated ``Agent`` is a controller (core.world.Controller): per round it senses (the world's
 DataSources and actuator feedback, through a ``WorldAdapter``), thinks (the motivational system
-updates, finished actions are learned from, an idle agent decides on a plan, a trial or
-exploration, and the net steps once through core.nodenet.runtime.Runner; plans run in it as
+updates; when an action has finished it perceives: the objects of its field are recognised in
+its net by hypothesis-based perception (core.agents.recognition) and make up a situation in
+protocol memory, which it learns from; an idle agent decides on a plan, a trial or
+exploration; the net steps through core.nodenet.runtime.Runner, and plans run in it as
 request/confirm scripts) and acts (at most one discrete action, on the rising edge of its
-DataTarget). It never steps the world: ``core.world.Lockstep`` does, once per round for all
+DataTarget; on wheels a move is a motor program, core.agents.motor; and the social signal its
+net emits). It never steps the world: ``core.world.Lockstep`` does, once per round for all
 agents; ``tick()`` is one such round for an agent alone in its world.
 
 ``think`` needs only the readings and the world's ``WorldSpec``, so the same agent can run in
@@ -27,20 +30,28 @@ from core.nodenet.persist import save_net
 from core.nodenet.runtime import Runner
 from core.nodenet.scripts import Script, build_net, request, script_state
 from core.world import ACTIONS as WORLD_ACTIONS
-from core.world import THRESHOLD, Mailbox, World, WorldAdapter, WorldError, WorldSpec
+from core.world import DATATARGETS, GRID_MOVES, THRESHOLD, WHEELS, Mailbox, World, WorldAdapter
+from core.world import WorldError, WorldSpec
 
+from . import senses
 from .build import ensure_motor
-from .memory import ACTIONS, CONSUMPTIVE, MOVES, REVERSE, ProtocolMemory, Situation, perceive
+from .layout import ensure_layout
+from .memory import ACTIONS, CONSUMPTIVE, MOVES, REVERSE, ProtocolMemory, Situation
 from .motivation import E_MIN, MODULATORS, PHYSICAL, URGES, Motivation
+from .motor import Motor
 from .planner import Plan, make_plan
-from .state import LifeLog, Pending, RunningPlan
+from .recognition import Recogniser
+from .state import LifeLog, Pending, RunningPlan, Tracked
 
 DEPTH_MIN, DEPTH_RES = 40, 60  # BFS depth 40 + 60 R: even a hurried plan can lead home
 GOAL_MIN = 0.1  # predicted (scaled) satisfaction that makes a place a goal
 SATED = 0.95  # a consuming motive keeps control until its level is back here
 EVENT = 0.005  # a level change (corrected for the body's own decay) that counts as an effect
 DECAY_EVERY = 20
-PLAN_WAIT = 60  # request/confirm wait per plan step, in net steps (a move takes up to 14)
+# request/confirm wait per plan step, in net steps: a move takes up to 14 ticks on the grid and
+# more on wheels, and perception adds net steps within a tick; the agent itself gives up a plan
+# that goes wrong, so this only catches an action that never reports
+PLAN_WAIT = 5000
 GOAL_PAUSE = 400  # ticks a place where consuming just failed (used up) is left alone
 EFFECT_SCALE = 4.0  # reinforcement per unit of level change (0.2 water -> 0.8)
 
@@ -52,7 +63,7 @@ def port(
     turns the one action it chose into a request. The same binding serves an agent in this
     process and one in another (core.distributed.hosts.WorldHost)."""
     names = world.spec(near_slots).datasources
-    box = Mailbox(names, WORLD_ACTIONS)
+    box = Mailbox(names, DATATARGETS)
     return WorldAdapter(world, agent_id, box, threshold=threshold, near_slots=near_slots)
 
 
@@ -92,7 +103,10 @@ class Agent:
         self.net = net
         self.seed = int(seed)
         self.runner = Runner(net, history=0)
-        self.memory = ProtocolMemory(net)
+        gestalts = world.gestalts if world is not None else spec.gestalts  # type: ignore[union-attr]
+        self.ids = ensure_layout(net, gestalts)
+        self.recogniser = Recogniser(net, self.runner, self.ids, gestalts)
+        self.memory = ProtocolMemory(net, self.ids, self.recogniser.things)
         self.motivation = Motivation()
         self.rng = np.random.default_rng(seed)
         if not (math.isfinite(threshold) and threshold > 0):
@@ -109,7 +123,7 @@ class Agent:
     # ---------------------------------------------------------------- setup
     def _ensure_motor(self) -> None:
         """Command registers -> actuators for single actions, and the modulator actuators."""
-        self.cmd: dict[str, str] = ensure_motor(self.net, self.memory.ids)
+        self.cmd: dict[str, str] = ensure_motor(self.net, self.ids)
 
     def _attach(self, world: World, agent_id: int | None) -> None:
         aid = world.add_agent() if agent_id is None else agent_id
@@ -120,6 +134,7 @@ class Agent:
         self.world = world
         self.agent_id = agent_id
         self.spec = spec
+        self.recogniser.meet(spec.gestalts)
         self.port = (
             port(world, agent_id, spec.near_slots, self.threshold) if world is not None else None
         )
@@ -140,6 +155,12 @@ class Agent:
         self.harmed_by: str | None = None
         self._reversed = False
         self._heading: str | None = None
+        # perception: the objects of the field recognised so far (by where they stand), their
+        # percept nodes, the ground concept under the agent
+        self.tracked: dict[tuple[int, float, float], Tracked] = {}
+        self.ground_code: int | None = None
+        self.motor = Motor()
+        self.wheeled = False
 
     @property
     def ticks(self) -> int:
@@ -163,6 +184,7 @@ class Agent:
             levels={**Motivation().levels, "competence": self.motivation.levels["competence"]}
         )
         self.memory.trace.clear()
+        self._clear_percepts()
         self._begin(world, aid, world.spec(self.near_slots))
 
     # ---------------------------------------------------------------- stepping
@@ -222,9 +244,10 @@ class Agent:
         self, elapsed: int = 1, readings: Mapping[str, float] | None = None
     ) -> dict[str, float]:
         """One tick of the mind on the readings of ``sense`` (or ``readings``): motivation,
-        learning, deciding, one net step. Returns the DataTargets for the world: the action
-        started now (at most one), else nothing. ``elapsed``: world ticks since the last round
-        (1 in lock-step)."""
+        perception and learning when an action has finished, deciding, the net's step.
+        Returns the DataTargets for the world: the action started now (at most one), the
+        wheels of a wheeled body and the social signal. ``elapsed``: world ticks since the
+        last round (1 in lock-step)."""
         if readings is not None:
             self._readings = dict(readings)
         self._out = {}
@@ -235,14 +258,24 @@ class Agent:
             self.alive = False
             self._end_plan(success=None)
             return {}
+        self.wheeled = values.get("body.wheeled", 0.0) > 0.5
         body = {n: values[f"body.{n}"] for n in PHYSICAL}
         mot = self.motivation
-        mot.update(body, int(values.get("agents.near", 0.0)))
+        mot.update(body, heard=values.get("signal.heard", 0.0))
         self.extra.update(mot.datasources())
+        if self.motor.action is not None:  # a wheeled move: the motor program reports
+            res = self.motor.update(values)
+            if res is not None and self.pending is not None:
+                values[self.pending.action] = float(res)  # read for one tick, like the world's
+        self.extra.update(self.motor.signals(values))
         values.update(self.extra)
-        # only what changed since the last tick: the net keeps DataSource values
+        # only what changed since the last tick: the net keeps DataSource values. Actuator
+        # feedback comes after perception: its net steps would otherwise show a plan step
+        # its action's result for several steps (and the next step with the same action
+        # would take it for its own)
         last = self._written
         changed = {k: v for k, v in values.items() if last.get(k) != v}
+        feedback = {k: changed.pop(k) for k in DATATARGETS if k in changed}
         self.net.set_datasources(changed)
         last.update(changed)
         if self.pending is not None:
@@ -252,7 +285,10 @@ class Agent:
             if values.get(a, 0.0) != 0.0:
                 self._on_result(a, values[a] > 0, values)
         if self.sit is None:
-            self.sit = self._recognise(values)
+            self.sit = self._perceive(values, {})
+        if feedback:
+            self.net.set_datasources(feedback)
+            last.update(feedback)
         if self.plan is not None:
             st = script_state(self.net, self.plan.top)
             if st == "failed" and self.pending is None:
@@ -265,6 +301,16 @@ class Agent:
         if self.started is not None and self.pending is None:
             lv = (body["food"], body["water"], body["integrity"])
             self.pending = Pending(self.started, self.sit, lv, self.percept)
+            if self.wheeled and self.started in GRID_MOVES:
+                self._out.pop(self.started, None)  # the motor program makes the move
+                self.motor.start(self.started, values["body.x"], values["body.y"])
+        targets = self.net.datatargets()
+        if self.wheeled:
+            for w in WHEELS:
+                v = targets.get(w, 0.0)
+                self._out[w] = v if math.isfinite(v) else 0.0
+        sig = targets.get("signal", 0.0)
+        self._out["signal"] = sig if math.isfinite(sig) else 0.0
         before = self.log.ticks
         self.log.ticks += elapsed
         due = self.log.ticks // DECAY_EVERY - before // DECAY_EVERY
@@ -297,14 +343,80 @@ class Agent:
         return {m: t.get(f"mod.{m}", 0.0) for m in MODULATORS}
 
     def _tested(self) -> int:
-        """How many object features recognition tests: 1 to 3, rising with resolution."""
+        """How many of a situation's objects its recognition compares: 1 to 3, rising with
+        the resolution level."""
         return 1 + int(round(2 * self.motivation.modulators["resolution"]))
 
-    def _recognise(self, values: dict[str, float]) -> str:
-        s = perceive(values, self.spec.gestalts, self.spec.near_slots)
-        self.percept = s
-        uid, known = self.memory.recognise(s, self._tested())
+    def _perceive(self, values: dict[str, float], expected: Mapping[str, float]) -> str:
+        """Perceive the field: objects new to it are recognised in the net (core.agents.
+        recognition; ``expected``: situation uid -> activation, what memory predicts here),
+        the ground if it changed; the percepts space shows the field; returns the situation
+        node (recognised in protocol memory, or new)."""
+        fld = senses.field(values, self.spec.gestalts, self.spec.near_slots)
+        keys = {s.key for s in fld}
+        new = [s for s in fld if s.key not in self.tracked]
+        code = int(round(values["body.terrain"]))
+        ask_ground = code if code != self.ground_code else None
+        recs = []
+        if new or ask_ground is not None:
+            recs, _ = self.recogniser.perceive(new, ask_ground, expected)
+            self.ground_code = code
+        # the percepts change after the tests, with the memory's changes: the net's
+        # structure changes once per perception
+        gone = [k for k in self.tracked if k not in keys]
+        if gone:
+            self.net.delete_nodes([self.tracked[k].percept for k in gone if self.tracked[k].percept])
+            for k in gone:
+                del self.tracked[k]
+        made = [(s, r) for s, r in zip(new, recs, strict=True) if r.concept is not None]
+        for (s, r), p in zip(made, self._percept_nodes(made), strict=True):
+            self.tracked[s.key] = Tracked(r.concept, r.name, p)  # type: ignore[arg-type]
+        objects, offsets = [], {}
+        for s in fld:
+            t = self.tracked.get(s.key)
+            if t is None:
+                continue
+            objects.append(f"{t.name}@{s.where}")
+            offsets.setdefault(t.name, (round(s.dx, 2), round(s.dy, 2)))
+        place = (int(math.floor(values["body.x"])), int(math.floor(values["body.y"])))
+        sit = Situation(place, code, tuple(objects))
+        self.percept = sit
+        uid, _known = self.memory.recognise(sit, self._tested(), offsets)
         return uid
+
+    def _percept_nodes(self, made: list[tuple[senses.Seen, Any]]) -> list[str]:
+        """A percept node per recognised object in the percepts space (an instance cat-linked
+        to its object concept, st = its offset; placed where it is relative to the agent)."""
+        if not made:
+            return []
+        net = self.net
+        ns = self.recogniser.perception.percept_space
+        uids = net.create_nodes(
+            "concept",
+            ns,
+            count=len(made),
+            names=[f"{r.name} at {s.dx:+.1f},{s.dy:+.1f}" for s, r in made],
+            positions=[(100.0 * s.dx, 100.0 * s.dy) for s, _ in made],
+        )
+        n = len(made)
+        concepts = [r.concept for _, r in made]
+        st = [(s.dx, s.dy, 0.0, 0.0) for s, _ in made]
+        net.create_links(
+            list(uids) + concepts,
+            ["cat"] * n + ["exp"] * n,
+            concepts + list(uids),
+            ["gen"] * (2 * n),
+            [1.0] * (2 * n),
+            st + st,
+        )
+        return list(uids)
+
+    def _clear_percepts(self) -> None:
+        gone = [t.percept for t in self.tracked.values() if t.percept]
+        if gone:
+            self.net.delete_nodes(gone)
+        self.tracked = {}
+        self.ground_code = None
 
     # ---------------------------------------------------------------- learning
     def _on_result(self, action: str, ok: bool, values: dict[str, float]) -> None:
@@ -312,14 +424,17 @@ class Agent:
         assert p is not None
         self.pending = None
         mem, mot = self.memory, self.motivation
-        new = self._recognise(values)
+        expected = self._expected(p.sit, action)
+        new = self._perceive(values, expected)
         if action not in ACTIONS:  # orientation (focus, probe): no protocol entry
             mot.note_expectation(ok)
             self.sit = new
             return
         do = mem.schema(p.sit, action)
         mot.note_expectation(new in mem.succ[do])
-        mem.record(p.sit, action, new)
+        was, now_s = mem.situation[p.sit].place, mem.situation[new].place
+        st = (float(now_s[0] - was[0]), float(now_s[1] - was[1]), 0.0, float(p.ticks))
+        mem.record(p.sit, action, new, st)
         cfg = self.spec.config
         now = (values["body.food"], values["body.water"], values["body.integrity"])
         drift = (
@@ -375,6 +490,23 @@ class Agent:
                     self._end_plan(success=None)
         elif action in CONSUMPTIVE:
             mot.note_outcome(effect)
+
+    def _expected(self, sit: str | None, action: str) -> dict[str, float]:
+        """What memory predicts after ``action`` in ``sit``: the situations it led to, by the
+        strength of the step (a plan step's expected situation at full strength)."""
+        out: dict[str, float] = {}
+        do = self.memory.do_of.get((sit, action)) if sit is not None else None
+        if do is not None:
+            links = self.memory.succ[do]
+            if links:
+                ws = self.net.get_link_weights(list(links.values()))
+                out = {s: float(w) for s, w in zip(links, ws, strict=True)}
+        rp = self.plan
+        if rp is not None and rp.index < len(rp.plan.steps):
+            exp = rp.plan.steps[rp.index].expect
+            if exp is not None:
+                out[exp] = 1.0
+        return out
 
     # ---------------------------------------------------------------- deciding
     def _expectancies(self) -> dict[str, float]:
@@ -544,7 +676,6 @@ class Agent:
         self.net.delete_nodespace(rp.nodespace)
 
     # ---------------------------------------------------------------- state
-    # ---------------------------------------------------------------- state
     def emotional_configuration(self) -> dict[str, float]:
         return self.motivation.emotional_configuration()
 
@@ -581,8 +712,22 @@ class Agent:
             "explorations": lg.explorations,
             "consumed": dict(lg.consumed),
             "memory": self.memory.stats(),
+            "perception": self.perception_stats(),
             "levels": {u: self.motivation.levels[u] for u in URGES},
         }
+
+    def perception_stats(self) -> dict[str, int]:
+        """Recognitions by how (expected, searched, new, merged), hypotheses tested, net
+        steps perception took, grounds perceived, and the schemas known."""
+        st = self.recogniser.stats
+        out = {k: int(st.get(k, 0)) for k in ("expected", "searched", "new", "merged")}
+        out.update(
+            hypotheses=int(st.get("hypotheses", 0)),
+            steps=int(st.get("steps", 0)),
+            grounds=int(st.get("grounds", 0)),
+            schemas=len(self.recogniser.of_concept),
+        )
+        return out
 
 
 __all__ = ["Agent", "place_agent", "port"]

@@ -1,27 +1,49 @@
-"""Builds the default agent net (saved_nets/agent_default.json): the motivational sensors and
-need concepts, action concepts, motor commands and modulator sensors/actuators, and empty
-feature and protocol spaces that fill with experience. No route or map is built in.
+"""Builds the default agent net (saved_nets/agent_default.json): sensor nodes for every
+modality of the default island (detectors of gestalt, colour, extent and weight of the attended
+object, the terrain, the attended object's position, the body), the motivational sensors and
+need concepts, action concepts on their actuators, motor commands, modulator sensors and
+actuators, signalling and the wheels; and empty feature, schema, object, affordance and
+protocol spaces that fill with experience. No object, route or map is built in.
 
 Run ``python -m core.agents.build`` to rewrite the shipped file.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 from core.nodenet import Nodenet
+from core.nodenet.perception import Perception
 from core.nodenet.persist import save_net
 
-from .memory import ACTIONS, ensure_layout
+from .layout import ACTIONS, ensure_layout
 from .motivation import MODULATORS
 
 DEFAULT_NET = Path(__file__).resolve().parents[2] / "saved_nets" / "agent_default.json"
 
 
-def build_agent_net(seed: int = 0) -> Nodenet:
-    """A fresh agent net with the fixed structure an Agent needs (and nothing learned)."""
-    net = Nodenet(seed=seed, name="agent_default")
-    ensure_motor(net, ensure_layout(net))
+def island_gestalts() -> tuple[str, ...]:
+    """The gestalts of the default island (the shipped net has a detector for each)."""
+    from core.world import default_world
+
+    return default_world().gestalts
+
+
+def build_agent_net(
+    seed: int = 0,
+    gestalts: Sequence[str] | None = None,
+    modalities: Sequence[str] | None = None,
+    name: str = "agent_default",
+) -> Nodenet:
+    """A fresh agent net with the fixed structure an Agent needs (and nothing learned):
+    detectors for ``modalities`` (default all: gestalt, colour, extent, weight; fewer for an
+    ablation) and the gestalts of ``gestalts`` (default: the island's)."""
+    net = Nodenet(seed=seed, name=name)
+    gs = island_gestalts() if gestalts is None else tuple(gestalts)
+    ids = ensure_layout(net, gs, modalities)
+    ensure_motor(net, ids)
+    Perception(net, nodespace=ids["perception"], standing=True, instantiate=False)
     return net
 
 
@@ -42,6 +64,8 @@ def ensure_motor(net: Nodenet, ids: dict[str, str]) -> dict[str, str]:
                 params={"datatarget": a},
             )
             net.create_link(r, "gen", m, "gen")
+            if a in ACTIONS:  # the action concept rests on its actuator
+                net.create_link(ids[f"act.{a}"], "sub", m, "gen")
             found = [r]
         cmd[a] = found[0]
     mot = ids["motivation"]

@@ -1,19 +1,19 @@
 """Protocol memory as node structure (paper §4.3) and learned situation/action/demand links (§2).
 
-Node spaces of the agent net (created by :func:`ensure_layout`):
+Node spaces (core.agents.layout): ``protocol`` holds situation concepts
+``sit|<place>|<ground>|<object>@<where>,...`` and schema concepts ``do|<situation uid>|<action>``
+(a situation with the action performed in it); ``affordances`` holds ``aff|<thing>|<action>``
+(doing the action where the thing is within reach).
 
-* ``motivation``: a sensor per urge (DataSource ``urge.<u>``) feeding a concept ``need.<u>``;
-* ``actions``: a concept ``act.<a>`` per action;
-* ``features``: a concept per perceived feature (``feat.<gestalt>:<rgb>@<where>``,
-  ``feat.ground.<n>``) and affordance concepts ``aff|<feature>|<action>``;
-* ``protocol``: situation concepts ``sit|<place>|<ground>|<features>`` and schema concepts
-  ``do|<situation uid>|<action>`` (a situation with the action performed in it).
-
-Links: ``sit --por--> do --por--> sit'`` (with ret reciprocals) is one experienced step;
-``do --sub--> act.<a>``; ``sit --sub--> feat``; ``need.<u> --gen--> do`` is a learned effect
-(weight > 0 satisfied the need, < 0 harmed it); ``need.<u> --gen--> aff`` is a learned
-affordance weight (Rescorla-Wagner). The Python index here is a cache rebuilt from
-node names and links, so a saved and reloaded net has the same memory.
+A situation is a spatial arrangement of recognised objects (core.agents.recognition): it
+sub-links (with sur reciprocals) the ground concept it was on, the link's ``st`` = (x, y, 0, 0)
+the place, and each object concept it contained, ``st`` = (dx, dy, 0, 0) the object's offset
+from the agent (eq. 7). ``sit --por--> do --por--> sit'`` (with ret reciprocals) is one
+experienced step, the second link's ``st`` = (dx, dy, 0, ticks) of the step; ``do --sub-->
+act.<a>``; ``need.<u> --gen--> do`` is a learned effect (weight > 0 satisfied the need, < 0
+harmed it); ``need.<u> --gen--> aff`` is a learned affordance weight (Rescorla-Wagner). The
+Python index here is a cache rebuilt from node names and links, so a saved and reloaded net
+has the same memory.
 """
 
 from __future__ import annotations
@@ -22,11 +22,11 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from core.nodenet import Nodenet
+from core.nodenet import Nodenet, builders
 
+from .layout import ACTIONS, ensure_layout
 from .motivation import URGES
 
-ACTIONS: tuple[str, ...] = ("move_north", "move_east", "move_south", "move_west", "eat", "drink")
 MOVES: tuple[str, ...] = ACTIONS[:4]
 REVERSE = {
     "move_north": "move_south",
@@ -34,7 +34,6 @@ REVERSE = {
     "move_east": "move_west",
     "move_west": "move_east",
 }
-SPACES = ("motivation", "actions", "features", "protocol")
 
 W_NEW = 0.2  # strength of a freshly experienced step
 W_REPEAT = 0.05  # added when a step is experienced again
@@ -47,110 +46,54 @@ EFFECT_GAIN = 4.0  # an urge change of 0.25 gives a need link of 1
 EFFECT_RATE = 0.5  # need links move this far towards the observed effect
 AFF_RATE = 1.0  # the summed prediction moves all the way to an observed effect ...
 AFF_EXTINCTION = 0.25  # ... but only this far when nothing came of it (used up, regrowing)
-PART_HERE = 1.6  # a sensed part this close belongs to an object in reach (no extent is sensed)
 GROUND_SALIENCE = 0.2  # the ground is background: an object in reach takes most of the credit
-HERE = 1.0  # an object whose near edge is this close to the agent's centre is within reach
 CONSUMPTIVE: tuple[str, ...] = ("eat", "drink")  # actions on what is within reach
 
 
 @dataclass(frozen=True)
 class Situation:
-    """A perceived situation: place cell, ground code and object features nearest first."""
+    """A perceived situation: place cell, ground code and the recognised objects nearest
+    first, each ``<object concept name>@<where>`` (core.agents.senses.where)."""
 
     place: tuple[int, int]
     ground: int
-    features: tuple[str, ...]
+    objects: tuple[str, ...]
 
     def name(self) -> str:
-        return f"sit|{self.place[0]},{self.place[1]}|{self.ground}|{','.join(self.features)}"
+        return f"sit|{self.place[0]},{self.place[1]}|{self.ground}|{','.join(self.objects)}"
 
     def here(self) -> tuple[str, ...]:
-        """The features within reach: the ground and the objects ``@here`` (what eat and
-        drink can act on); affordances are learned on these."""
-        return (f"ground.{self.ground}", *(f for f in self.features if f.endswith("@here")))
+        """What is within reach: the ground and the objects ``@here`` (what eat and drink can
+        act on), as concept names; affordances are learned on these."""
+        inside = (o.rsplit("@", 1)[0] for o in self.objects if o.endswith("@here"))
+        return (f"ground.{self.ground}", *dict.fromkeys(inside))
 
     @staticmethod
     def parse(name: str) -> Situation:
-        _, place, ground, feats = name.split("|")
+        _, place, ground, objs = name.split("|")
         x, y = place.split(",")
-        return Situation((int(x), int(y)), int(ground), tuple(f for f in feats.split(",") if f))
-
-
-def _where(dx: float, dy: float, dist: float, extent: float = 0.0) -> str:
-    if dist - extent / 2 <= HERE:
-        return "here"  # within reach of eat/drink (a mushroom on a diagonal cell is not)
-    sector = ("E", "NE", "N", "NW", "W", "SW", "S", "SE")[
-        round(math.atan2(dy, dx) / (math.pi / 4)) % 8
-    ]
-    return sector if dist <= 4.0 else sector + "far"
-
-
-def perceive(values: dict[str, float], gestalts: Sequence[str], near_slots: int = 3) -> Situation:
-    """The full-resolution situation from the world's DataSources (see docs/world.md)."""
-    feats: list[tuple[float, str]] = []
-    for i in range(near_slots):
-        if values.get(f"near.{i}.present", 0.0) > 0.5:
-            gid = int(round(values[f"near.{i}.gestalt"]))
-            g = gestalts[gid - 1] if 0 < gid <= len(gestalts) else "thing"
-            # colour in tenths per channel: the paper's colour modality; it tells a hazel from
-            # a thorn bush (both gestalt "bush") and a fly agaric from a champignon
-            col = "".join(
-                str(min(9, int(values.get(f"near.{i}.{c}", 0.0) * 10)))
-                for c in ("red", "green", "blue")
-            )
-            d = values[f"near.{i}.dist"]
-            ext = values.get(f"near.{i}.extent", 0.0)
-            where = _where(values[f"near.{i}.dx"], values[f"near.{i}.dy"], d, ext)
-            feats.append((d, f"{g}:{col}@{where}"))
-    if values.get("seen.nut.present", 0.0) > 0.5:
-        d = values["seen.nut.dist"]
-        # a part (a nut) is in reach with its whole (the bush), not by its own distance
-        where = "here" if d < PART_HERE else _where(values["seen.nut.dx"], values["seen.nut.dy"], d)
-        feats.append((d, f"nut@{where}"))
-    feats.sort()
-    place = (int(math.floor(values["body.x"])), int(math.floor(values["body.y"])))
-    return Situation(place, int(round(values["body.terrain"])), tuple(f for _, f in feats))
-
-
-def ensure_layout(net: Nodenet) -> dict[str, str]:
-    """Create (or find) the agent's node spaces and fixed nodes; returns name -> uid."""
-    out: dict[str, str] = {}
-    by_name = {net.nodespace(s).name: s for s in net.nodespaces(net.root)}
-    for k, name in enumerate(SPACES):
-        out[name] = by_name.get(name) or net.create_nodespace(
-            net.root, name, position=(0.0, 300.0 * k)
-        )
-    mot = out["motivation"]
-    for k, u in enumerate(URGES):
-        if not net.find_nodes(f"need.{u}", mot):
-            s = net.create_node(
-                "sensor",
-                mot,
-                name=f"urge.{u}",
-                position=(0.0, 80.0 * k),
-                params={"datasource": f"urge.{u}"},
-            )
-            n = net.create_node("concept", mot, name=f"need.{u}", position=(200.0, 80.0 * k))
-            net.create_link(s, "gen", n, "gen")
-        out[f"need.{u}"] = net.find_nodes(f"need.{u}", mot)[0]
-    for k, a in enumerate(ACTIONS):
-        if not net.find_nodes(f"act.{a}", out["actions"]):
-            net.create_node("concept", out["actions"], name=f"act.{a}", position=(100.0 * k, 0.0))
-        out[f"act.{a}"] = net.find_nodes(f"act.{a}", out["actions"])[0]
-    # Spreading runs backwards only (ret): an urge pre-activates its goal schemas and, along
-    # ret links, the situations and steps that led there; forward (por) spreading would flood
-    # the whole protocol.
-    net.set_activator(out["protocol"], "por", 0.0)
-    return out
+        return Situation((int(x), int(y)), int(ground), tuple(f for f in objs.split(",") if f))
 
 
 class ProtocolMemory:
-    """Situations, experienced steps and learned effects stored in ``net``."""
+    """Situations, experienced steps and learned effects stored in ``net``.
 
-    def __init__(self, net: Nodenet) -> None:
+    ``ids``: the agent's node spaces and fixed nodes (core.agents.layout.ensure_layout, made
+    if not given); ``things``: object and ground concept names -> uids (the recogniser's),
+    which situations and affordances sub-link."""
+
+    def __init__(
+        self,
+        net: Nodenet,
+        ids: dict[str, str] | None = None,
+        things: dict[str, str] | None = None,
+    ) -> None:
         self.net = net
-        self.ids = ensure_layout(net)
+        self.ids = ensure_layout(net) if ids is None else ids
         self.proto = self.ids["protocol"]
+        if things is None:
+            things = {net.node(u).name: u for u in net.nodes(self.ids["objects"])}
+        self.things = things
         self.sit_of: dict[Situation, str] = {}
         self.by_place: dict[tuple[tuple[int, int], int], list[Situation]] = {}
         self.situation: dict[str, Situation] = {}  # in the order they were made
@@ -161,35 +104,32 @@ class ProtocolMemory:
         self.succ: dict[str, dict[str, int]] = {}  # do uid -> {next sit uid: por link id}
         self.ret_of: dict[int, int] = {}  # por link id -> its ret reciprocal
         self.effects: dict[str, dict[str, int]] = {}  # do uid -> {urge: need link id}
-        self.feature_uid: dict[str, str] = {}
         self.trace: list[int] = []  # por link ids of the recent steps, newest last
-        # affordances: (feature, action) -> node uid; their learned effects, mirrored in Python
+        # affordances: (thing, action) -> node uid; their learned effects, mirrored in Python
         self.aff: dict[tuple[str, str], str] = {}
         self.aff_links: dict[str, dict[str, int]] = {}  # aff uid -> {urge: need link id}
-        self.aff_w: dict[tuple[str, str], dict[str, float]] = {}  # (feature, action) -> effects
+        self.aff_w: dict[tuple[str, str], dict[str, float]] = {}  # (thing, action) -> effects
         self.aff_version = 0  # bumped whenever an affordance is learned (for callers' caches)
         self._rebuild()
 
     # ------------------------------------------------------------- the cache
     def _rebuild(self) -> None:
         net = self.net
-        for uid in net.nodes(self.ids["features"]):
+        for uid in net.nodes(self.ids["affordances"]):
             name = net.node(uid).name
-            if name.startswith("aff|"):
+            if name.startswith("aff|") and name.count("|") == 2:
                 _, f, a = name.split("|")
                 self.aff[(f, a)] = uid
                 self.aff_links[uid] = {}
                 self.aff_w[(f, a)] = {}
-            else:
-                self.feature_uid[name] = uid
         aff_key = {uid: k for k, uid in self.aff.items()}
         for uid in net.nodes(self.proto):
             name = net.node(uid).name
-            if name.startswith("sit|"):
+            if name.startswith("sit|") and name.count("|") == 3:
                 self._index_sit(Situation.parse(name), uid)
         for uid in net.nodes(self.proto):
             name = net.node(uid).name
-            if name.startswith("do|"):
+            if name.startswith("do|") and name.count("|") == 2:
                 _, s, a = name.split("|")
                 self.do_of[(s, a)] = uid
                 self.action_of[uid] = a
@@ -216,48 +156,62 @@ class ProtocolMemory:
         self.by_place.setdefault((s.place, s.ground), []).append(s)
 
     # ----------------------------------------------------------- recognition
-    def recognise(self, s: Situation, tested: int) -> tuple[str, bool]:
+    def recognise(
+        self,
+        s: Situation,
+        tested: int,
+        offsets: dict[str, tuple[float, float]] | None = None,
+    ) -> tuple[str, bool]:
         """The situation node matching ``s`` on place, ground and its first ``tested``
-        features (the resolution level sets how many); a new node if none. Returns (uid, known)."""
+        objects (the resolution level sets how many); a new node if none (``offsets``: where
+        each object concept was, relative to the agent, for the links' st). Returns
+        (uid, known)."""
         if tested < 0:
-            raise ValueError(f"the number of tested features must be >= 0, got {tested}")
+            raise ValueError(f"the number of tested objects must be >= 0, got {tested}")
         if s in self.sit_of:
             return self.sit_of[s], True
-        key = s.features[:tested]
+        key = s.objects[:tested]
         best, score = None, -1
         for cand in self.by_place.get((s.place, s.ground), []):
-            if cand.features[:tested] == key:
-                sc = len(set(cand.features) & set(s.features))
+            if cand.objects[:tested] == key:
+                sc = len(set(cand.objects) & set(s.objects))
                 if sc > score:
                     best, score = cand, sc
         if best is not None:
             return self.sit_of[best], True
-        return self._new_situation(s), False
+        return self._new_situation(s, offsets or {}), False
 
-    def _new_situation(self, s: Situation) -> str:
+    def _new_situation(self, s: Situation, offsets: dict[str, tuple[float, float]]) -> str:
+        """A situation concept sub-linking its ground (st = the place) and each object
+        concept once (st = its offset; a second instance of a concept is in the name only:
+        links are unique per pair of nodes)."""
         net = self.net
         uid = net.create_node(
             "concept", self.proto, name=s.name(), position=(20.0 * s.place[0], 20.0 * s.place[1])
         )
         self._index_sit(s, uid)
-        feats = list(dict.fromkeys([f"feat.ground.{s.ground}", *(f"feat.{f}" for f in s.features)]))
-        for f in feats:
-            if f not in self.feature_uid:
-                k = len(self.feature_uid)
-                self.feature_uid[f] = net.create_node(
-                    "concept",
-                    self.ids["features"],
-                    name=f,
-                    position=(60.0 * (k % 20), 60.0 * (k // 20)),
-                )
-        net.create_links(
-            [uid] * len(feats),
-            ["sub"] * len(feats),
-            [self.feature_uid[f] for f in feats],
-            ["gen"] * len(feats),
-            [1.0] * len(feats),
-            [(0.0, 0.0, 0.0, 0.0)] * len(feats),
-        )
+        parts: dict[str, tuple[float, float, float, float]] = {}
+        ground = self.things.get(f"ground.{s.ground}")
+        if ground is not None:
+            parts[ground] = (float(s.place[0]), float(s.place[1]), 0.0, 0.0)
+        for o in s.objects:
+            name = o.rsplit("@", 1)[0]
+            c = self.things.get(name)
+            if c is not None and c not in parts:
+                dx, dy = offsets.get(name, (0.0, 0.0))
+                parts[c] = (float(dx), float(dy), 0.0, 0.0)
+        if parts:
+            n = len(parts)
+            targets = list(parts)
+            sts = list(parts.values())
+            net.create_links(
+                [uid] * n + targets,
+                ["sub"] * n + ["sur"] * n,
+                targets + [uid] * n,
+                ["gen"] * (2 * n),
+                [1.0] * (2 * n),
+                sts + sts,
+            )
         return uid
 
     def schema(self, sit: str, action: str) -> str:
@@ -281,21 +235,34 @@ class ProtocolMemory:
             self.succ[uid] = {}
         return self.do_of[key]
 
-    def _pair(self, a: str, b: str, weight: float = W_MAX) -> tuple[int, int]:
+    def _pair(
+        self,
+        a: str,
+        b: str,
+        weight: float = W_MAX,
+        st: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+    ) -> tuple[int, int]:
         ids = self.net.create_links(
             [a, b],
             ["por", "ret"],
             [b, a],
             ["gen", "gen"],
             [weight, weight],
-            [(0.0, 0.0, 0.0, 0.0)] * 2,
+            [tuple(st)] * 2,
         )
         return ids[0], ids[1]
 
     # ------------------------------------------------------------- experience
-    def record(self, sit: str, action: str, result: str) -> str:
+    def record(
+        self,
+        sit: str,
+        action: str,
+        result: str,
+        st: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+    ) -> str:
         """One experienced step: ``action`` in ``sit`` led to ``result``. Strengthens (or
-        creates) the por link do -> result and appends it to the trace. Returns the do uid."""
+        creates) the por link do -> result and appends it to the trace; a new link's ``st``
+        is the step's (dx, dy, 0, ticks). Returns the do uid."""
         do = self.schema(sit, action)
         if result not in self.situation:
             raise ValueError(f"{result!r} is not a situation node")
@@ -305,7 +272,7 @@ class ProtocolMemory:
             w = min(W_MAX, max(W_NEW, float(self.net.get_link_weights([lid])[0])) + W_REPEAT)
             self._set(lid, w)
         else:
-            lid, back = self._pair(do, result, W_NEW)
+            lid, back = self._pair(do, result, W_NEW, st)
             links[result] = lid
             self.ret_of[lid] = back
         self.trace.append(lid)
@@ -402,26 +369,23 @@ class ProtocolMemory:
         self.trace = [t for t in self.trace if t not in dels]
 
     # ------------------------------------------------------------ affordances
-    def _affordance(self, feature: str, action: str) -> str:
-        """The concept ``aff|<feature>|<action>`` (created on demand): doing ``action`` where
-        ``feature`` is within reach; sub links to the feature and the action concept."""
-        key = (feature, action)
+    def _affordance(self, thing: str, action: str) -> str:
+        """The concept ``aff|<thing>|<action>`` (created on demand): doing ``action`` where
+        ``thing`` (an object or ground concept name) is within reach; sub links to the thing's
+        concept and the action concept."""
+        key = (thing, action)
         if key not in self.aff:
             net = self.net
-            f = f"feat.{feature}"
-            if f not in self.feature_uid:
-                k = len(self.feature_uid)
-                self.feature_uid[f] = net.create_node(
-                    "concept", self.ids["features"], name=f, position=(60.0 * (k % 20), 0.0)
-                )
-            x, y = net.node(self.feature_uid[f]).position
+            k = len(self.aff)
             uid = net.create_node(
                 "concept",
-                self.ids["features"],
-                name=f"aff|{feature}|{action}",
-                position=(x + 10, y + 30 + 10 * CONSUMPTIVE.index(action)),
+                self.ids["affordances"],
+                name=f"aff|{thing}|{action}",
+                position=(80.0 * (k % 10), 80.0 * (k // 10)),
             )
-            net.create_link(uid, "sub", self.feature_uid[f], "gen")
+            concept = self.things.get(thing)
+            if concept is not None:
+                builders.link_pair(net, uid, concept, "sub")
             net.create_link(uid, "sub", self.ids[f"act.{action}"], "gen")
             self.aff[key] = uid
             self.aff_links[uid] = {}
@@ -438,7 +402,7 @@ class ProtocolMemory:
         return out
 
     def untested(self, features: Iterable[str], action: str) -> bool:
-        """Some feature within reach was never seen with this action (trial and error)."""
+        """Some thing within reach was never tried with this action (trial and error)."""
         return any((f, action) not in self.aff for f in features)
 
     def learn_affordance(
@@ -521,4 +485,5 @@ class ProtocolMemory:
             "schemas": len(self.action_of),
             "steps": len(self.ret_of),
             "effects": sum(len(e) for e in self.effects.values()),
+            "affordances": len(self.aff),
         }

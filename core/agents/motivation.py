@@ -28,7 +28,7 @@ AROUSAL_GAIN = 5.0  # how strongly a sudden urge change raises activation
 COMPETENCE_RATE = 0.1
 CERTAINTY_RATE = 0.05
 AFFILIATION_DECAY = 0.0002  # per tick
-AFFILIATION_GAIN = 0.01  # per tick and nearby agent (a "signal from another agent")
+AFFILIATION_GAIN = 0.01  # per tick and unit of signal heard (the others' friendly signals)
 
 
 def _clip(x: float, lo: float = 0.0, hi: float = 1.0) -> float:
@@ -85,15 +85,16 @@ class Motivation:
             return _clip((1.0 - level - TOLERANCE) / (1.0 - TOLERANCE))
         return COGNITIVE_WEIGHT * (1.0 - level)
 
-    def update(self, body: Mapping[str, float], neighbours: int = 0) -> None:
-        """One tick: physical levels from the body, affiliation from nearby agents, then the
-        urges, their changes (pleasure/displeasure) and the modulators."""
+    def update(self, body: Mapping[str, float], heard: float = 0.0) -> None:
+        """One tick: physical levels from the body, affiliation from the signals heard from
+        other agents (``signal.heard``: positive signals satisfy it, negative ones frustrate
+        it), then the urges, their changes (pleasure/displeasure) and the modulators."""
         for name in PHYSICAL:
             if name in body:
                 self.levels[name] = _clip(_check_level(name, body[name]))
-        if neighbours < 0:
-            raise ValueError(f"neighbours must be >= 0, got {neighbours}")
-        aff = self.levels["affiliation"] - AFFILIATION_DECAY + AFFILIATION_GAIN * neighbours
+        if not math.isfinite(heard):
+            raise ValueError(f"the signal heard must be finite, got {heard}")
+        aff = self.levels["affiliation"] - AFFILIATION_DECAY + AFFILIATION_GAIN * heard
         self.levels["affiliation"] = _clip(aff)
         for name in URGES:
             new = self.intensity(name, self.levels[name])

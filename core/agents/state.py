@@ -30,6 +30,16 @@ class Pending:
     moved: float = 0.0
 
 
+@dataclass(frozen=True)
+class Tracked:
+    """An object of the field recognised once and tracked while it stays there: its object
+    concept, the concept's name and its percept node."""
+
+    concept: str
+    name: str
+    percept: str
+
+
 @dataclass
 class RunningPlan:
     plan: Plan
@@ -131,6 +141,13 @@ class AgentStateModel(_Model):
     prev: dict[str, float] = {}  # last action DataTarget values (actions start on a rise)
     trace: list[tuple[str, str, str, str]] = []  # recent steps' por links by their ends
     seen: dict[str, int] = {}  # newest result fed back, per action
+    # perception: the tracked field (gestalt id, x, y, concept, name, percept node) and the
+    # ground code perceived last; a running wheeled move (action, goal x, goal y, ticks,
+    # best distance, ticks without progress)
+    tracked: list[tuple[int, float, float, str, str, str]] = []
+    ground_code: int | None = None
+    motor: tuple[str, float, float, int, float, int] | None = None
+    recognised: dict[str, int] = {}  # the recogniser's counters
 
 
 def agent_state(agent: Agent) -> dict[str, Any]:
@@ -185,6 +202,18 @@ def agent_state(agent: Agent) -> dict[str, Any]:
         prev=agent._prev,  # noqa: SLF001
         trace=trace,
         seen=agent.port.feedback_state() if agent.port is not None else {},
+        tracked=[(k[0], k[1], k[2], t.concept, t.name, t.percept) for k, t in agent.tracked.items()],
+        ground_code=agent.ground_code,
+        motor=None
+        if agent.motor.action is None
+        else (
+            agent.motor.action,
+            *agent.motor.goal,
+            agent.motor.ticks,
+            min(agent.motor.best, 1e9),
+            agent.motor.stuck,
+        ),
+        recognised=dict(agent.recogniser.stats),
     )
     return m.model_dump(mode="json")
 
@@ -207,6 +236,7 @@ def restore_agent_state(agent: Agent, state: dict[str, Any]) -> None:
             raise StateError("$.plan.nodespace", f"the net has no node space {m.plan.nodespace}")
         if m.plan.index >= len(m.plan.steps):
             raise StateError("$.plan.index", "past the plan's last step")
+    uids += [t[3] for t in m.tracked] + [t[5] for t in m.tracked if t[5]]
     for uid in uids:
         if uid is not None and not net.has_node(uid):
             raise StateError(
@@ -272,3 +302,13 @@ def restore_agent_state(agent: Agent, state: dict[str, Any]) -> None:
     agent.memory.trace = trace
     if agent.port is not None:
         agent.port.set_feedback_state(m.seen)
+    agent.tracked = {(g, x, y): Tracked(c, n, p) for g, x, y, c, n, p in m.tracked}
+    agent.ground_code = m.ground_code
+    mo = agent.motor
+    if m.motor is None:
+        mo.action = None
+    else:
+        mo.action, gx, gy, mo.ticks, mo.best, mo.stuck = m.motor
+        mo.goal = (gx, gy)
+    agent.recogniser.stats.clear()
+    agent.recogniser.stats.update(m.recognised)

@@ -363,6 +363,20 @@ class Nodenet(ValueMethods, LinkMethods):
         with self.lock:
             return self.types[self._t.nodes.type[self._t.node(uid)]]
 
+    def uid_counters(self) -> tuple[int, int]:
+        """How far fresh uids have counted (nodes n1, n2, ...; node spaces s1, s2, ...). A
+        net saved with its state keeps them, so a loaded net names the nodes it creates as
+        the original would have, even after deletions left gaps."""
+        with self.lock:
+            return int(self._t.nodes.uid_counter), int(self._t.spaces.counter)
+
+    def set_uid_counters(self, nodes: int, spaces: int) -> None:
+        with self.lock:
+            for v in (nodes, spaces):
+                if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                    raise NodenetError(f"uid counters must be whole numbers >= 0, got {v!r}")
+            self._t.nodes.uid_counter, self._t.spaces.counter = nodes, spaces
+
     def find_nodes(self, name: str, nodespace: str | None = None) -> list[str]:
         """Uids of the live nodes called ``name``."""
         with self.lock:

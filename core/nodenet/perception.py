@@ -19,29 +19,54 @@ from .recon import recon_state
 from .scripts import Script, ScriptNet, build_net
 
 PERCEPT_SPACE = "percepts"
+SOURCE_NAME = "hypothesis source"
+STANDING_PREFIX = "hypothesis: "
 
 
 @dataclass
 class Perception:
-    """Bottom-up hypotheses, top-down tests, confirmed percepts in their own node space."""
+    """Bottom-up hypotheses, top-down tests, confirmed percepts in their own node space.
+
+    ``standing``: each concept that was ever a hypothesis keeps an activation source of its
+    own (a self-looped register ``hypothesis: <name>`` linked to its sub slot), switched on
+    while it is a hypothesis and off otherwise, so raising and dropping a hypothesis changes an
+    activation, not the net (an agent perceiving every few ticks would otherwise change its
+    net's structure or weights, which the engine caches, each time). ``instantiate``: a confirmed hypothesis gets a
+    percept node (an instance cat-linked to the concept) in ``percept_space``; without it the
+    caller makes its own percepts (``percepts`` then maps a confirmed concept to "").
+    """
 
     net: Nodenet
     nodespace: str | None = None
     percept_space: str = ""
     source: str = ""
-    hypotheses: dict[str, int] = field(default_factory=dict)  # concept -> source link id
+    hypotheses: dict[str, int] = field(default_factory=dict)  # concept -> source link (-1: standing)
     percepts: dict[str, str] = field(default_factory=dict)  # concept -> percept node
     failed: set[str] = field(default_factory=set)
+    standing: bool = False
+    instantiate: bool = True
+    _links: dict[str, str] = field(default_factory=dict)  # standing sources, concept -> register
 
     def __post_init__(self) -> None:
         net = self.net
         ns = self.nodespace if self.nodespace is not None else net.root
         if not self.percept_space:
-            self.percept_space = net.create_nodespace(ns, name=PERCEPT_SPACE)
+            found = [s for s in net.nodespaces(ns) if net.nodespace(s).name == PERCEPT_SPACE]
+            self.percept_space = found[0] if found else net.create_nodespace(ns, PERCEPT_SPACE)
         if not self.source:
-            self.source = net.create_node("register", ns, name="hypothesis source")
-            net.create_link(self.source, "gen", self.source, "gen")
+            found = net.find_nodes(SOURCE_NAME, ns)
+            if found:
+                self.source = found[0]
+            else:
+                self.source = net.create_node("register", ns, name=SOURCE_NAME)
+                net.create_link(self.source, "gen", self.source, "gen")
         net.set_gate_output(self.source, "gen", 1.0)
+        if self.standing:  # a saved net keeps its standing sources
+            for reg in net.nodes(ns, type="register"):
+                if net.node(reg).name.startswith(STANDING_PREFIX):
+                    for li in net.outgoing_links(reg, "gen"):
+                        if li.target != reg and li.slot == "sub":
+                            self._links[li.target] = reg
 
     def concepts_of(self, sensor: str) -> list[str]:
         """The topmost recon concepts ``sensor`` is part of (climbing sur links)."""
@@ -62,36 +87,100 @@ class Perception:
                 tops.append(u)
         return sorted(tops)
 
+    def candidates(self, sensors: list[str] | None = None) -> list[str]:
+        """Concepts of the triggered sensors (value > 0) among ``sensors`` (default: every
+        sensor of the net) that are neither hypotheses nor decided yet, sorted."""
+        net = self.net
+        out: set[str] = set()
+        for sensor in net.nodes(type="sensor") if sensors is None else sensors:
+            if net.gate(sensor, "gen") > 0.0:
+                out.update(self.concepts_of(sensor))
+        busy = set(self.hypotheses) | set(self.percepts) | self.failed
+        return sorted(out - busy)
+
+    def hypothesise(self, concepts: list[str]) -> list[str]:
+        """Mark ``concepts`` as hypotheses (linked to the activation source, so they are
+        tested top-down from the next step); returns the ones that were not yet."""
+        net = self.net
+        new = [c for c in concepts if c not in self.hypotheses]
+        if not self.standing:
+            for c in new:
+                self.hypotheses[c] = net.create_link(self.source, "gen", c, "sub")
+            return new
+        make = [c for c in new if c not in self._links]
+        if make:
+            ns = self.nodespace if self.nodespace is not None else net.root
+            x, y = net.node(self.source).position
+            regs = net.create_nodes(
+                "register",
+                ns,
+                count=len(make),
+                names=[f"{STANDING_PREFIX}{net.node(c).name}" for c in make],
+                positions=[(x + 60.0 * (k + len(self._links)), y + 60.0) for k in range(len(make))],
+            )
+            n = len(make)
+            net.create_links(
+                list(regs) * 2,
+                ["gen"] * (2 * n),
+                list(regs) + make,
+                ["gen"] * n + ["sub"] * n,
+                [1.0] * (2 * n),
+                [(0.0, 0.0, 0.0, 0.0)] * (2 * n),
+            )
+            self._links.update(zip(make, regs, strict=True))
+        for c in new:
+            self.hypotheses[c] = -1
+            net.set_gate_output(self._links[c], "gen", 1.0)
+        return new
+
     def trigger(self) -> list[str]:
         """Turn concepts of triggered sensors into hypotheses; returns the new ones."""
-        net = self.net
-        new = []
-        for sensor in net.nodes(type="sensor"):
-            if net.gate(sensor, "gen") <= 0.0:
-                continue
-            for c in self.concepts_of(sensor):
-                if c in self.hypotheses or c in self.percepts or c in self.failed:
-                    continue
-                self.hypotheses[c] = net.create_link(self.source, "gen", c, "sub")
-                new.append(c)
-        return new
+        return self.hypothesise(self.candidates())
+
+    def _drop(self, concepts: list[str]) -> None:
+        if not concepts:
+            return
+        if self.standing:
+            for c in concepts:
+                self.net.set_gate_output(self._links[c], "gen", 0.0)
+        else:
+            self.net.delete_links([self.hypotheses[c] for c in concepts])
+        for c in concepts:
+            del self.hypotheses[c]
 
     def update(self) -> None:
         """Move decided hypotheses to percepts or to the failed set."""
         net = self.net
-        for c, lid in list(self.hypotheses.items()):
+        decided = []
+        for c in list(self.hypotheses):
             st = recon_state(net, c)
             if st == "confirmed":
-                name = net.node(c).name
-                p = net.create_node("concept", self.percept_space, name=name)
-                builders.categorise(net, p, c)
-                self.percepts[c] = p
+                if self.instantiate:
+                    p = net.create_node("concept", self.percept_space, name=net.node(c).name)
+                    builders.categorise(net, p, c)
+                    self.percepts[c] = p
+                else:
+                    self.percepts[c] = ""
             elif st != "failed":
                 continue
             else:
                 self.failed.add(c)
-            net.delete_link(lid)
-            del self.hypotheses[c]
+            decided.append(c)
+        self._drop(decided)
+
+    def release(self) -> None:
+        """Drop every hypothesis still pending (undecided), without marking it."""
+        self._drop(list(self.hypotheses))
+
+    def discard(self, concept: str) -> None:
+        """Forget everything about ``concept`` (call it before the concept's node is deleted;
+        its standing source is deleted with it)."""
+        self.hypotheses.pop(concept, None)
+        reg = self._links.pop(concept, None)
+        if reg is not None and self.net.has_node(reg):
+            self.net.delete_node(reg)
+        self.percepts.pop(concept, None)
+        self.failed.discard(concept)
 
     def step(self) -> None:
         """One perception cycle: step the net (sensors read the world, hypotheses are

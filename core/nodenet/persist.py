@@ -110,6 +110,12 @@ class StateModel(_Model):
     rng: dict[str, Any] | None = Field(
         None, description="numpy bit-generator state; absent: the generator as seeded"
     )
+    uids: tuple[Annotated[int, Field(ge=0)], Annotated[int, Field(ge=0)]] | None = Field(
+        None,
+        description="how far fresh node and node-space uids have counted (n<k>, s<k>), so "
+        "nodes made after a load get the uids the original would have given them; absent: "
+        "fresh uids fill the gaps",
+    )
 
     @model_serializer(mode="wrap")
     def _compact(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
@@ -119,6 +125,8 @@ class StateModel(_Model):
             data.pop("kernels", None)
         if data.get("rng") is None:
             data.pop("rng", None)
+        if data.get("uids") is None:
+            data.pop("uids", None)
         return data
 
 
@@ -216,6 +224,7 @@ def net_to_model(
                 datasources=net.datasources(),
                 kernels=net.kernel_states(),
                 rng=None if rng == fresh else rng,
+                uids=net.uid_counters() if any(net.uid_counters()) else None,
             )
         return NetFile(
             format_version=FORMAT_VERSION,
@@ -367,6 +376,9 @@ def model_to_net(
                     net.rng.bit_generator.state = st.rng
                 except (TypeError, ValueError, KeyError) as exc:
                     raise NodenetError(f"not a random generator state: {exc}") from None
+            if st.uids is not None:
+                where = "$.state.uids"
+                net.set_uid_counters(*st.uids)
             net.step_count = st.step
     except NetFileError:
         raise

@@ -15,11 +15,14 @@ GRID_MOVES: dict[str, tuple[int, int]] = {
     "move_west": (-1, 0),
 }
 WHEELS = ("wheel_left", "wheel_right")
+# A social signal an agent emits (in [-1, 1], positive = friendly); other agents in range hear
+# it (DataSource ``signal.heard``). Like the wheels it stays until changed.
+SIGNAL = "signal"
 FOCUS_ACTIONS = ("focus", "focus_next", "focus_part", "focus_parent")
 # Discrete actions: one at a time per agent, each takes ticks and ends in success or failure.
 ACTIONS: tuple[str, ...] = (*GRID_MOVES, "eat", "drink", "probe", *FOCUS_ACTIONS)
 # Every DataTarget a world adapter understands.
-DATATARGETS: tuple[str, ...] = (*ACTIONS, *WHEELS)
+DATATARGETS: tuple[str, ...] = (*ACTIONS, *WHEELS, SIGNAL)
 
 TERRAIN_TARGET = -2  # target of a drink from the ground instead of an object
 

@@ -8,7 +8,7 @@ import math
 from collections.abc import Sequence
 from typing import Protocol
 
-from .actions import ACTIONS, DATATARGETS, WHEELS
+from .actions import ACTIONS, DATATARGETS, SIGNAL, WHEELS
 from .world import World
 
 log = logging.getLogger("core.world.adapter")
@@ -34,7 +34,8 @@ class WorldAdapter:
     (the net steps ``net_steps`` times) and ``act``.
 
     act(): reads net.datatargets(); every action DataTarget >= threshold becomes a request
-    (strongest first; a tie keeps the order of ACTIONS), wheel_left/right set wheel speeds.
+    (strongest first; a tie keeps the order of ACTIONS), wheel_left/right set wheel speeds,
+    signal the social signal the agent emits.
     sense(): writes body state, percepts and actuator feedback with net.set_datasources:
     feedback is +1 / -1 once for each result that arrived since the last sense(), else 0.
     Unknown names are logged once and read as 0; a request with an unknown name fails.
@@ -90,8 +91,12 @@ class WorldAdapter:
         left, right = values.get("wheel_left", 0.0), values.get("wheel_right", 0.0)
         if any(n in targets for n in WHEELS):
             self.world.set_wheels(self.agent_id, left, right)
+        if SIGNAL in targets:
+            self.world.set_signal(self.agent_id, values[SIGNAL])
         order = {name: i for i, name in enumerate(ACTIONS)}
-        wanted = [n for n, v in values.items() if v >= self.threshold and n not in WHEELS]
+        wanted = [
+            n for n, v in values.items() if v >= self.threshold and n not in WHEELS and n != SIGNAL
+        ]
         wanted.sort(key=lambda n: (-values[n], order.get(n, len(order)), n))
         for name in values:
             if name not in DATATARGETS:

@@ -42,6 +42,7 @@ class BodyState:
     damage: float
     pending: str | None
     age: int = 0  # world ticks this body has lived
+    signal: float = 0.0  # the social signal it emits
 
 
 class Agents:
@@ -59,6 +60,7 @@ class Agents:
         self.damage = np.zeros(0)  # integrity lost to hazards in the last tick
         self.moved = np.zeros(0)  # distance moved in the last tick
         self.age = np.zeros(0, np.int64)  # world ticks lived (bodies age once per tick)
+        self.signal = np.zeros(0)  # the social signal each agent emits (docs/world.md)
         self.dest = np.zeros((0, 2))  # goal of a running grid move, NaN when none
         self.names: list[str] = []
         self.pending: list[PendingAction | None] = []
@@ -91,6 +93,7 @@ class Agents:
         self.damage = np.append(self.damage, 0.0)
         self.moved = np.append(self.moved, 0.0)
         self.age = np.append(self.age, np.int64(0))
+        self.signal = np.append(self.signal, 0.0)
         self.dest = np.vstack([self.dest, np.full((1, 2), np.nan)])
         self.names.append(name)
         self.pending.append(None)
@@ -114,6 +117,7 @@ class Agents:
             "damage",
             "moved",
             "age",
+            "signal",
             "dest",
         ):
             setattr(self, name, getattr(self, name)[keep])

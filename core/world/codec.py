@@ -129,6 +129,7 @@ def world_to_model(world: World) -> WorldFileModel:
                     velocity=world.physics.velocity(aid) if body is not None else (0.0, 0.0),
                     damage=float(ag.damage[r]),
                     moved=float(ag.moved[r]),
+                    signal=float(ag.signal[r]),
                     focus=ag.focus[r] if ag.focus[r] > 0 else None,
                     probe=None
                     if probe is None
@@ -245,6 +246,7 @@ def _add_agent(world: World, a: AgentModel) -> None:
     ag.damage[r] = a.damage
     ag.moved[r] = a.moved
     ag.age[r] = a.age
+    ag.signal[r] = a.signal if a.alive else 0.0
     if a.mind is not None:
         if isinstance(a.mind.net, str):
             raise WorldError(

@@ -149,6 +149,7 @@ class AgentModel(_Model):
     pending: PendingModel | None = None
     results: list[ResultModel] = []
     age: Annotated[int, Field(ge=0)] = 0
+    signal: Annotated[float, Field(ge=-1, le=1)] = 0.0
     mind: MindModel | None = None
 
 

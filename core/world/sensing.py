@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .actions import DATATARGETS
+from .agents import WHEELED
 from .objects import WHOLE
 
 if TYPE_CHECKING:
@@ -33,6 +34,7 @@ BODY_FIELDS = (
     "damage",
     "busy",
     "age",
+    "wheeled",
 )
 DEMAND_FIELDS = ("food", "water", "integrity")
 OBJECT_FIELDS = (
@@ -48,7 +50,7 @@ OBJECT_FIELDS = (
     "blue",
     "weight",
 )
-SEEN_FIELDS = ("present", "dx", "dy", "dist", "bearing")
+SEEN_FIELDS = ("present", "dx", "dy", "dist", "bearing", "extent", "red", "green", "blue", "weight")
 FOCUS_FIELDS = (*OBJECT_FIELDS, "depth", "probed", "amount", "parts")
 LIGHT_FIELDS = ("left", "right")
 # Two light sensors on the body's rim, this far left and right of the heading (radians).
@@ -71,7 +73,7 @@ def _names(gestalts: tuple[str, ...], near_slots: int) -> tuple[str, ...]:
     names += [f"seen.{g}.{f}" for g in gestalts for f in SEEN_FIELDS]
     names += [f"focus.{f}" for f in FOCUS_FIELDS]
     names += [f"light.{f}" for f in LIGHT_FIELDS]
-    names += ["agents.near"]
+    names += ["agents.near", "signal.heard"]
     names += list(DATATARGETS)  # actuator feedback
     return tuple(names)
 
@@ -124,6 +126,7 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
             "body.damage": float(ag.damage[row]),
             "body.busy": float(ag.pending[row] is not None),
             "body.age": float(ag.age[row]),
+            "body.wheeled": float(ag.mode[row] == WHEELED),
             "demand.food": 1.0 - food,
             "demand.water": 1.0 - water,
             "demand.integrity": 1.0 - integrity,
@@ -131,7 +134,7 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
     )
     if not alive:
         return out
-    out["agents.near"] = float(_neighbours(ag, row, cfg.sensing_range))
+    out["agents.near"], out["signal.heard"] = _neighbours(ag, row, cfg.sensing_range)
     if len(ob) == 0:
         return out
     lamps = ob.light_rows()
@@ -168,8 +171,8 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
         # The nearest object of each gestalt is its first in distance order.
         first.setdefault(int(f[1]), f)
     for g, f in first.items():
-        # present, dx, dy, dist, bearing = columns 0 and 2..5
-        out.update(zip(seen_keys[g - 1], (f[0], f[2], f[3], f[4], f[5]), strict=True))
+        # present, dx, dy, dist, bearing, extent, red, green, blue, weight: all but the gestalt
+        out.update(zip(seen_keys[g - 1], (f[0], *f[2:]), strict=True))
     focus_row = ob.row_of.get(ag.focus[row], -1)
     where = np.flatnonzero(order == focus_row) if focus_row >= 0 else ()
     if len(where):
@@ -187,14 +190,17 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
     return out
 
 
-def _neighbours(ag: Agents, row: int, sensing_range: float) -> int:
-    """Other living agents whose centre is within sensing range (the agent itself is alive)."""
+def _neighbours(ag: Agents, row: int, sensing_range: float) -> tuple[float, float]:
+    """(number, summed signals) of the other living agents whose centre is within sensing
+    range (the agent itself is alive)."""
     if len(ag) == 1:
-        return 0
+        return 0.0, 0.0
     p = ag.pos
     x, y = p[row]
     d = np.hypot(p[:, 0] - x, p[:, 1] - y)
-    return int(np.count_nonzero((d <= sensing_range) & ag.alive)) - 1
+    near = (d <= sensing_range) & ag.alive
+    near[row] = False
+    return float(np.count_nonzero(near)), float(ag.signal[near].sum())
 
 
 def _brightness(

@@ -1,7 +1,7 @@
 """The world: terrain, objects, agents, physics and plant growth, stepped in discrete ticks.
 
-``World`` holds the state and the agent contract (reset, act, set_wheels, step, observe,
-results, spec); editing lives in editing.py, the action state machine in machine.py and
+``World`` holds the state and the agent contract (reset, act, set_wheels, set_signal, step,
+observe, results, spec); editing lives in editing.py, the action state machine in machine.py and
 perception in sensing.py.
 """
 
@@ -38,7 +38,8 @@ class World(WorldEditing):
 
     The world owns one seeded numpy Generator (all its randomness) and steps once per tick,
     whatever the number of agents. Agents use it only through the agent contract:
-    ``reset(seed)``, ``act(agent, action)`` / ``set_wheels``, ``step()``, ``observe(agent)``,
+    ``reset(seed)``, ``act(agent, action)`` / ``set_wheels`` / ``set_signal``, ``step()``,
+    ``observe(agent)``,
     ``results(agent)`` and ``spec()``; actions start with the next step and their results
     arrive later. All public methods are thread-safe.
     """
@@ -118,6 +119,18 @@ class World(WorldEditing):
                 return
             self.agents.wheels[row] = np.clip([left, right], -1.0, 1.0)
 
+    def set_signal(self, aid: int, value: float) -> None:
+        """Set the social signal agent ``aid`` emits (clipped to [-1, 1]; positive is
+        friendly); it stays until changed and other living agents within sensing range hear
+        it (``signal.heard``). A dead agent emits nothing."""
+        with self.lock:
+            row = self._row(aid)
+            if not finite(value):
+                raise WorldError(f"a signal must be finite, got {value}")
+            self._begin_run()
+            if self.agents.alive[row]:
+                self.agents.signal[row] = float(np.clip(value, -1.0, 1.0))
+
     def step(self, n: int = 1) -> None:
         """Advance the simulation by n ticks."""
         for _ in range(n):
@@ -185,6 +198,7 @@ class World(WorldEditing):
                 damage=float(ag.damage[row]),
                 pending=pending.name if pending else None,
                 age=int(ag.age[row]),
+                signal=float(ag.signal[row]),
             )
 
     def terrain_codes(self) -> np.ndarray:
@@ -244,7 +258,8 @@ class World(WorldEditing):
 
     # ------------------------------------------------------------------ the tick
     def _begin_run(self) -> None:
-        """Remember the start of the run (for ``reset``) at its first act, wheels or step."""
+        """Remember the start of the run (for ``reset``) at its first act, wheels, signal or
+        step."""
         if self._start is None:
             self._start = world_to_model(self)
 
@@ -291,6 +306,7 @@ class World(WorldEditing):
         ag.alive[row] = False
         ag.wheels[row] = 0.0
         ag.drive[row] = 0.0
+        ag.signal[row] = 0.0
         ag.dest[row] = np.nan
         pending = ag.pending[row]
         ag.pending[row] = None

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core.agents import MOTIVATIONAL_DATASOURCES, MOTIVATIONAL_DATATARGETS
+from core.agents import MOTIVATIONAL_DATASOURCES, MOTIVATIONAL_DATATARGETS, senses
 from core.agents.simulation import Simulation
 from core.agents.worlds import (
     BRAITENBERG,
@@ -76,7 +76,8 @@ def test_every_shipped_net_fits_the_world_it_is_meant_for() -> None:
             spec = world.spec(mind.near_slots)
             sources, targets = set(spec.datasources), set(DATATARGETS)
             if mind.kind == "motivated":
-                sources |= set(MOTIVATIONAL_DATASOURCES)
+                # its own: motivation, and the low-level processing's detectors and motor
+                sources |= set(MOTIVATIONAL_DATASOURCES) | set(senses.datasources(spec.gestalts))
                 targets |= set(MOTIVATIONAL_DATATARGETS)
             net = Simulation(world).members[aid].net
             where = f"{mind.source} in {path.name}"
@@ -91,7 +92,12 @@ def test_every_shipped_net_fits_the_world_it_is_meant_for() -> None:
 def test_the_names_agree_with_docs_world_md() -> None:
     doc = (ROOT / "docs" / "world.md").read_text()
     world = load_world(BRAITENBERG)
-    names = [*world.spec().datasources, *MOTIVATIONAL_DATASOURCES, *MOTIVATIONAL_DATATARGETS]
+    names = [
+        *world.spec().datasources,
+        *MOTIVATIONAL_DATASOURCES,
+        *MOTIVATIONAL_DATATARGETS,
+        *senses.datasources(world.gestalts),
+    ]
     for name in names:
         family = re.sub(r"\.(\d+|lamp)\.", ".<x>.", name).split(".")[0]
         assert f"`{family}" in doc, name
