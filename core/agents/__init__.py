@@ -5,7 +5,6 @@ running in lock-step."""
 from .agent import Agent, place_agent
 from .build import DEFAULT_NET, build_agent_net
 from .memory import ProtocolMemory, Situation
-from .recognition import Recogniser, Recognition
 from .motivation import (
     MODULATORS,
     MOTIVATIONAL_DATASOURCES,
@@ -14,6 +13,7 @@ from .motivation import (
     Motivation,
 )
 from .planner import Plan, Step, automatism, make_plan, search
+from .recognition import Recogniser, Recognition
 from .runs import RandomAgent, island, run_agent
 from .simulation import Simulation
 

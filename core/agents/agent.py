@@ -30,8 +30,17 @@ from core.nodenet.persist import save_net
 from core.nodenet.runtime import Runner
 from core.nodenet.scripts import Script, build_net, request, script_state
 from core.world import ACTIONS as WORLD_ACTIONS
-from core.world import DATATARGETS, GRID_MOVES, THRESHOLD, WHEELS, Mailbox, World, WorldAdapter
-from core.world import WorldError, WorldSpec
+from core.world import (
+    DATATARGETS,
+    GRID_MOVES,
+    THRESHOLD,
+    WHEELS,
+    Mailbox,
+    World,
+    WorldAdapter,
+    WorldError,
+    WorldSpec,
+)
 
 from . import senses
 from .build import ensure_motor
@@ -140,6 +149,8 @@ class Agent:
         )
         self.extra: dict[str, float] = dict(self.motivation.datasources())
         self._written: dict[str, float] = {}
+        self._names_at = -1
+        self._names: list[str] = []
         self._serving: dict[str, tuple[int, int, dict[str, str]]] = {}
         self._readings: dict[str, float] = {}
         self._out: dict[str, float] = {}
@@ -184,6 +195,7 @@ class Agent:
             levels={**Motivation().levels, "competence": self.motivation.levels["competence"]}
         )
         self.memory.trace.clear()
+        self.recogniser.stats.clear()  # perception counts are per life, like the life log
         self._clear_percepts()
         self._begin(world, aid, world.spec(self.near_slots))
 
@@ -274,7 +286,11 @@ class Agent:
         # its action's result for several steps (and the next step with the same action
         # would take it for its own)
         last = self._written
-        changed = {k: v for k, v in values.items() if last.get(k) != v}
+        changed = {
+            k: v
+            for k in (*self._read_names(), *self.extra)
+            if (v := values.get(k)) is not None and last.get(k) != v
+        }
         feedback = {k: changed.pop(k) for k in DATATARGETS if k in changed}
         self.net.set_datasources(changed)
         last.update(changed)
@@ -317,6 +333,17 @@ class Agent:
         if due:
             self.memory.decay(DECAY_EVERY * due)
         return dict(self._out)
+
+    def _read_names(self) -> list[str]:
+        """The world's DataSources the net reads (its sensors' and actuators' names), cached
+        while the number of nodes stays the same: only those travel into the net (the agent's
+        own DataSources, motivation and motor, always do)."""
+        n = self.net.node_count
+        if self._names_at != n:
+            self._names_at = n
+            own = set(self.extra)
+            self._names = [k for k in self.net.datasource_names() if k not in own]
+        return self._names
 
     def _choose(self) -> dict[str, float]:
         """The discrete action to start: the strongest action DataTarget that rose to the
@@ -365,7 +392,9 @@ class Agent:
         # structure changes once per perception
         gone = [k for k in self.tracked if k not in keys]
         if gone:
-            self.net.delete_nodes([self.tracked[k].percept for k in gone if self.tracked[k].percept])
+            self.net.delete_nodes(
+                [self.tracked[k].percept for k in gone if self.tracked[k].percept]
+            )
             for k in gone:
                 del self.tracked[k]
         made = [(s, r) for s, r in zip(new, recs, strict=True) if r.concept is not None]

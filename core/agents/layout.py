@@ -49,9 +49,7 @@ def _space(net: Nodenet, name: str, k: int) -> str:
 
 def _sensor(net: Nodenet, ns: str, ds: str, pos: tuple[float, float], have: dict[str, str]) -> str:
     if ds not in have:
-        have[ds] = net.create_node(
-            "sensor", ns, name=ds, position=pos, params={"datasource": ds}
-        )
+        have[ds] = net.create_node("sensor", ns, name=ds, position=pos, params={"datasource": ds})
     return have[ds]
 
 
@@ -69,7 +67,11 @@ def modalities_of(net: Nodenet, ns: str) -> tuple[str, ...]:
     return tuple(
         m
         for m in senses.MODALITIES
-        if any(senses.modality_of(n.split(".")[1]) == m for n in names if n.count(".") == 2 and n.startswith("att."))
+        if any(
+            senses.modality_of(n.split(".")[1]) == m
+            for n in names
+            if n.count(".") == 2 and n.startswith("att.")
+        )
     )
 
 
@@ -127,9 +129,7 @@ def ensure_layout(
         out[f"need.{u}"] = net.find_nodes(f"need.{u}", mot)[0]
     for k, a in enumerate(ACTIONS):
         if not net.find_nodes(f"act.{a}", out["actions"]):
-            net.create_node(
-                "concept", out["actions"], name=f"act.{a}", position=(100.0 * k, 0.0)
-            )
+            net.create_node("concept", out["actions"], name=f"act.{a}", position=(100.0 * k, 0.0))
         out[f"act.{a}"] = net.find_nodes(f"act.{a}", out["actions"])[0]
     _social(net, out["social"])
     _motor(net, out["motor"])

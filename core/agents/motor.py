@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 from core.world import GRID_MOVES
 
-ARRIVED = 0.1  # within this of the goal the move is done
+ARRIVED = 0.15  # within this of the goal the move is done
 TURN_GAIN = 0.6  # turn signal per radian of heading error (the net adds a tick of latency)
-GO_GAIN = 2.0  # drive signal per unit of distance to the goal
+GO_GAIN = 3.0  # drive signal per unit of distance to the goal
 STUCK_TICKS = 12  # no progress of PROGRESS in this many ticks: the move failed
 PROGRESS = 0.01
 MAX_TICKS = 120  # a move taking longer failed (14 ticks on the grid in shallow water)
@@ -59,7 +59,7 @@ class Motor:
         gx, gy = self.goal
         dist = math.hypot(gx - x, gy - y)
         err = _wrap(math.atan2(gy - y, gx - x) - heading) if dist > 1e-9 else 0.0
-        go = min(1.0, GO_GAIN * dist) * max(0.0, math.cos(err)) ** 4
+        go = min(1.0, GO_GAIN * dist) * max(0.0, math.cos(err)) ** 3
         turn = max(-1.0, min(1.0, TURN_GAIN * err))
         return {"motor.go": go, "motor.turn": turn}
 

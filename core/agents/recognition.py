@@ -5,8 +5,8 @@ condition of a feature, a request/confirm node (``red=2``, space ``features``); 
 schema (``see bush.1``, space ``schemas``) is a request/confirm node whose parts are its
 features, one per feature group (gestalt, red, green, blue, extent, weight), as a weighted
 conjunction (fig. 7a: ω = 1 each, θ = groups − ½); a group seen with several values is a
-disjunction node (``bush.1 red=2|3``) whose alternatives carry their share of the examples as
-weights. The object concept (``bush.1``, space ``objects``) is the localist symbol memory and
+disjunction node (``bush.1 red=2|3``, θ = 0: any alternative confirms it) that keeps each
+alternative's share of the examples in its state. The object concept (``bush.1``, space ``objects``) is the localist symbol memory and
 plans refer to; it sub-links its schema. The ground under the agent is a concept
 (``ground.3``) on one feature (``terrain=3``, its sensor ``terrain.3``).
 
@@ -135,6 +135,7 @@ class Recogniser:
         self.stats: Counter[str] = Counter()
         self.similarities: list[float] = []  # best MatchBox similarity at each accommodation
         self._written: dict[str, float] = {}
+        self._tops: dict[str, list[str]] = {}  # sensor -> the schemas it is part of
         self._rebuild()
 
     # ------------------------------------------------------------------ the structure
@@ -170,12 +171,11 @@ class Recogniser:
                     sc.groups.setdefault(g, {})[value] = 1.0
                     continue
                 sc.parts.append(li.target)  # a disjunction: its alternatives and their shares
+                shares = net.node_state(li.target).get("shares", {})
                 for alt in net.outgoing_links(li.target, "sub"):
                     if alt.target in feature_key:
                         g, value = feature_key[alt.target]
-                        back = net.find_link(alt.target, "sur", li.target, "sur")
-                        w = 1.0 if back is None else float(net.get_link_weights([back])[0])
-                        sc.groups.setdefault(g, {})[value] = w
+                        sc.groups.setdefault(g, {})[value] = float(shares.get(value, 1.0))
             self.schemas[uid] = sc
             self.of_concept[concept] = sc
         for (g, value), uid in self.features.items():
@@ -257,9 +257,7 @@ class Recogniser:
         net = self.net
         k = len(self.schemas)
         pos = (SPACING * 2 * (k % 8), SPACING * 2 * (k // 8))
-        sc.uid = net.create_node(
-            "recon", self.ids["schemas"], name=f"see {sc.name}", position=pos
-        )
+        sc.uid = net.create_node("recon", self.ids["schemas"], name=f"see {sc.name}", position=pos)
         net.set_state(sc.uid, {"examples": sc.examples})
         children: list[str] = []
         sc.parts = []
@@ -278,13 +276,17 @@ class Recogniser:
                 name=f"{sc.name} {g}={'|'.join(feats)}",
                 position=(pos[0] + 20.0 * j, pos[1] + SPACING),
             )
-            builders.partonomy(net, alt, list(feats.values()), [vals[v] for v in feats])
+            # any alternative confirms the group fully (ω = 1: the disjunction's confirmation
+            # is Σω·a_c); the share of the examples each had is kept in the node's state
+            builders.partonomy(net, alt, list(feats.values()))
+            net.set_state(alt, {"shares": {v: float(vals[v]) for v in feats}})
             children.append(alt)
             sc.parts.append(alt)
         builders.conjunction_weights(net, sc.uid, children)
         builders.link_pair(net, sc.concept, sc.uid, "sub")
         self.schemas[sc.uid] = sc
         self.of_concept[sc.concept] = sc
+        self._tops.clear()
 
     def _new_schema(self, groups: dict[str, dict[str, float]]) -> Schema:
         name = self._name(groups)
@@ -325,6 +327,21 @@ class Recogniser:
             if self.net.has_node(sit):
                 self.net.set_gate_output(sit, "sub", float(w))
 
+    def _candidates(self, sensors: list[str]) -> list[str]:
+        """The schemas the triggered ``sensors`` are part of (bottom-up, climbing sur links
+        as core.nodenet.perception does), cached until a schema is made or changed."""
+        out: set[str] = set()
+        net = self.net
+        for sensor in sensors:
+            if net.gate(sensor, "gen") <= 0.0:
+                continue
+            tops = self._tops.get(sensor)
+            if tops is None:
+                tops = [c for c in self.perception.concepts_of(sensor) if c in self.schemas]
+                self._tops[sensor] = tops
+            out.update(tops)
+        return sorted(out)
+
     def _round(self, hyps: list[str]) -> tuple[set[str], int]:
         """Test ``hyps`` top-down until each is decided; returns the confirmed and the steps."""
         p = self.perception
@@ -359,10 +376,8 @@ class Recogniser:
         for s in objects:
             out.append(self._recognise(s, expected, gfeat, learn))
             gfeat = None
-        if gfeat is not None:  # only the ground to perceive
-            self.runner.step()
-            self._round([gfeat])
-            self.perception.forget()
+        # With no object to attend, the ground is perceived bottom-up alone: its schema is one
+        # feature, and its triggered detector is what a top-down test would ask again.
         return out, gconcept
 
     def _terrain_codes(self, code: int) -> list[tuple[int, str]]:
@@ -380,6 +395,9 @@ class Recogniser:
         feats = s.features(self.gestalts, self.modalities)
         self._set(senses.attention(s, self.gestalts, self.modalities))
         self._mark(expected)
+        # what each schema confirmed to its concept in the last step (a recognition just
+        # before) reaches the concept in this one, and is no expectation
+        own = {u: max(0.0, net.gate(u, "sur")) for u in self.schemas}
         self.runner.step()  # sensors read the detectors; expectation reaches the objects
         steps = 1
         triggered = [
@@ -387,8 +405,10 @@ class Recogniser:
             for d in (senses.detector(g, v) for g, v in feats.items())
             if d in self.sensors
         ]
-        cands = [c for c in self.perception.candidates(triggered) if c in self.schemas]
-        pre = {c: net.gate(self.schemas[c].concept, "gen") for c in cands}
+        cands = self._candidates(triggered)
+        # pre-activation: what reaches the object concept from above (affordances, situations);
+        # the confirmation its own schema sent it (a recognition just before) does not count
+        pre = {c: net.gate(self.schemas[c].concept, "gen") - own[c] for c in cands}
         ranked = sorted(cands, key=lambda c: (-pre[c], self.schemas[c].name))
         first = [c for c in ranked if pre[c] > EXPECTED][:FIRST]
         rest = [c for c in ranked if c not in first]

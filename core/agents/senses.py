@@ -178,7 +178,18 @@ def field(values: Mapping[str, float], gestalts: Sequence[str], near_slots: int)
             continue  # farther away than the near objects: out of the field
         s = _object(values, p, k + 1, x, y)
         out.append(
-            Seen(s.key, s.gestalt, s.dx, s.dy, s.dist, s.bearing, s.extent, s.colour, s.weight, whole.where)
+            Seen(
+                s.key,
+                s.gestalt,
+                s.dx,
+                s.dy,
+                s.dist,
+                s.bearing,
+                s.extent,
+                s.colour,
+                s.weight,
+                whole.where,
+            )
         )
     out.sort(key=lambda s: (s.dist, s.key))
     return out

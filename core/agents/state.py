@@ -202,7 +202,9 @@ def agent_state(agent: Agent) -> dict[str, Any]:
         prev=agent._prev,  # noqa: SLF001
         trace=trace,
         seen=agent.port.feedback_state() if agent.port is not None else {},
-        tracked=[(k[0], k[1], k[2], t.concept, t.name, t.percept) for k, t in agent.tracked.items()],
+        tracked=[
+            (k[0], k[1], k[2], t.concept, t.name, t.percept) for k, t in agent.tracked.items()
+        ],
         ground_code=agent.ground_code,
         motor=None
         if agent.motor.action is None

@@ -40,7 +40,9 @@ class Perception:
     nodespace: str | None = None
     percept_space: str = ""
     source: str = ""
-    hypotheses: dict[str, int] = field(default_factory=dict)  # concept -> source link (-1: standing)
+    hypotheses: dict[str, int] = field(
+        default_factory=dict
+    )  # concept -> source link (-1: standing)
     percepts: dict[str, str] = field(default_factory=dict)  # concept -> percept node
     failed: set[str] = field(default_factory=set)
     standing: bool = False

@@ -1,0 +1,95 @@
+"""The world view's "open its net" shows a motivated agent's live net in the node-net editor,
+readable: its node spaces by name, its sensors, features, object schemas, object concepts,
+the percepts of its field and its situations (controller level, both controller threads)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+from app.editor.controller import Controller
+from app.editor.session import Session
+from app.worldview.model import WorldSession
+from app.worldview.nets import NetCatalogue
+from app.worldview.panel import WorldViewPanel
+from core.agents.worlds import ISLAND
+from core.nodenet import Nodenet
+
+
+class Port:
+    """What a browser would be shown (the parts these tests read)."""
+
+    def __init__(self) -> None:
+        self.layouts: list[Any] = []
+        self.notes: list[tuple[str, str, str]] = []
+
+    def __getattr__(self, name: str) -> Any:
+        return lambda *a, **k: None  # everything else a browser is sent
+
+    def show_layout(self, lay: Any) -> None:
+        self.layouts.append(lay)
+
+    def notify(self, title: str, body: str, color: str = "blue") -> None:
+        self.notes.append((title, body, color))
+
+
+def _wait(cond: Any, timeout: float = 30.0) -> None:
+    end = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < end, "timed out"
+        time.sleep(0.02)
+
+
+def test_open_its_net_shows_sensors_schemas_percepts_and_situations(tmp_path: Path) -> None:
+    session = WorldSession.load(ISLAND, NetCatalogue(None))
+    aid = next(a for a, n in session.nets.items() if n.agent is not None)
+    agent = session.nets[aid].agent
+    session.tick(400)  # it has perceived, learned object schemas and situations
+    editor = Controller(Session(Nodenet(name="scratch")), tmp_path)
+    panel = WorldViewPanel(session, tmp_path, SimpleNamespace(controller=editor, uis={}))
+    world_port, port = Port(), Port()
+    editor.start()
+    panel.controller.start()
+    try:
+        editor.call(None, "connect", 1, port)
+        panel.controller.call(None, "connect", 1, world_port)
+        panel.open_net(1, aid)
+        _wait(lambda: editor.session.net is agent.net)
+        _wait(lambda: any(t == "Net opened" for t, _, _ in world_port.notes))
+        net = agent.net
+        spaces = {net.nodespace(s).name: s for s in net.nodespaces(net.root)}
+        editor.call(1, "noop")
+        root = port.layouts[-1]
+        for name in ("senses", "features", "schemas", "objects", "perception", "protocol"):
+            assert name in root.ns_names, name
+
+        def shown(space: str) -> list[str]:
+            editor.call(1, "enter", spaces[space])
+            _wait(lambda: port.layouts and port.layouts[-1].nodespace == spaces[space])
+            return list(port.layouts[-1].names)
+
+        sensors = shown("senses")
+        assert {"att.gestalt.bush", "att.red.2", "att.extent.large", "terrain.3"} <= set(sensors)
+        features = shown("features")
+        assert "gestalt=bush" in features and any(n.startswith("red=") for n in features)
+        schemas = shown("schemas")
+        assert any(n.startswith("see ") for n in schemas)
+        objects = shown("objects")
+        assert any(n.startswith("ground.") for n in objects)
+        assert {n.split(".")[0] for n in objects} & {"bush", "tree", "stone", "pool", "nut"}
+        situations = shown("protocol")
+        assert sum(n.startswith("sit|") for n in situations) > 5
+        assert any(n.startswith("do|") for n in situations)
+        # the field's percepts, each placed where the object is relative to the agent
+        perception = spaces["perception"]
+        (percepts,) = [s for s in net.nodespaces(perception) if net.nodespace(s).name == "percepts"]
+        editor.call(1, "enter", percepts)
+        _wait(lambda: port.layouts[-1].nodespace == percepts)
+        lay = port.layouts[-1]
+        assert len(lay.names) == len(agent.tracked) > 0
+        assert all(" at " in n for n in lay.names)
+    finally:
+        panel.controller.stop()
+        editor.stop()
