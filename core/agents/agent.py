@@ -83,6 +83,10 @@ def place_agent(world: World, seed: int) -> int:
     return world.add_agent(x, y)
 
 
+def _percept_name(concept: str, s: senses.Seen) -> str:
+    return f"{concept} at {s.dx:+.1f},{s.dy:+.1f}"
+
+
 class Agent:
     """A motivated agent: ``net`` (its memory and control structure) and a body.
 
@@ -112,7 +116,10 @@ class Agent:
         self.net = net
         self.seed = int(seed)
         self.runner = Runner(net, history=0)
-        gestalts = world.gestalts if world is not None else spec.gestalts  # type: ignore[union-attr]
+        if world is not None:
+            spec = world.spec(near_slots)
+        assert spec is not None
+        gestalts = spec.gestalts
         self.ids = ensure_layout(net, gestalts)
         self.recogniser = Recogniser(net, self.runner, self.ids, gestalts)
         self.memory = ProtocolMemory(net, self.ids, self.recogniser.things)
@@ -341,8 +348,8 @@ class Agent:
         n = self.net.node_count
         if self._names_at != n:
             self._names_at = n
-            own = set(self.extra)
-            self._names = [k for k in self.net.datasource_names() if k not in own]
+            world = set(self.spec.datasources)
+            self._names = [k for k in self.net.datasource_names() if k in world]
         return self._names
 
     def _choose(self) -> dict[str, float]:
@@ -398,6 +405,7 @@ class Agent:
             for k in gone:
                 del self.tracked[k]
         made = [(s, r) for s, r in zip(new, recs, strict=True) if r.concept is not None]
+        self._move_percepts([s for s in fld if s.key in self.tracked])
         for (s, r), p in zip(made, self._percept_nodes(made), strict=True):
             self.tracked[s.key] = Tracked(r.concept, r.name, p)  # type: ignore[arg-type]
         objects, offsets = [], {}
@@ -424,7 +432,7 @@ class Agent:
             "concept",
             ns,
             count=len(made),
-            names=[f"{r.name} at {s.dx:+.1f},{s.dy:+.1f}" for s, r in made],
+            names=[_percept_name(r.name, s) for s, r in made],
             positions=[(100.0 * s.dx, 100.0 * s.dy) for s, _ in made],
         )
         n = len(made)
@@ -439,6 +447,22 @@ class Agent:
             st + st,
         )
         return list(uids)
+
+    def _move_percepts(self, kept: list[senses.Seen]) -> None:
+        """The agent moved: the percepts of the objects still in the field follow (name,
+        place and the st of their cat link give the new offset)."""
+        net = self.net
+        moved = []
+        for s in kept:
+            t = self.tracked[s.key]
+            name = _percept_name(t.name, s)
+            if t.percept and net.node(t.percept).name != name:
+                net.rename_node(t.percept, name)
+                for cat in net.outgoing_links(t.percept, "cat"):
+                    net.set_link_st(cat.id, (s.dx, s.dy, 0.0, 0.0))
+                moved.append((t.percept, (100.0 * s.dx, 100.0 * s.dy)))
+        if moved:
+            net.move_nodes([u for u, _ in moved], [p for _, p in moved])
 
     def _clear_percepts(self) -> None:
         gone = [t.percept for t in self.tracked.values() if t.percept]

@@ -23,7 +23,17 @@ from core.world import (
 
 from .helpers import make_world
 
-CONTRACT = ("reset", "act", "set_wheels", "step", "observe", "results", "spec", "wait_tick")
+CONTRACT = (
+    "reset",
+    "act",
+    "set_wheels",
+    "set_signal",
+    "step",
+    "observe",
+    "results",
+    "spec",
+    "wait_tick",
+)
 
 
 def busy(world: World, ticks: int = 12) -> None:
