@@ -1,9 +1,10 @@
-"""Agents (paper §2, §4.3): motivated agents (urges, modulators, protocol memory, planning),
-reflex nets, and ``Simulation``: a world file's agents running in lock-step."""
+"""Agents (paper §1, §2, §4, §4.3): motivated agents (grounded perception, urges, modulators,
+protocol memory, planning, signalling), reflex nets, and ``Simulation``: a world file's agents
+running in lock-step."""
 
 from .agent import Agent, place_agent
 from .build import DEFAULT_NET, build_agent_net
-from .memory import ProtocolMemory, Situation, perceive
+from .memory import ProtocolMemory, Situation
 from .motivation import (
     MODULATORS,
     MOTIVATIONAL_DATASOURCES,
@@ -12,6 +13,7 @@ from .motivation import (
     Motivation,
 )
 from .planner import Plan, Step, automatism, make_plan, search
+from .recognition import Recogniser, Recognition
 from .runs import RandomAgent, island, run_agent
 from .simulation import Simulation
 
@@ -26,6 +28,8 @@ __all__ = [
     "Plan",
     "ProtocolMemory",
     "RandomAgent",
+    "Recogniser",
+    "Recognition",
     "Simulation",
     "Situation",
     "Step",
@@ -33,7 +37,6 @@ __all__ = [
     "build_agent_net",
     "island",
     "make_plan",
-    "perceive",
     "place_agent",
     "run_agent",
     "search",
