@@ -53,20 +53,20 @@ def test_open_its_net_shows_sensors_schemas_percepts_and_situations(tmp_path: Pa
     editor.start()
     panel.controller.start()
     try:
-        editor.call(None, "connect", 1, port)
-        panel.controller.call(None, "connect", 1, world_port)
+        editor.call(None, editor.connect, 1, port)
+        panel.controller.call(None, panel.controller.connect, 1, world_port)
         panel.open_net(1, aid)
         _wait(lambda: editor.session.net is agent.net)
         _wait(lambda: any(t == "Net opened" for t, _, _ in world_port.notes))
         net = agent.net
         spaces = {net.nodespace(s).name: s for s in net.nodespaces(net.root)}
-        editor.call(1, "noop")
+        editor.call(1, lambda _cs: None)  # the queue has run: the layout is sent
         root = port.layouts[-1]
         for name in ("senses", "features", "schemas", "objects", "perception", "protocol"):
             assert name in root.ns_names, name
 
         def shown(space: str) -> list[str]:
-            editor.call(1, "enter", spaces[space])
+            editor.call(1, editor.edits.enter, spaces[space])
             _wait(lambda: port.layouts and port.layouts[-1].nodespace == spaces[space])
             return list(port.layouts[-1].names)
 
@@ -85,7 +85,7 @@ def test_open_its_net_shows_sensors_schemas_percepts_and_situations(tmp_path: Pa
         # the field's percepts, each placed where the object is relative to the agent
         perception = spaces["perception"]
         (percepts,) = [s for s in net.nodespaces(perception) if net.nodespace(s).name == "percepts"]
-        editor.call(1, "enter", percepts)
+        editor.call(1, editor.edits.enter, percepts)
         _wait(lambda: port.layouts[-1].nodespace == percepts)
         lay = port.layouts[-1]
         assert len(lay.names) == len(agent.tracked) > 0
