@@ -350,7 +350,6 @@ def test_engine_matches_reference_with_edits(dtype: str, data: st.DataObject, fa
         twin.net.step(k)
         twin.ref.step(k)
         twin.compare()
-        twin.resync()
         if data.draw(st.booleans(), label="edit?"):
             twin.random_edit()
             twin.compare(after_step=False)  # an edit alone must not change any activation
