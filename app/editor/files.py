@@ -40,7 +40,7 @@ class Files:
         c = self.c
         with c.runner.lock:  # a consistent net while it may be running
             models = [*c.runner.monitors.models(), *c.kept_monitors]
-            save_net(c.net, path, models)
+            save_net(c.net, path, models, include_state=True)  # a reopened net continues
             c.saved_revision = c.runner.history.revision
         c.session.path = Path(path)
         return str(path)

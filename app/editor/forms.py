@@ -216,3 +216,35 @@ def validate(form: type[_Form], **values: Any) -> Any:
             where = ".".join(str(p) for p in e["loc"]) or form.__name__
             msgs.append(f"{where}: {e['msg'].removeprefix('Value error, ')}")
         raise FormError("; ".join(msgs)) from None
+
+
+class OutputForm(_Form):
+    """A gate output set by hand (e.g. a script's request source switched on)."""
+
+    value: float
+
+    _v = field_validator("value", mode="before")(_finite)
+
+
+class DataSourcesForm(_Form):
+    """DataSource values typed as ``name=value`` pairs, separated by commas or blanks."""
+
+    values: dict[str, float]
+
+    @field_validator("values", mode="before")
+    @classmethod
+    def _pairs(cls, v: Any) -> dict[str, float]:
+        if not isinstance(v, str):
+            raise ValueError("type name=value pairs, e.g. see_nose=1, see_hat=0.5")
+        out: dict[str, float] = {}
+        for part in (p for p in re.split(r"[,;\s]+", v.strip()) if p):
+            name, eq, value = part.partition("=")
+            if not eq or not name:
+                raise ValueError(f"{part!r} is not name=value")
+            try:
+                out[name] = _finite(value)
+            except ValueError as exc:
+                raise ValueError(f"{name}: {exc}") from None
+        if not out:
+            raise ValueError("type name=value pairs, e.g. see_nose=1, see_hat=0.5")
+        return out

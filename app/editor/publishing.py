@@ -59,6 +59,7 @@ class Status:
     activators: dict[str, float]
     link_source: str
     python_monitors: bool
+    datasources: tuple[str, ...] = ()  # the names the net's sensors (and feedback) read
     armed: str = ""  # the type Create will place at the next click on empty canvas
 
 
@@ -114,11 +115,18 @@ class Publisher:
         self._last_plot = 0.0
         self.publish_interval = 1 / 30  # while running, colours go out at most this often
         self.published_step = -1  # step of the colours last handed to the ports
+        self._ds_names: tuple[Any, int, tuple[str, ...]] = (None, -1, ())
 
     def forget(self) -> None:
         """Drop every cached layout and colour set (a new net, or node types changed)."""
         self._layouts.clear()
         self._activity.clear()
+
+    def forget_colours(self) -> None:
+        """Drop the cached colours (a value was set by hand without a step)."""
+        self._activity.clear()
+        for cs in self.c.clients.values():
+            cs.shown_step = -1
 
     def colours_due_in(self) -> float:
         """Seconds until colours may go out again while running."""
@@ -276,7 +284,17 @@ class Publisher:
             condition=self._condition_text(),
             monitors=[(m.id, m.name) for m in c.runner.monitors],
             python_monitors=c.allow_python,
+            datasources=self._datasource_names(),
         )
+
+    def _datasource_names(self) -> tuple[str, ...]:
+        """The net's DataSource names, looked up again only after an edit."""
+        net = self.c.net
+        held, version, names = self._ds_names
+        if held is not net or version != net.version:
+            names = tuple(net.datasource_names())
+            self._ds_names = (net, net.version, names)
+        return names
 
     def _status(self, cs: ClientState, base: dict[str, Any]) -> Status:
         net = self.c.net

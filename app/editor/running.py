@@ -1,4 +1,5 @@
-"""The editor's running requests: step, run, pause, speed, step back, reset, run-until.
+"""The editor's running requests: step, run, pause, speed, step back, reset, run-until, and
+values set by hand (a gate output, DataSources) for a net no world feeds.
 
 Stepping is core's (``core.nodenet.runtime.Runner``): ``run`` steps in the runner's own thread,
 so stepping speed does not depend on drawing; long *Step N* requests go there too.
@@ -8,10 +9,18 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from core.nodenet import NodenetError
+from core.nodenet import ROOT, NodenetError
 from core.nodenet.runtime import AtStep, MonitorCrosses, NodeInState
 
-from .forms import ConditionForm, FormError, RateForm, StepsForm, validate
+from .forms import (
+    ConditionForm,
+    DataSourcesForm,
+    FormError,
+    OutputForm,
+    RateForm,
+    StepsForm,
+    validate,
+)
 from .session import script_state_of
 
 if TYPE_CHECKING:
@@ -102,3 +111,35 @@ class Stepper:
             if new is not None:
                 r.add_condition(new)
         self.c.condition = cond
+
+    # ------------------------------------------------------------------ values by hand
+    def set_output(self, cs: ClientState | None, gate: Any, value: Any) -> None:
+        """Set a gate output of the one selected node, e.g. switch a script's request source
+        (a self-looped register) on; the next step spreads it."""
+        if cs is None or len(cs.selection) != 1:
+            raise FormError("select one node to set its gate output")
+        v = validate(OutputForm, value=value).value
+        uid, net = cs.selection[0], self.c.net
+        if gate not in net.types[net.node(uid).type].gates:
+            raise FormError(f"node {net.node(uid).name!r} has no gate {gate!r}")
+        with self.c.runner.lock:
+            net.set_gate_output(uid, str(gate), v)
+        self.c.publisher.forget_colours()
+
+    def set_datasources(self, cs: ClientState | None, text: Any) -> dict[str, float]:
+        """Write DataSource values typed as ``name=value`` pairs; sensors read them from the
+        next step on, until changed (a net in the world has them written every tick)."""
+        values = validate(DataSourcesForm, values=text).values
+        net = self.c.net
+        known = net.datasource_names()
+        unknown = [n for n in values if n not in known]
+        if unknown:
+            have = ", ".join(known) or "none"
+            raise FormError(f"unknown DataSource {unknown[0]!r} (this net reads: {have})")
+        space = ROOT
+        for uid in net.nodespace_path(cs.nodespace if cs is not None else ROOT):
+            if uid != ROOT and net.nodespace_owns_io(uid):
+                space = uid  # the innermost node space with DataSources of its own
+        with self.c.runner.lock:
+            net.set_datasources(values, space)
+        return values

@@ -15,11 +15,8 @@ import numpy as np
 
 from core.nodenet import Nodenet
 from core.nodenet.persist import MonitorModel, load_net_file
-
-try:  # request/confirm script states
-    from core.nodenet.recon import recon_state, recon_states
-except ImportError:  # pragma: no cover - depends on what core provides
-    recon_state = recon_states = None  # type: ignore[assignment]
+from core.nodenet.scripts import script_state as core_script_state
+from core.nodenet.scripts import script_states as core_script_states
 
 Driver = Callable[[Nodenet], None]
 
@@ -45,21 +42,18 @@ def open_session(path: Path, prepare: Driver | None = None) -> Session:
 
 
 def script_states(net: Nodenet) -> dict[str, str]:
-    """The request/confirm state of each script node (empty without script nodes)."""
-    if recon_states is None:
-        return {}
+    """The script state of each script node: recon nodes' request/confirm states and the
+    option states of script-execution modules (empty without script nodes)."""
     try:
-        return dict(recon_states(net))
+        return dict(core_script_states(net))
     except Exception:  # a half-built net must not break drawing
         return {}
 
 
 def script_state_of(net: Nodenet, uid: str) -> str:
     """One node's script state ("" if it is not a script node); for NodeInState conditions."""
-    if recon_state is None:
-        return ""
     try:
-        return recon_state(net, uid)
+        return core_script_state(net, uid)
     except Exception:  # not a script node (or no script type): never in a script state
         return ""
 

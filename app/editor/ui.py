@@ -25,7 +25,18 @@ from .controller import NODESPACE_TYPE, Controller
 from .forms import CONDITION_KINDS
 from .publishing import Inspector, Status
 
-SCRIPT_STATES = ("confirmed", "failed", "requested", "requesting", "waiting", "inactive")
+# Recon nodes' states, then the script-execution module's option states (core's ALL_STATES).
+SCRIPT_STATES = (
+    "confirmed",
+    "failed",
+    "requested",
+    "requesting",
+    "waiting",
+    "inactive",
+    "accomplished",
+    "active",
+    "intended",
+)
 STEP_TEXT_HZ = 4.0
 NO_TYPE = "(select)"
 PLACE_HELP = (
@@ -153,6 +164,11 @@ class ClientUI(Canvas):
             self.b_gate.on_click(lambda _: self._post_gate())
             self.b_mgate = gui.add_button("Monitor gate", icon=viser.Icon.CHART_LINE)
             click(self.b_mgate, mons.add, "gate", self.f_gate)
+            # A gate output by hand: switch a script's request source on, or start a spread.
+            self.f_output = gui.add_text("Gate output", "1")
+            self.b_output = click(
+                gui.add_button("Set gate output"), run.set_output, self.f_gate, self.f_output
+            )
             self.f_slot = gui.add_dropdown("Slot", ("gen",))
             self.b_mslot = gui.add_button("Monitor slot", icon=viser.Icon.CHART_LINE)
             click(self.b_mslot, mons.add, "slot", self.f_slot)
@@ -163,6 +179,11 @@ class ClientUI(Canvas):
             )
             self.b_mlink = gui.add_button("Monitor link", icon=viser.Icon.CHART_LINE)
             click(self.b_mlink, mons.add, "link")
+        with gui.add_folder("DataSources", expand_by_default=False):
+            # What sensors read when no world feeds the net (an agent's net gets the world's).
+            self.ds_md = gui.add_markdown("this net reads no DataSources")
+            self.ds_values = gui.add_text("DataSource values", "")
+            click(gui.add_button("Set DataSources"), run.set_datasources, self.ds_values)
         with gui.add_folder("Activators", expand_by_default=False):
             self.act_md = gui.add_markdown("")
             self.act_gate = gui.add_dropdown("Gate type", ("gen",))
@@ -301,6 +322,14 @@ class ClientUI(Canvas):
             self.mon_md.content = (
                 "\n".join(f"- {i}: `{label}`" for i, label in st.monitors) or "no monitors"
             )
+        if old is None or old.datasources != st.datasources:
+            names = st.datasources
+            self.ds_md.content = (
+                "Sensors read: " + ", ".join(f"`{n}`" for n in names) + " (name=value, ...)"
+                if names
+                else "this net reads no DataSources"
+            )
+            self.ds_values.value = ", ".join(f"{n}=0" for n in names)
         if int(self.speed.value) != int(round(st.rate)) and 1 <= st.rate <= 100:
             self.speed.value = int(round(st.rate))
         self.cond_md.content = f"condition: {st.condition}"
@@ -329,6 +358,8 @@ class ClientUI(Canvas):
             self.f_fact,
             self.b_gate,
             self.b_mgate,
+            self.f_output,
+            self.b_output,
         )
         for w in (self.f_params, self.b_params, *gate_widgets, self.f_slot, self.b_mslot):
             w.visible = node

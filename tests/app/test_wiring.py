@@ -151,7 +151,7 @@ def test_every_editor_control_posts_a_handler_that_runs(tmp_path: Path) -> None:
         *("MonitorRequests." + n for n in ("add", "add_custom", "export_csv")),
         "Publisher.fit",
         *("Stepper." + n for n in ("pause", "reset", "run", "set_condition", "set_rate")),
-        *("Stepper." + n for n in ("step", "step_back")),
+        *("Stepper." + n for n in ("step", "step_back", "set_output", "set_datasources")),
     }
     assert not [n for n in port.notes if n[0] == "Error"], port.notes
     assert (tmp_path / "my_net.json").is_file()  # Save as ran with the field's value
