@@ -204,9 +204,13 @@ class AppPage:
     def click_node(self, name: str) -> str:
         """Click node ``name``'s body on the canvas; returns its uid once it is selected."""
         (uid,) = self.net.find_nodes(name)
+        return self.click_uid(str(uid))
+
+    def click_uid(self, uid: str) -> str:
+        """Click node ``uid``'s body on the canvas and wait until it is selected."""
         self.click_net(self.ecs.layout.pos[self.ecs.layout.index[uid]])
-        wait_until(lambda: self.ecs.selection == [uid], what=f"node {name!r} selected")
-        return str(uid)
+        wait_until(lambda: self.ecs.selection == [uid], what=f"node {uid} selected")
+        return uid
 
     def gate_port(self, uid: str, gate: str = "gen") -> tuple[float, float]:
         lay = self.ecs.layout

@@ -69,3 +69,66 @@ def test_a_first_screen_shows_the_net_and_the_living_world(user: AppPage) -> Non
     user.text_shown("World clock: tick")
     user.shot("a-3-world-running.png")
     user.world_running(False)
+
+
+def test_b_build_a_net_from_nothing_step_and_undo(user: AppPage) -> None:
+    old = user.net
+    user.click("New")
+    until(lambda: user.net is not old and user.net.node_count == 0, "a new, empty net")
+    user.net_framed()
+    # Two nodes: choose the type, click the canvas (twice: one node per choice).
+    for k, px in enumerate([(300, 420), (620, 300)]):
+        user.choose("Create", "register")
+        until(lambda: user.ecs.place_type == "register", "Create armed")
+        user.net_framed()
+        user.page.mouse.click(*px)
+        until(lambda k=k: user.net.node_count == k + 1, f"node {k + 1} created")
+    a, b = user.net.nodes()
+    n = user.eui.view.frames
+    user.click("Fit")
+    user.net_framed(n)
+    # A link: a's gen gate port, then node b.
+    user.click_net(user.gate_port(a))
+    until(lambda: user.ecs.link_source == (a, "gen"), "linking from a's gen gate")
+    user.click_net(user.net.node(b).position)
+    until(lambda: user.net.find_link(a, "gen", b, "gen") is not None, "the link a → b")
+    link = user.net.find_link(a, "gen", b, "gen")
+    assert user.net.link_count == 1
+    # Its weight: select the link (click its middle), type the weight, apply.
+    mid = (np.asarray(user.net.node(a).position) + user.net.node(b).position) / 2
+    user.click_net(mid)
+    until(lambda: user.ecs.link == link, "the link selected")
+    user.type_into("Weight", "0.5", user.eui)
+    user.click("Apply link")
+    until(lambda: user.net.link_info(link).weight == 0.5, "weight 0.5")
+    user.shot("b-1-built.png")
+    # Activation into a (its gen gate output), then one step: it spreads to b.
+    user.click_uid(a)
+    user.type_into("Gate output", "1", user.eui)
+    user.click("Set gate output")
+    until(lambda: user.net.gate(a, "gen") == 1.0, "a's output set")
+    idle = user.net_colours([b])
+    until(
+        lambda: np.array_equal(user.net_colours([a]), user.sent_colours([a])), "a lit in the page"
+    )
+    user.click("Step")
+    until(lambda: user.net.step_count == 1, "one step")
+    assert user.net.activation(b) == pytest.approx(0.5)
+    until(
+        lambda: np.array_equal(user.net_colours([b]), user.sent_colours([b]))
+        and not np.array_equal(user.net_colours([b]), idle),
+        "b lit in the page",
+    )
+    user.shot("b-2-activation-spread.png")
+    # Undo with the keyboard over the canvas: the weight goes back, then the link.
+    user.page.mouse.move(*user.net_px((mid[0], mid[1] + 3 * user.ecs.layout.r)))
+    user.page.keyboard.press("Control+z")
+    until(lambda: user.net.link_info(link).weight == 1.0, "the weight undone")
+    user.click("Undo")
+    until(lambda: user.net.link_count == 0, "the link undone")
+    user.page.wait_for_function(
+        "() => !Object.keys(window.__viserSceneTree.getState()).some(k => k.startsWith('/net/links/'))",
+        polling=50,
+    )
+    assert user.net.node_count == 2
+    user.shot("b-3-undone.png")
