@@ -381,7 +381,10 @@ def attach(net: Nodenet, top: str, trigger: str, wait: int = 10, name: str = "ex
     if isinstance(wait, bool) or not isinstance(wait, int) or wait < 1:
         raise NodenetError(f"wait must be a whole number of steps >= 1, got {wait!r}")
     info = net.node(top)
-    m = net.create_node(TYPE_NAME, info.nodespace, name=name, params={"wait": wait})
+    x, y = info.position  # above the top option it runs
+    m = net.create_node(
+        TYPE_NAME, info.nodespace, name=name, position=(x, y + 100.0), params={"wait": wait}
+    )
     net.create_link(m, "sub", top, "gen", 1.0)
     net.create_link(trigger, "gen", m, "gen", 1.0)
     return m

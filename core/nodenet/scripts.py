@@ -363,6 +363,56 @@ class ScriptNet:
         return self.uids[name]
 
 
+SPACING = 100.0  # between neighbouring nodes of a script's drawing
+SOURCE, INHIBITOR = "\0source", "\0inhibitor"  # keys of the two registers in a layout
+
+
+def script_layout(script: Script, x0: float = 0.0) -> dict[str, tuple[float, float]]:
+    """Where :func:`build_net` puts each node, so every node of the drawing can be seen and
+    clicked: the part-of tree top-down (the top highest, each option centred over its
+    parts, leaves side by side from ``x0``), an option's sensors and actuators side by side
+    below it, the request source left of the top and the inhibitor below the source. A
+    condition or action shared by several options sits under the first."""
+    at: dict[str, tuple[float, float]] = {}
+    slot = [x0]
+
+    def place(o: str, depth: int, seen: frozenset[str]) -> float:
+        kids = [p for p in script.contains.get(o, []) if p not in seen and p not in at]
+        y = 0.0 - 1.5 * SPACING * depth  # 0.0 - : never -0.0 in files
+        if not kids:
+            x = slot[0]
+            slot[0] += SPACING
+        else:
+            xs = [place(p, depth + 1, seen | {o}) for p in kids]
+            x = (xs[0] + xs[-1]) / 2
+        at[o] = (x, y)
+        return x
+
+    place(script.top, 0, frozenset())
+    for o in script.options:  # options outside the top's tree: a row to the right
+        if o not in at:
+            place(o, 0, frozenset())
+    for o in script.options:
+        ox, oy = at[o]
+        leaves = [n for n in (*script.conditions.get(o, []), *script.actions.get(o, []))]
+        leaves = [n for n in dict.fromkeys(leaves) if n not in at]
+        for k, n in enumerate(leaves):
+            at[n] = (ox + 0.45 * SPACING * (k - (len(leaves) - 1) / 2), oy - 0.75 * SPACING)
+    ty = at[script.top][1]
+    left = min(x for x, _ in at.values())
+    at[SOURCE] = (left - SPACING, ty)
+    at[INHIBITOR] = (left - SPACING, ty - SPACING)
+    return at
+
+
+def _right_of(net: Nodenet, ns: str) -> float:
+    """Where a new drawing starts in node space ``ns``: right of the nodes it has."""
+    uids = net.nodes(ns)
+    if not uids:
+        return 0.0
+    return max(net.node(u).position[0] for u in uids) + 2 * SPACING
+
+
 def build_net(
     script: Script,
     net: Nodenet,
@@ -391,12 +441,11 @@ def build_net(
         raise NodenetError(f"conjunction must be 'clique' or 'weights', not {conjunction!r}")
     ns = nodespace if nodespace is not None else net.root
     node_type = RECON if kind == "recon" else "concept"
+    at = script_layout(script, _right_of(net, ns))
     uids: dict[str, str] = {}
-    for k, o in enumerate(script.options):
+    for o in script.options:
         params = {"wait": wait} if kind == "recon" else None
-        uids[o] = net.create_node(
-            node_type, ns, name=prefix + o, position=(100.0 * k, 0.0), params=params
-        )
+        uids[o] = net.create_node(node_type, ns, name=prefix + o, position=at[o], params=params)
     for o in script.options:
         parts = script.contains.get(o, [])
         groups = conj_groups(script, parts)
@@ -424,24 +473,24 @@ def build_net(
         for c in script.conditions.get(o, []):
             if c not in leaf_uids:
                 leaf_uids[c] = net.create_node(
-                    "sensor", ns, name=prefix + c, params={"datasource": c}
+                    "sensor", ns, name=prefix + c, position=at[c], params={"datasource": c}
                 )
             net.create_link(leaf_uids[c], "gen", uids[o], "gen")
         for a in script.actions.get(o, []):
             if a not in leaf_uids:
                 leaf_uids[a] = net.create_node(
-                    "actuator", ns, name=prefix + a, params={"datatarget": a}
+                    "actuator", ns, name=prefix + a, position=at[a], params={"datatarget": a}
                 )
             net.create_link(uids[o], "gen", leaf_uids[a], "gen")
             net.create_link(leaf_uids[a], "gen", uids[o], "gen")
     uids.update(leaf_uids)
-    source = net.create_node("register", ns, name=prefix + "source", position=(-100.0, 0.0))
+    source = net.create_node("register", ns, name=prefix + "source", position=at[SOURCE])
     net.create_link(source, "gen", source, "gen")
     if kind == "recon":
         net.create_link(source, "gen", uids[script.top], "sub")
     blocked = list(blocked)
     if blocked:
-        inhib = net.create_node("register", ns, name=prefix + "inhibitor", position=(-100.0, 100.0))
+        inhib = net.create_node("register", ns, name=prefix + "inhibitor", position=at[INHIBITOR])
         net.create_link(inhib, "gen", inhib, "gen")
         for b in blocked:
             slot = "sub" if kind == "recon" else "gen"
