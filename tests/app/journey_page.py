@@ -233,25 +233,26 @@ class AppPage:
         lay = self.ecs.layout
         return np.asarray(sent)[[lay.index[u] for u in uids]]
 
-    def badges(self) -> dict[str, tuple[int, ...]]:
-        """Script-state badge colour per node uid, as the browser's scene has them."""
+    def badges(self, uids: list[str]) -> dict[str, tuple[int, ...]] | None:
+        """Script-state badge colour per node of ``uids`` (the nodes that have a state), as the
+        browser's scene has them: the canvas draws one badge per such node, in layout order,
+        at the node's top-left. None while the page's badges are elsewhere or fewer."""
         pos = scene_floats(self.page, "/net/script", "batched_positions")
         col = self.page.evaluate(
             """() => { const s = window.__viserSceneTree.getState()['/net/script'];
                        return s ? Array.from(s.message.props.batched_colors) : null; }"""
         )
-        if pos is None or col is None:
-            return {}
         lay = self.ecs.layout
-        p = pos.reshape(-1, 3)[:, :2] - np.array([-0.95 * lay.r, 0.95 * lay.r])
+        order = sorted(uids, key=lambda u: lay.index[u])
+        if not order and (pos is None or len(pos) == 0):
+            return {}
+        if pos is None or col is None or len(pos) != 3 * len(order):
+            return None
+        want = lay.pos[[lay.index[u] for u in order]] + np.array([-0.95 * lay.r, 0.95 * lay.r])
+        if not np.allclose(pos.reshape(-1, 3)[:, :2], want, atol=1e-3 * max(1.0, lay.r)):
+            return None
         cols = np.asarray(col, np.uint8).reshape(-1, 3)
-        out: dict[str, tuple[int, ...]] = {}
-        for xy, c in zip(p, cols, strict=True):
-            d = np.hypot(*(lay.pos - xy).T)
-            hits = np.flatnonzero(d < 1e-3 * max(1.0, lay.r))
-            for k in hits:
-                out[lay.uids[k]] = tuple(int(v) for v in c)
-        return out
+        return {u: tuple(int(v) for v in c) for u, c in zip(order, cols, strict=True)}
 
     # ------------------------------------------------------------------ the World canvas
     def world_framed(self, after: int = 0) -> None:

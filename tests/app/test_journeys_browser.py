@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from app.editor.view import SCRIPT_STATE_COLORS
 from core.nodenet import script_module as sm
 from core.nodenet.perception import FACE_FEATURES
 from core.nodenet.scripts import script_states
@@ -132,3 +133,114 @@ def test_b_build_a_net_from_nothing_step_and_undo(user: AppPage) -> None:
     )
     assert user.net.node_count == 2
     user.shot("b-3-undone.png")
+
+
+def _open_net(user: AppPage, name: str) -> None:
+    """Files → Net → Open; until the browser shows the opened net, framed."""
+    old = user.net
+    n = user.eui.view.frames
+    user.choose("Net", name)
+    user.click("Open")
+    until(lambda: user.net is not old and user.ecs.layout is not None, f"{name} opened")
+    user.net_framed(n)
+
+
+def _feed(user: AppPage, values: str) -> None:
+    """Type DataSource values into the DataSources folder and set them."""
+    user.folder("DataSources", "DataSource values")
+    user.type_into("DataSource values", values, user.eui)
+    user.click("Set DataSources")
+
+
+def _request(user: AppPage, source: str) -> None:
+    """Switch a script's request source on: select it, output 1 on its gen gate."""
+    user.click_uid(source)
+    user.type_into("Gate output", "1", user.eui)
+    user.click("Set gate output")
+    until(lambda: user.net.gate(source, "gen") == 1.0, "the request source on")
+
+
+def _uid_in_inspector(user: AppPage, uid: str) -> str:
+    """Select node ``uid`` and read its uid from the inspector, as the user does."""
+    user.click_uid(uid)
+    text = user.text_shown(f"uid {uid}").inner_text()
+    return text.split("uid ")[1].split()[0]
+
+
+def _run_until(user: AppPage, node_uid: str, state: str) -> str:
+    """Run until: node ``node_uid`` in ``state``; Run; the notice when it is met."""
+    user.folder("Run until", "Node uid")
+    user.choose("Condition", "node in state")
+    user.type_into("Node uid", node_uid, user.eui)
+    user.choose("State", state)
+    user.click("Set condition")
+    until(lambda: user.ectl.condition.kind == "node in state", "the condition set")
+    user.click("Run")
+    return user.notice("Condition met")
+
+
+def _badges(user: AppPage, what: str) -> dict[str, tuple[int, ...]]:
+    """Until the browser's script badges are the server's for the current step; those."""
+
+    def match() -> tuple[dict[str, tuple[int, ...]]] | None:
+        want = {u: SCRIPT_STATE_COLORS[s] for u, s in script_states(user.net).items()}
+        got = user.badges(list(want))
+        return (got,) if got == want else None
+
+    return until(match, what)[0]
+
+
+def test_c_step_debug_the_face_scripts(user: AppPage) -> None:
+    _open_net(user, "face_script_module")
+    assert user.ectl.session.path.name == "face_script_module.json"
+    _feed(user, ", ".join(f"see_{f}=1" for f in FACE_FEATURES))
+    until(lambda: user.net.datasource("see_nose") == 1.0, "the sensors fed")
+    (source,) = user.net.find_nodes("source")
+    _request(user, source)
+    options = [user.net.find_nodes(n)[0] for n in ("face", "left_eye", "right_eye", "nose")]
+    options += [user.net.find_nodes(n)[0] for n in ("mouth", "upper_lip", "lower_lip")]
+    seen: dict[str, list[tuple[int, ...] | None]] = {u: [] for u in options}
+    by_step = {0: _badges(user, "the badges before step 1")}
+    for u in options:
+        seen[u].append(by_step[0].get(u))
+    for k in range(1, 25):  # single steps: every option's badge changes in the page
+        user.click("Step")
+        until(lambda k=k: user.net.step_count == k, f"step {k}")
+        by_step[k] = _badges(user, f"the badges of step {k}")
+        for u in options:
+            if not seen[u] or seen[u][-1] != by_step[k].get(u):
+                seen[u].append(by_step[k].get(u))
+        if k == 17:
+            user.shot("c-1-script-module-stepping.png")
+    changed = {user.net.node(u).name: len(v) for u, v in seen.items()}
+    assert all(n >= 2 for n in changed.values()), changed
+    # Step back: the page shows the previous step's states again.
+    user.click("Step back")
+    until(lambda: user.net.step_count == 23, "one step back")
+    assert _badges(user, "the badges of step 23") == by_step[23]
+    # Run until the top option is accomplished (the module's "confirmed").
+    face = _uid_in_inspector(user, options[0])
+    note = _run_until(user, face, "accomplished")
+    assert "accomplished" in note
+    assert script_states(user.net)[face] == "accomplished"
+    assert sm.result(user.net, user.net.find_nodes("executor")[0]) == 1.0
+    _badges(user, "the final badges")
+    user.shot("c-2-script-module-accomplished.png")
+
+    # The recon face script: the same features, and a clown hypothesis beside the face.
+    _open_net(user, "face_recognition")
+    _feed(user, ", ".join(f"see_{f}=1" for f in (*FACE_FEATURES, "red", "hat")))
+    until(lambda: user.net.datasource("see_hat") == 1.0, "the sensors fed")
+    top = user.net.find_nodes("face")[0]
+    sources = user.net.find_nodes("source")
+    for s in sources:  # every hypothesis is requested by its own source
+        _request(user, s)
+    user.click("Step")
+    until(lambda: user.net.step_count == 1, "step 1")
+    first = _badges(user, "the badges of step 1")
+    assert first[top] == (240, 200, 40)  # requested
+    face = _uid_in_inspector(user, top)
+    note = _run_until(user, face, "confirmed")
+    assert "confirmed" in note and script_states(user.net)[top] == "confirmed"
+    _badges(user, "the final badges")
+    user.shot("c-3-recon-face-confirmed.png")
