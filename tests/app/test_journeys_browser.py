@@ -244,3 +244,78 @@ def test_c_step_debug_the_face_scripts(user: AppPage) -> None:
     assert "confirmed" in note and script_states(user.net)[top] == "confirmed"
     _badges(user, "the final badges")
     user.shot("c-3-recon-face-confirmed.png")
+
+
+LAMP, START = (38.5, 16.5), (32.5, 14.5)  # open grass east of the island's hill, 6.3 apart
+
+
+def _distance(w: Any, aid: int) -> float:
+    b = w.body(aid)
+    return float(np.hypot(b.x - LAMP[0], b.y - LAMP[1]))
+
+
+def test_d_a_braitenberg_vehicle_drives_to_a_light(user: AppPage) -> None:
+    user.tab("World")
+    w = user.wctl.session.world
+    # A light: the lamp object, placed with a click.
+    n_obj = len(w.objects.ids)
+    user.choose("Object", "lamp")
+    user.choose("Tool", "Place object")
+    until(lambda: user.wcs.tool == "object" and user.wcs.kind == "lamp", "the lamp tool")
+    user.click_world(LAMP)
+    until(lambda: len(w.objects.ids) == n_obj + 1, "the lamp placed")
+    lamp = int(w.objects.ids[-1])
+    assert w.objects.kinds[w.objects.kind[-1]].name == "lamp"
+    assert np.allclose(w.objects.pos[-1], LAMP, atol=0.3)
+    # The vehicle: a wheeled agent with the shipped Braitenberg net.
+    n_agents = len(w.agents.ids)
+    user.choose("Agent net", "file:braitenberg.json")
+    user.choose("Locomotion", "wheels")
+    user.choose("Tool", "Place agent")
+    until(lambda: user.wcs.tool == "agent", "the agent tool")
+    user.click_world(START)
+    until(lambda: len(w.agents.ids) == n_agents + 1, "the vehicle placed")
+    aid = int(w.agents.ids[-1])
+    user.text_shown(f"Agent {aid}")  # placed and selected
+    d0, h0 = _distance(w, aid), w.body(aid).heading
+    assert d0 == pytest.approx(6.3, abs=0.5) and lamp > 0
+    # Follow it with the camera (from closer up).
+    n = user.wui.view.frames
+    user.visible(user.page.get_by_label("Follow with camera", exact=True)).check()
+    until(lambda: user.wcs.follow, "following the vehicle")
+    user.world_framed(n)
+    until(user.agents_drawn, "the vehicle drawn")
+    user.shot("d-1-vehicle-and-lamp-placed.png")
+    # Its net, live: opened from the world in the Node net tab.
+    user.click("Open net in editor")
+    vehicle = user.wctl.session.nets[aid].net
+    until(lambda: user.ectl.session.net is vehicle, "the vehicle's net in the editor")
+    sensors = [vehicle.find_nodes("light left")[0], vehicle.find_nodes("light right")[0]]
+    # Run slowly, so the approach can be watched; the sensors' fills change as it turns.
+    user.type_into("Ticks per second", "5", user.wui, commit="Enter")
+    until(lambda: user.wctl.rate == 5.0, "5 ticks per second")
+    user.world_running(True)
+    user.tab("Node net")
+    user.net_framed()
+    fills: list[set[tuple[int, ...]]] = [set(), set()]
+
+    def watch() -> bool:
+        c = user.net_colours(sensors)
+        if c is not None:
+            for k in range(2):
+                fills[k].add(tuple(int(v) for v in c[k]))
+        return len(fills[0]) >= 3 and len(fills[1]) >= 3
+
+    until(watch, "both light sensors' fills changing in the page")
+    assert vehicle.step_count > 0
+    user.shot("d-2-vehicle-net-live.png")
+    # Back on the World tab: the vehicle reached the light, turning on its way.
+    user.tab("World")
+    until(lambda: _distance(w, aid) < 1.5, "the vehicle at the light")
+    user.world_running(False)
+    until(user.agents_drawn, "the vehicle drawn where it stopped")
+    row = list(w.agents.ids).index(aid)
+    b = w.body(aid)
+    assert np.allclose(user.agents_in_page()[row], (b.x, b.y), atol=1e-3)  # the page shows it
+    assert _distance(w, aid) < 2.0 < d0 / 3 and abs(b.heading - h0) > 0.2  # near, and it turned
+    user.shot("d-3-vehicle-at-the-light.png")
