@@ -24,6 +24,7 @@ from app.__main__ import build_panels, parser
 from app.server import AppServer
 from app.worldview.view import ORIGIN
 from core.nodenet.native import NativeModules
+from tests.waiting import wait_until
 
 from .browser import (
     open_page,
@@ -35,9 +36,18 @@ from .browser import (
     wait_scene,
 )
 from .worldview_helpers import agents_drawn
-from tests.waiting import wait_until
 
 ROOT = Path(__file__).resolve().parents[2]
+# Keep the text of every notification shown (for a failure's report: they close by themselves).
+KEEP_NOTICES = """() => {
+  window.__journeyNotes = [];
+  const seen = new WeakSet();
+  new MutationObserver(() => {
+    for (const el of document.querySelectorAll('.mantine-Notification-root')) {
+      if (!seen.has(el)) { seen.add(el); window.__journeyNotes.push(el.innerText); }
+    }
+  }).observe(document, {childList: true, subtree: true});
+}"""
 W, H = 1280, 720
 
 
@@ -83,6 +93,11 @@ class AppPage:
             what="both tabs connected",
         )
         wait_scene(self.page, "/net/act/nodes")
+        self.page.evaluate(KEEP_NOTICES)
+
+    def notices(self) -> list[str]:
+        """Every notification the page has shown so far (they close by themselves)."""
+        return list(self.page.evaluate("() => window.__journeyNotes || []"))
 
     def close(self) -> None:
         self.page.context.close()
@@ -277,7 +292,9 @@ class AppPage:
 
     def world_running(self, on: bool) -> None:
         self.click("Run" if on else "Pause")
-        wait_until(lambda: self.wctl.running == on, what=f"the world {'running' if on else 'paused'}")
+        wait_until(
+            lambda: self.wctl.running == on, what=f"the world {'running' if on else 'paused'}"
+        )
 
     # ------------------------------------------------------------------ screenshots
     def shot(self, name: str) -> Path:

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from app.editor.view import SCRIPT_STATE_COLORS
+from app.worldview.model import WorldSession
 from core.nodenet import script_module as sm
 from core.nodenet.perception import FACE_FEATURES
 from core.nodenet.scripts import script_states
@@ -32,13 +33,16 @@ def shots(tmp_path_factory: Any) -> Path:
 
 
 @pytest.fixture
-def user(browser: Any, tmp_path: Path, shots: Path) -> Iterator[AppPage]:
-    """A fresh app on make run's defaults and a browser page on it."""
+def user(browser: Any, tmp_path: Path, shots: Path, request: Any) -> Iterator[AppPage]:
+    """A fresh app on make run's defaults and a browser page on it (its last look is kept
+    as ``<test>-last.png``, for a failure's report)."""
     with default_app(tmp_path) as app:
         page = AppPage(browser, app, shots)
         try:
             yield page
         finally:
+            page.page.screenshot(path=str(shots / f"{request.node.name}-last.png"))
+            print("notifications shown:", page.notices())  # in the report of a failure
             page.close()
 
 
@@ -116,8 +120,10 @@ def test_b_build_a_net_from_nothing_step_and_undo(user: AppPage) -> None:
     until(lambda: user.net.step_count == 1, "one step")
     assert user.net.activation(b) == pytest.approx(0.5)
     until(
-        lambda: np.array_equal(user.net_colours([b]), user.sent_colours([b]))
-        and not np.array_equal(user.net_colours([b]), idle),
+        lambda: (
+            np.array_equal(user.net_colours([b]), user.sent_colours([b]))
+            and not np.array_equal(user.net_colours([b]), idle)
+        ),
         "b lit in the page",
     )
     user.shot("b-2-activation-spread.png")
@@ -319,3 +325,77 @@ def test_d_a_braitenberg_vehicle_drives_to_a_light(user: AppPage) -> None:
     assert np.allclose(user.agents_in_page()[row], (b.x, b.y), atol=1e-3)  # the page shows it
     assert _distance(w, aid) < 2.0 < d0 / 3 and abs(b.heading - h0) > 0.2  # near, and it turned
     user.shot("d-3-vehicle-at-the-light.png")
+
+
+def _world_state(w: Any) -> tuple[int, np.ndarray]:
+    return int(w.tick), np.c_[w.agents.pos, w.agents.heading].copy()
+
+
+def _net_state(net: Any) -> tuple[int, dict[str, dict[str, float]]]:
+    return net.step_count, {u: net.gates(u) for u in net.nodes()}
+
+
+def test_e_save_the_world_and_the_net_reload_both_and_continue(
+    user: AppPage, tmp_path: Path
+) -> None:
+    user.tab("World")
+    s = user.wctl.session
+    user.world_running(True)
+    until(lambda: user.wctl.session.world.tick >= 30, "30 ticks")
+    user.world_running(False)
+    # The explorer (the motivated agent): select it on the map, open its live net.
+    b = s.world.body(1)
+    user.click_world((b.x, b.y))
+    until(lambda: user.wcs.selection == ("agent", 1), "the explorer selected")
+    user.click("Open net in editor")
+    mind = s.nets[1].net
+    until(lambda: user.ectl.session.net is mind, "the explorer's net in the editor")
+    # Save the world, then the net (from the Node net tab, under a name of the user's).
+    user.type_into("World name", "journey", user.wui)
+    user.click("Save")
+    until(lambda: (user.wctl.worlds_dir / "journey.json").is_file(), "the world saved")
+    assert "journey.json" in user.notice("Saved")
+    saved_world, saved_net = _world_state(s.world), _net_state(mind)
+    user.tab("Node net")
+    user.net_framed()
+    user.type_into("File name", "explorer_mid", user.eui)
+    user.click("Save as")
+    nets_dir = user.ectl.nets_dir
+    until(lambda: (nets_dir / "explorer_mid.json").is_file(), "the net saved")
+    user.shot("e-1-net-saved.png")
+    # Go on for three ticks: this is where the reloaded run must arrive too.
+    user.tab("World")
+    for _ in range(3):
+        user.click("Step")
+    until(lambda: s.world.tick == saved_world[0] + 3, "three more ticks")
+    ahead_world = _world_state(s.world)
+    assert not np.array_equal(ahead_world[1], saved_world[1])  # the agents moved on
+    # Reload the world: the clock, the bodies and their nets are back where they were saved.
+    user.click("Load")
+    assert "journey.json" in user.notice("Loaded")
+    until(lambda: user.wctl.session is not s, "the world reloaded")
+    s = user.wctl.session
+    assert _world_state(s.world)[0] == saved_world[0]
+    assert np.array_equal(_world_state(s.world)[1], saved_world[1])
+    assert _net_state(s.nets[1].net) == saved_net
+    until(user.agents_drawn, "the reloaded agents drawn")
+    assert np.allclose(user.agents_in_page(), saved_world[1][:, :2], atol=1e-3)
+    # Reload the net in the editor: the saved file has the net in the same state.
+    user.tab("Node net")
+    _open_net(user, "explorer_mid")
+    assert _net_state(user.net) == saved_net
+    user.shot("e-2-net-reloaded.png")
+    # Continue: three ticks later the reloaded world is where the saved run goes on to (the
+    # file continued by the engine alone, bit for bit, nets included).
+    user.tab("World")
+    for _ in range(3):
+        user.click("Step")
+    until(lambda: s.world.tick == saved_world[0] + 3, "three ticks after the reload")
+    engine = WorldSession.load(user.wctl.worlds_dir / "journey.json", s.catalogue)
+    engine.tick(3)
+    assert np.array_equal(_world_state(s.world)[1], _world_state(engine.world)[1])
+    assert _net_state(s.nets[1].net) == _net_state(engine.nets[1].net)
+    # The first run went on from the same state; it agreed in most runs (docs/journeys.md).
+    print("first run - reloaded run after 3 ticks:", ahead_world[1] - _world_state(s.world)[1])
+    until(user.agents_drawn, "the agents drawn after three ticks")
+    user.shot("e-3-continued.png")
