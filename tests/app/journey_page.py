@@ -154,6 +154,15 @@ class AppPage:
         wait_until(lambda: b.is_enabled(), what=f"button {name!r} enabled")
         b.click()
 
+    def press(self, name: str) -> None:
+        """Activate the visible button ``name`` from the keyboard (focus it, press Enter):
+        immune to the panel's layout moving under the pointer while it clicks."""
+        b = self.button(name)
+        b.wait_for()
+        wait_until(lambda: b.is_enabled(), what=f"button {name!r} enabled")
+        b.focus()
+        b.press("Enter")
+
     def folder(self, title: str, inside: str) -> None:
         """Open folder ``title`` unless the control labelled ``inside`` already shows."""
         probe = self.visible(self.page.get_by_text(inside, exact=True))

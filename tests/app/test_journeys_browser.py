@@ -319,10 +319,12 @@ def test_d_a_braitenberg_vehicle_drives_to_a_light(user: AppPage) -> None:
     user.tab("World")
     until(lambda: _distance(w, aid) < 1.5, "the vehicle at the light")
     user.world_running(False)
-    until(user.agents_drawn, "the vehicle drawn where it stopped")
     row = list(w.agents.ids).index(aid)
     b = w.body(aid)
-    assert np.allclose(user.agents_in_page()[row], (b.x, b.y), atol=1e-3)  # the page shows it
+    until(
+        lambda: np.allclose(user.agents_in_page()[row], (b.x, b.y), atol=1e-3),
+        "the page showing the vehicle where it stopped",
+    )
     assert _distance(w, aid) < 2.0 < d0 / 3 and abs(b.heading - h0) > 0.2  # near, and it turned
     user.shot("d-3-vehicle-at-the-light.png")
 
@@ -352,7 +354,8 @@ def test_e_save_the_world_and_the_net_reload_both_and_continue(
     until(lambda: user.ectl.session.net is mind, "the explorer's net in the editor")
     # Save the world, then the net (from the Node net tab, under a name of the user's).
     user.type_into("World name", "journey", user.wui)
-    user.click("Save")
+    # From the keyboard: below the selected agent's panel the button can move while clicked.
+    user.press("Save")
     until(lambda: (user.wctl.worlds_dir / "journey.json").is_file(), "the world saved")
     assert "journey.json" in user.notice("Saved")
     saved_world, saved_net = _world_state(s.world), _net_state(mind)
@@ -371,15 +374,17 @@ def test_e_save_the_world_and_the_net_reload_both_and_continue(
     ahead_world = _world_state(s.world)
     assert not np.array_equal(ahead_world[1], saved_world[1])  # the agents moved on
     # Reload the world: the clock, the bodies and their nets are back where they were saved.
-    user.click("Load")
+    user.press("Load")
     assert "journey.json" in user.notice("Loaded")
     until(lambda: user.wctl.session is not s, "the world reloaded")
     s = user.wctl.session
     assert _world_state(s.world)[0] == saved_world[0]
     assert np.array_equal(_world_state(s.world)[1], saved_world[1])
     assert _net_state(s.nets[1].net) == saved_net
-    until(user.agents_drawn, "the reloaded agents drawn")
-    assert np.allclose(user.agents_in_page(), saved_world[1][:, :2], atol=1e-3)
+    until(
+        lambda: np.allclose(user.agents_in_page(), saved_world[1][:, :2], atol=1e-3),
+        "the page showing the agents where they were saved",
+    )
     # Reload the net in the editor: the saved file has the net in the same state.
     user.tab("Node net")
     _open_net(user, "explorer_mid")
