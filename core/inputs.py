@@ -222,7 +222,7 @@ def unread(net: Nodenet, schedules: Iterable[Schedule]) -> list[str]:
     read: set[tuple[str, str]] = set()
     for uid in net.nodes():
         info = net.node(uid)
-        name = info.parameters.get("datasource") or info.parameters.get("datatarget")
+        name = info.params.get("datasource") or info.params.get("datatarget")
         if name:
             read.add((owner[info.nodespace], name))
     warnings: list[str] = []

@@ -347,7 +347,7 @@ class Publisher:
                 uid=u,
                 name=info.name,
                 type=info.type,
-                params=json.dumps(info.parameters),
+                params=json.dumps(info.params),
                 gates=list(t.gates),
                 slots=list(t.slots),
                 gate_params={g: net.gate_params(u, g) for g in t.gates},

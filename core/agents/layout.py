@@ -57,7 +57,7 @@ def sensors_by_source(net: Nodenet, ns: str) -> dict[str, str]:
     """DataSource name -> sensor uid in node space ``ns``."""
     out = {}
     for uid in net.nodes(ns, type="sensor"):
-        out[str(net.node(uid).parameters.get("datasource", ""))] = uid
+        out[str(net.node(uid).params.get("datasource", ""))] = uid
     return out
 
 

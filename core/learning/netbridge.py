@@ -126,7 +126,7 @@ def read_layered(net: Nodenet, nodespace: str) -> tuple[LayeredNet, NetBinding]:
     has_parent = np.zeros(n_u, dtype=bool)
     has_parent[cols[cols >= n_in] - n_in] = True
     layered = LayeredNet(
-        inputs=tuple(net.node(s).parameters["datasource"] for s in sensors),
+        inputs=tuple(net.node(s).params["datasource"] for s in sensors),
         units=tuple(net.node(u).name for u in units_sorted),
         kinds=tuple("unit" for _ in units_sorted),
         levels=levels[order],

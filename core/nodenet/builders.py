@@ -213,7 +213,7 @@ def instantiate(
         if node.type in ("sensor", "actuator"):
             return uid
         new = net.create_node(
-            node.type, ns, name=node.name + suffix, position=node.position, params=node.parameters
+            node.type, ns, name=node.name + suffix, position=node.position, params=node.params
         )
         made[uid] = new
         categorise(net, new, uid)

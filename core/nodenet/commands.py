@@ -144,7 +144,7 @@ class SetParams(Command):
     label = "set parameters"
 
     def do(self, net: Nodenet) -> None:
-        cur = net.node(self.uid).parameters
+        cur = net.node(self.uid).params
         old = {k: cur[k] for k in self.params if k in cur}
         net.set_params(self.uid, self.params)
         self._old = old

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import threading
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -33,14 +34,25 @@ __all__ = ["ROOT", "LinkInfo", "NodeInfo", "Nodenet", "NodespaceInfo", "NodeView
 
 @dataclass(frozen=True)
 class NodeInfo:
-    """A read-only description of one node."""
+    """A read-only description of one node.
+
+    ``params`` are the node's parameter values, the same name as ``create_node(params=...)``
+    and ``set_params`` (the saved file calls them ``"parameters"``)."""
 
     uid: str
     type: str
     name: str
     nodespace: str
     position: tuple[float, float]
-    parameters: dict[str, Any]
+    params: dict[str, Any]
+
+    @property
+    def parameters(self) -> dict[str, Any]:
+        """Deprecated: the old name of :attr:`params`."""
+        warnings.warn(
+            "NodeInfo.parameters is deprecated; use NodeInfo.params", DeprecationWarning, 2
+        )
+        return self.params
 
 
 @dataclass(frozen=True)
@@ -406,7 +418,7 @@ class Nodenet(ValueMethods, LinkMethods):
                 name=nodes.name[i],
                 nodespace=t.spaces.uid[int(nodes.ns[i])],
                 position=(float(nodes.pos[i, 0]), float(nodes.pos[i, 1])),
-                parameters=copy.deepcopy(nodes.params[i]),
+                params=copy.deepcopy(nodes.params[i]),
             )
 
     def node_state(self, uid: str) -> dict[str, Any]:

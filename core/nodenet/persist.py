@@ -201,7 +201,7 @@ def node_model(net: Nodenet, uid: str) -> NodeModel:
         name=info.name,
         nodespace=info.nodespace,
         position=info.position,
-        parameters=info.parameters,
+        parameters=info.params,
         gates=gates,
         state=net.node_state(uid),
     )

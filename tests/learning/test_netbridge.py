@@ -54,7 +54,7 @@ def test_structure_in_the_net() -> None:
     assert up is not None and net.link_info(up).weight == 4.0
     assert down is not None and net.activator(binding.nodespace, "sub") == 0.0
     b_sensor = binding.sensors[0]
-    assert net.node(b_sensor).parameters["datasource"] == "b"
+    assert net.node(b_sensor).params["datasource"] == "b"
     assert net.link_info(net.find_link(binding.sensors[1], "gen", a, "gen")).weight == -4.0
 
 

@@ -166,7 +166,7 @@ class Reference:
             for g in t.gates:
                 gates[g] = dict(net.gate_params(uid, g), out=net.gate(uid, g))
             slots = {s: net.slot(uid, s) for s in t.slots}
-            ref.nodes[uid] = RNode(uid, info.type, info.nodespace, info.parameters, slots, gates)
+            ref.nodes[uid] = RNode(uid, info.type, info.nodespace, info.params, slots, gates)
         for lid in net.links():
             li = net.link_info(lid)
             ref.links[lid] = RLink(li.source, li.gate, li.target, li.slot, li.weight, li.st)

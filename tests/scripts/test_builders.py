@@ -56,7 +56,7 @@ def test_conjunction_encodings():
     net = Nodenet()
     p, x, y, z = nodes(net, "recon", "p", "x", "y", "z")
     assert b.conjunction_weights(net, p, [x, y], weights=[0.6, 0.6], threshold=1.0) == 1.0
-    assert net.node(p).parameters["threshold"] == 1.0
+    assert net.node(p).params["threshold"] == 1.0
     with pytest.raises(NodenetError, match="do not encode a conjunction"):
         b.conjunction_weights(net, p, [z], weights=[1.0, 1.0][:1], threshold=1.0)
     net2 = Nodenet()

@@ -121,7 +121,7 @@ THREE = Script(
 def test_weights_conjunction_fig7a(fz, expect):
     net, sn = make(THREE, {"fx": 1, "fy": 1, "fz": fz}, conjunction="weights")
     t = sn.uid("T")
-    assert net.node(t).parameters["threshold"] == 2.5
+    assert net.node(t).params["threshold"] == 2.5
     assert seq(net, sn, ["T"], 7)["T"] == expect
 
 
