@@ -730,6 +730,7 @@ class Agent:
 
     # ---------------------------------------------------------------- state
     def emotional_configuration(self) -> dict[str, float]:
+        """The modulators' current values (activation, resolution, selection threshold, securing)."""
         return self.motivation.emotional_configuration()
 
     def state(self) -> dict[str, Any]:
@@ -749,9 +750,12 @@ class Agent:
         }
 
     def save(self, path: str | Path) -> None:
+        """Save the agent's net (with its memory) to ``path`` (atomic)."""
         save_net(self.net, path)
 
     def result(self) -> dict[str, Any]:
+        """A plain dict of the life so far: ticks, alive, plan and perception counts, memory,
+        levels."""
         lg = self.log
         return {
             "steps": lg.ticks,

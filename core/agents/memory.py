@@ -60,6 +60,7 @@ class Situation:
     objects: tuple[str, ...]
 
     def name(self) -> str:
+        """The situation's concept name: ``sit|x,y|ground|objects``."""
         return f"sit|{self.place[0]},{self.place[1]}|{self.ground}|{','.join(self.objects)}"
 
     def here(self) -> tuple[str, ...]:
@@ -70,6 +71,7 @@ class Situation:
 
     @staticmethod
     def parse(name: str) -> Situation:
+        """The situation a concept name stands for (the inverse of ``name``)."""
         _, place, ground, objs = name.split("|")
         x, y = place.split(",")
         return Situation((int(x), int(y)), int(ground), tuple(f for f in objs.split(",") if f))
@@ -314,6 +316,7 @@ class ProtocolMemory:
             )
 
     def effect(self, do: str, urge: str) -> float:
+        """The learned effect of a do-node on an urge (its link weight; 0 when never seen)."""
         lid = self.effects.get(do, {}).get(urge)
         return 0.0 if lid is None else float(self.net.get_link_weights([lid])[0])
 
@@ -462,6 +465,7 @@ class ProtocolMemory:
         return out
 
     def strength(self, lid: int) -> float:
+        """The weight of a remembered link."""
         return float(self.net.get_link_weights([lid])[0])
 
     def successors(self, sit: str) -> list[tuple[str, str, str, float]]:
@@ -480,6 +484,7 @@ class ProtocolMemory:
         return out
 
     def stats(self) -> dict[str, int]:
+        """How many situations, schemas, steps, effects and affordances are remembered."""
         return {
             "situations": len(self.situation),
             "schemas": len(self.action_of),

@@ -202,6 +202,7 @@ class Motivation:
         }
 
     def to_dict(self) -> dict[str, object]:
+        """Levels, demands and modulators as plain data (saved with an agent's state)."""
         return {
             "levels": dict(self.levels),
             "urges": dict(self.urges),

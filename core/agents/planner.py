@@ -23,12 +23,15 @@ class Step:
 
 @dataclass(frozen=True)
 class Plan:
+    """A plan: the steps to take and how it was found (``automatism`` or ``search``)."""
+
     steps: tuple[Step, ...]
     kind: str  # "automatism" or "search"
     expanded: int = 0  # situations the search looked at
 
     @property
     def actions(self) -> list[str]:
+        """The plan's actions in order."""
         return [s.action for s in self.steps]
 
 

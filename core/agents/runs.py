@@ -29,10 +29,13 @@ class RandomAgent:
         self._choice: str | None = None
 
     def sense(self) -> dict[str, float]:
+        """Read the body's DataSources (the contract's ``sense``)."""
         self._body = self.world.observe(self.agent_id, near_slots=0)
         return self._body
 
     def think(self, elapsed: int = 1) -> str | None:
+        """Pick a random discrete action when the body is idle; returns it (None when busy or
+        dead)."""
         self._choice = None
         if not self.alive or self._body.get("body.alive", 0.0) < 0.5:
             self.alive = False
@@ -43,10 +46,12 @@ class RandomAgent:
         return self._choice
 
     def act(self) -> None:
+        """Request the chosen action, if any."""
         if self._choice is not None:
             self.world.act(self.agent_id, self._choice)
 
     def tick(self) -> bool:
+        """One round alone in the world (sense, think, act, world step); False once dead."""
         if not self.alive:
             return False
         self.sense()
@@ -58,6 +63,7 @@ class RandomAgent:
         return True
 
     def run(self, ticks: int) -> int:
+        """Tick until the body dies or ``ticks`` have passed; returns the ticks survived."""
         for _ in range(ticks):
             if not self.tick():
                 break

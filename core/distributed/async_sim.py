@@ -113,6 +113,7 @@ class AsyncSimulation:
         a.run_ref = a.actor.run.remote(self.world, aid, self.agent_rate, self.until, since)
 
     def world_tick(self) -> int:
+        """The world actor's current tick."""
         return self.ray.get(self.world.tick.remote())
 
     def poll(self) -> list[ActorFailure]:
@@ -292,6 +293,7 @@ class AsyncSimulation:
             self.kill_agent(int(which))
 
     def agent_actor(self, aid: int) -> Any:
+        """The Ray actor handle of agent ``aid`` (for fault-injection tests and tools)."""
         return self._agents[aid].actor
 
     def down(self) -> list[int]:
@@ -299,9 +301,12 @@ class AsyncSimulation:
         return [aid for aid, a in self._agents.items() if a.down]
 
     def net_snapshot(self, aid: int) -> Any:
+        """A snapshot of agent ``aid``'s net, fetched from its actor."""
         return self.ray.get(self._agents[aid].actor.snapshot.remote())
 
     def report(self, full: bool = True) -> dict[str, Any]:
+        """The world actor's report: tick and every body (``full``: with levels and pending
+        actions)."""
         return self.ray.get(self.world.report.remote(full))
 
     def tick_counts(self) -> dict[int, int]:
@@ -313,6 +318,7 @@ class AsyncSimulation:
         }
 
     def run_report(self) -> dict[str, Any]:
+        """Failures, restarts and per-agent tick counts of the run so far (plain data)."""
         return {
             "failures": [asdict(f) for f in self.failures],
             "restarts": dict(self.restarts),

@@ -85,6 +85,7 @@ class WorldHost:
         self.clock_error: str | None = None
 
     def bind(self, b: Binding) -> None:
+        """Attach an agent's body to this world: a ``WorldAdapter`` over a ``Mailbox`` for it."""
         box = Mailbox(b.datasources, b.datatargets)
         with self.world.lock:
             adapter = WorldAdapter(
@@ -112,11 +113,13 @@ class WorldHost:
         return self.world.tick
 
     def node(self) -> str:
+        """The id of the Ray node this actor runs on."""
         import ray
 
         return ray.get_runtime_context().get_node_id()
 
     def ping(self) -> bool:
+        """True: the actor is alive and answering."""
         return True
 
     # ------------------------------------------------------------- lock-step
@@ -241,21 +244,26 @@ class WorldHost:
 
     # the hosted minds, for the coordinator (same calls as a group actor's)
     def hosted_snapshot(self, aid: int) -> Mapping[str, Any]:
+        """A snapshot of the net of agent ``aid`` hosted in this actor."""
         assert self.hosted is not None
         return self.hosted.snapshot(aid)
 
     def hosted_step_count(self, aid: int) -> int:
+        """The step count of the net of agent ``aid`` hosted in this actor."""
         assert self.hosted is not None
         return self.hosted.step_count(aid)
 
     def hosted_minds(self) -> dict[int, dict[str, Any]]:
+        """Every hosted mind's update (for a checkpoint); empty when no mind lives here."""
         return self.hosted.minds() if self.hosted is not None else {}
 
     def hosted_tick_counts(self) -> dict[int, int]:
+        """World ticks each hosted mind has lived through."""
         return self.hosted.tick_counts() if self.hosted is not None else {}
 
     # ---------------------------------------------------------- asynchronous
     def sense(self, aid: int) -> dict[str, float]:
+        """Sense for agent ``aid`` now and return its readings (asynchronous runs)."""
         with self.world.lock:
             self.adapters[aid].sense()
             return self.mailboxes[aid].readings
@@ -317,6 +325,7 @@ class WorldHost:
             self.clock_error = f"{type(exc).__name__}: {exc}"
 
     def stop_clock(self) -> int:
+        """Stop the world's own clock; returns the tick it stopped at."""
         self._stop.set()
         if self._clock is not None:
             self._clock.join(10.0)
@@ -328,12 +337,15 @@ class WorldHost:
         return self.world.tick, running, self.clock_error
 
     def clock_running(self) -> bool:
+        """Whether the world's own clock thread is running."""
         return self._clock is not None and self._clock.is_alive()
 
     def tick(self) -> int:
+        """The world's current tick."""
         return self.world.tick
 
     def world_text(self) -> str:
+        """The world file's text as it is now (agents, objects, generator state)."""
         from core.world.persistence import dumps
 
         with self.world.lock:
@@ -347,16 +359,20 @@ class GrowthHost:
         self.calls = 0
 
     def step(self, amount: np.ndarray, capacity: np.ndarray, rate: np.ndarray) -> np.ndarray:
+        """One growth step of the (amount, capacity, rate) arrays; returns the new amounts."""
         self.calls += 1
         return grow(GrowthState(amount, capacity, rate)).amount
 
     def call_count(self) -> int:
+        """How many growth steps this actor has computed."""
         return self.calls
 
     def ping(self) -> bool:
+        """True: the actor is alive and answering."""
         return True
 
     def node(self) -> str:
+        """The id of the Ray node this actor runs on."""
         import ray
 
         return ray.get_runtime_context().get_node_id()
@@ -377,6 +393,7 @@ class RemoteGrowth:
         self._pending: tuple[Any, np.ndarray] | None = None
 
     def step(self, state: GrowthState) -> GrowthState:
+        """The next growth state, computed by the actor (see the class for ``pipelined``)."""
         import ray
 
         if not self.pipelined:

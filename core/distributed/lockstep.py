@@ -415,6 +415,8 @@ class DistributedLockstep:
         return self.ray.get(g.actor.snapshot.remote(aid))
 
     def report(self, full: bool = True) -> dict[str, Any]:
+        """The world actor's report: tick and every body (``full``: with levels and pending
+        actions)."""
         return self.ray.get(self.world.report.remote(full))
 
     def tick_counts(self) -> dict[int, int]:

@@ -130,6 +130,7 @@ class AgentHost:
         return {"net": net, "state": agent_state(self.agent)}
 
     def step_count(self) -> int:
+        """The hosted net's step count."""
         return self.net.step_count
 
     def tick_count(self) -> int:
@@ -168,6 +169,7 @@ class AgentHost:
         return {"loops": loops, "world_lost": False}
 
     def stop(self) -> None:
+        """Stop the agent's own loop (asynchronous runs)."""
         self._stop.set()
 
 
@@ -223,13 +225,17 @@ class AgentGroup:
         return {aid: h.mind_update() for aid, h in self.hosts.items() if aid not in self.failed}
 
     def snapshot(self, aid: int) -> Mapping[str, Any]:
+        """A snapshot of agent ``aid``'s net."""
         return self.hosts[aid].snapshot()
 
     def step_count(self, aid: int) -> int:
+        """The step count of agent ``aid``'s net."""
         return self.hosts[aid].step_count()
 
     def tick_counts(self) -> dict[int, int]:
+        """World ticks each working agent of the group has lived through."""
         return {aid: h.tick_count() for aid, h in self.hosts.items() if aid not in self.failed}
 
     def ping(self) -> bool:
+        """True: the actor is alive and answering."""
         return True

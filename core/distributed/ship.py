@@ -46,12 +46,14 @@ class NativeBundle:
         return cls(tuple((p.name, p.read_text(encoding="utf-8")) for p in files))
 
     def digest(self) -> str:
+        """A short hash of the bundle's file names and texts (equal bundles, equal digests)."""
         h = hashlib.sha256()
         for name, text in self.files:
             h.update(name.encode() + b"\0" + text.encode() + b"\0")
         return h.hexdigest()[:16]
 
     def names(self) -> list[str]:
+        """The file names in the bundle."""
         return [name for name, _ in self.files]
 
     def modules(self) -> Any:

@@ -120,6 +120,7 @@ class AgentSpec:
         }
 
     def binding(self) -> Binding:
+        """The world-side binding of this agent: its DataSources, DataTargets and feedback state."""
         seen = dict((self.state or {}).get("seen") or {})
         return Binding(
             self.agent_id, self.datasources, self.datatargets, self.threshold, self.near_slots, seen
@@ -157,6 +158,7 @@ class Checkpoint:
 
     @classmethod
     def start(cls, world_text: str, specs: list[AgentSpec], net_steps: int) -> Checkpoint:
+        """The checkpoint at the start of a run: the world's text and every spec's mind."""
         world = json.loads(world_text)
         return cls(int(world.get("tick", 0)), world, {s.agent_id: s.mind(net_steps) for s in specs})
 

@@ -39,9 +39,11 @@ class PerceptGraph(BaseModel):
 
     @property
     def size(self) -> int:
+        """The number of nodes."""
         return len(self.nodes)
 
     def index(self) -> dict[str, int]:
+        """Each node's index in ``nodes``."""
         return {n: i for i, n in enumerate(self.nodes)}
 
     def edge_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -39,6 +39,7 @@ class LayeredNet:
 
     @property
     def n_inputs(self) -> int:
+        """The number of input units."""
         return len(self.inputs)
 
     @property
@@ -55,9 +56,11 @@ class LayeredNet:
         return [np.flatnonzero(self.mask[idx].any(axis=0)) for idx in self.level_groups()]
 
     def unit_index(self, name: str) -> int:
+        """The index of the unit called ``name``."""
         return self.units.index(name)
 
     def source_names(self) -> tuple[str, ...]:
+        """Names of the weight matrix's columns: the inputs, then the units."""
         return self.inputs + self.units
 
     def with_params(self, weights: np.ndarray, theta: np.ndarray) -> LayeredNet:

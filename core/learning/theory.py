@@ -54,7 +54,7 @@ class TheoryError(ProjectError, ValueError):
 
 
 def theory_lines(text: str) -> list[str]:
-    """The lines of a theory: only ``\n`` and ``\r\n`` end one (str.splitlines would also
+    r"""The lines of a theory: only ``\n`` and ``\r\n`` end one (str.splitlines would also
     split at vertical tabs, form feeds and U+2028, shifting line numbers and ending comments)."""
     lines = _LINE_BREAK.split(text)
     return lines[:-1] if len(lines) > 1 and lines[-1] == "" else lines

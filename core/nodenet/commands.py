@@ -22,9 +22,11 @@ class Command:
     label = "edit"
 
     def do(self, net: Nodenet) -> Any:
+        """Apply the edit to ``net``; returns what the edit made (a uid, link ids) or None."""
         raise NotImplementedError
 
     def undo(self, net: Nodenet) -> None:
+        """Take the edit back, leaving ``net`` as it was before ``do``."""
         raise NotImplementedError
 
 
@@ -106,6 +108,8 @@ class DeleteNodes(Command):
 
 @dataclass
 class RenameNode(Command):
+    """Rename a node; undo restores the old name."""
+
     uid: str
     name: str
     _old: str = ""
@@ -122,6 +126,8 @@ class RenameNode(Command):
 
 @dataclass
 class MoveNodes(Command):
+    """Move nodes to new positions; undo moves them back."""
+
     uids: list[str]
     positions: list[tuple[float, float]]
     _old: list[tuple[float, float]] = field(default_factory=list)
@@ -138,6 +144,8 @@ class MoveNodes(Command):
 
 @dataclass
 class SetParams(Command):
+    """Change some of a node's parameters; undo restores the old values of those keys."""
+
     uid: str
     params: dict[str, Any]
     _old: dict[str, Any] = field(default_factory=dict)
@@ -155,6 +163,8 @@ class SetParams(Command):
 
 @dataclass
 class SetGateParams(Command):
+    """Change a gate's parameters (theta, minimum, maximum, amp, fact); undo restores them."""
+
     uid: str
     gate: str
     params: dict[str, Any]
@@ -214,6 +224,8 @@ def create_link(
 
 @dataclass
 class DeleteLinks(Command):
+    """Delete links; undo recreates them with their weights and st."""
+
     link_ids: list[int]
     _links: list[LinkModel] = field(default_factory=list)
     label = "delete links"
@@ -231,6 +243,8 @@ class DeleteLinks(Command):
 
 @dataclass
 class SetLinkWeight(Command):
+    """Change a link's weight; undo restores the old weight."""
+
     link_id: int
     weight: float
     _link: LinkModel | None = None
@@ -249,6 +263,8 @@ class SetLinkWeight(Command):
 
 @dataclass
 class SetLinkSt(Command):
+    """Change a link's spatio-temporal annotation st; undo restores it."""
+
     link_id: int
     st: tuple[float, float, float, float]
     _link: LinkModel | None = None
@@ -267,6 +283,8 @@ class SetLinkSt(Command):
 # ------------------------------------------------------------------ node spaces and activators
 @dataclass
 class CreateNodespace(Command):
+    """Create a node space; redo recreates it with the same uid."""
+
     parent: str = "root"
     name: str | None = None
     position: tuple[float, float] = (0.0, 0.0)
@@ -334,6 +352,8 @@ class DeleteNodespace(Command):
 
 @dataclass
 class RenameNodespace(Command):
+    """Rename a node space; undo restores the old name."""
+
     uid: str
     name: str
     _old: str = ""
@@ -382,6 +402,8 @@ class MoveNodespaces(Command):
 
 @dataclass
 class SetActivator(Command):
+    """Set a node space's activator for a gate type; undo restores the old value."""
+
     nodespace: str
     gate_type: str
     value: float
@@ -444,10 +466,12 @@ class History:
 
     @property
     def can_undo(self) -> bool:
+        """Whether there is a command to undo."""
         return bool(self._undo)
 
     @property
     def can_redo(self) -> bool:
+        """Whether there is an undone command to redo."""
         return bool(self._redo)
 
     def undo(self, net: Nodenet) -> str | None:
@@ -462,6 +486,7 @@ class History:
             return cmd.label
 
     def redo(self, net: Nodenet) -> str | None:
+        """Redo the newest undone command; returns its label (None if there was nothing to redo)."""
         with net.lock:
             if not self._redo:
                 return None
@@ -472,5 +497,6 @@ class History:
             return cmd.label
 
     def clear(self) -> None:
+        """Forget every command (after loading another net)."""
         self._undo.clear()
         self._redo.clear()

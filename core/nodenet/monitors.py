@@ -29,6 +29,7 @@ class Monitor:
 
     @property
     def name(self) -> str:
+        """The monitor's name (its column in a trace or export)."""
         return self.model.name
 
 
@@ -151,6 +152,7 @@ class Monitors:
         return len(self._items)
 
     def get(self, mid: int) -> Monitor:
+        """The monitor with id ``mid``; NodenetError for an unknown id."""
         m = self._items.get(mid)
         if m is None:
             raise NodenetError(f"unknown monitor {mid!r}")
@@ -167,12 +169,15 @@ class Monitors:
         return mid
 
     def add_gate(self, net: Nodenet, node: str, gate: str = "gen", name: str = "") -> int:
+        """Record a gate's output every step; returns the monitor's id."""
         return self.add(net, MonitorModel(kind="gate", node=node, gate=gate, name=name))
 
     def add_slot(self, net: Nodenet, node: str, slot: str = "gen", name: str = "") -> int:
+        """Record a slot's input every step; returns the monitor's id."""
         return self.add(net, MonitorModel(kind="slot", node=node, slot=slot, name=name))
 
     def add_link(self, net: Nodenet, link_id: int, name: str = "") -> int:
+        """Record a link's weight every step; returns the monitor's id."""
         li = net.link_info(link_id)
         return self.add(
             net,
@@ -182,6 +187,7 @@ class Monitors:
         )
 
     def add_activator(self, net: Nodenet, nodespace: str, gate_type: str, name: str = "") -> int:
+        """Record a node space's activator for ``gate_type`` every step; returns the id."""
         return self.add(
             net, MonitorModel(kind="activator", nodespace=nodespace, gate_type=gate_type, name=name)
         )
@@ -196,13 +202,16 @@ class Monitors:
         )
 
     def add_custom(self, net: Nodenet, expression: str, name: str = "") -> int:
+        """Record a Python expression over ``net`` every step (only with ``allow_python``)."""
         return self.add(net, MonitorModel(kind="custom", expression=expression, name=name))
 
     def remove(self, mid: int) -> None:
+        """Remove a monitor and its values."""
         self.get(mid)
         del self._items[mid]
 
     def clear_values(self) -> None:
+        """Forget every recorded value (the monitors stay)."""
         for m in self._items.values():
             m.steps.clear()
             m.values.clear()
@@ -265,6 +274,7 @@ class Monitors:
         raise NodenetError(f"unknown monitor kind {m.kind!r}")
 
     def record(self, net: Nodenet) -> None:
+        """Append every monitor's value at the net's current step."""
         step = net.step_count
         for m in self._items.values():
             m.steps.append(step)
@@ -278,10 +288,12 @@ class Monitors:
                 m.values.pop()
 
     def series(self, mid: int) -> tuple[np.ndarray, np.ndarray]:
+        """(steps, values) of one monitor as numpy arrays."""
         m = self.get(mid)
         return np.asarray(m.steps, np.int64), np.asarray(m.values, float)
 
     def models(self) -> list[MonitorModel]:
+        """The monitors' definitions, as saved in a net file."""
         return [m.model for m in self._items.values()]
 
     def table(self) -> tuple[list[int], list[str], list[list[float]]]:
@@ -296,6 +308,7 @@ class Monitors:
         return steps, [m.name for m in items], rows
 
     def csv_text(self) -> str:
+        """Every monitor's values as CSV text: a ``step`` column, then one column per monitor."""
         steps, names, rows = self.table()
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
@@ -305,9 +318,11 @@ class Monitors:
         return buf.getvalue()
 
     def export_csv(self, path: str | os.PathLike[str]) -> None:
+        """Write ``csv_text()`` to ``path``."""
         atomic_write_text(path, self.csv_text())
 
     def export_npz(self, path: str | os.PathLike[str]) -> None:
+        """Write every monitor's steps and values to a numpy ``.npz`` file."""
         arrays: dict[str, np.ndarray] = {}
         for m in self._items.values():
             arrays[f"m{m.id}_steps"] = np.asarray(m.steps, np.int64)

@@ -103,6 +103,7 @@ class ReloadReport:
 
     @property
     def ok(self) -> bool:
+        """True when every file loaded without error."""
         return not self.errors
 
 
@@ -142,6 +143,7 @@ class NativeModules:
         self._listeners.append(fn)
 
     def files(self) -> list[Path]:
+        """The folder's Python files, sorted."""
         if not self.folder.is_dir():
             return []
         return sorted(p for p in self.folder.glob("*.py") if not p.name.startswith("_"))
@@ -216,6 +218,7 @@ class NativeModules:
                 self._nets.append(net)
 
     def forget(self, net: Nodenet) -> None:
+        """Stop keeping ``net``'s types up to date on reloads."""
         with self._lock:
             if net in self._nets:
                 self._nets.remove(net)
@@ -238,6 +241,7 @@ class NativeModules:
         self._watcher.start()
 
     def stop(self) -> None:
+        """Stop watching the folder."""
         self._watch_stop.set()
         if self._watcher is not None:
             self._watcher.join(2.0)

@@ -142,6 +142,7 @@ class Nodenet(ValueMethods, LinkMethods):
     # ------------------------------------------------------------------ node spaces
     @property
     def root(self) -> str:
+        """The uid of the root node space (``"root"``)."""
         return ROOT
 
     def create_nodespace(
@@ -192,6 +193,7 @@ class Nodenet(ValueMethods, LinkMethods):
             return [u for k, u in enumerate(sp_.uid) if sp_.alive[k] and sp_.parent[k] == p]
 
     def nodespace(self, uid: str) -> NodespaceInfo:
+        """A read-only description of one node space."""
         with self.lock:
             sp_ = self._t.spaces
             i = self._t.space(uid)
@@ -215,22 +217,26 @@ class Nodenet(ValueMethods, LinkMethods):
             return path[::-1]
 
     def rename_nodespace(self, uid: str, name: str) -> None:
+        """Rename a node space."""
         with self.lock:
             i = self._t.space(uid)
             self._t.spaces.name[i] = checks.text(name, "node space name")
             self._t.version += 1
 
     def move_nodespace(self, uid: str, position: Sequence[float]) -> None:
+        """Move a node space's square in its parent's view."""
         with self.lock:
             i = self._t.space(uid)
             self._t.spaces.pos[i] = checks.position(position)
             self._t.version += 1
 
     def nodespace_owns_io(self, uid: str) -> bool:
+        """Whether the node space has its own DataSources and DataTargets (eq. 8)."""
         with self.lock:
             return self._t.spaces.io[self._t.space(uid)]
 
     def has_nodespace(self, uid: str) -> bool:
+        """Whether the net has a node space with this uid."""
         return uid in self._t.spaces.index
 
     # ------------------------------------------------------------------ nodes
@@ -340,22 +346,26 @@ class Nodenet(ValueMethods, LinkMethods):
         self.delete_nodes([uid])
 
     def delete_nodes(self, uids: Iterable[str]) -> None:
+        """Delete several nodes with their links (all or none)."""
         with self.lock:
             self._t.delete_nodes(list(dict.fromkeys(self._t.node(u) for u in uids)))
 
     def rename_node(self, uid: str, name: str) -> None:
+        """Rename a node."""
         with self.lock:
             i = self._t.node(uid)
             self._t.nodes.name[i] = checks.text(name, "node name")
             self._t.version += 1
 
     def move_node(self, uid: str, position: Sequence[float]) -> None:
+        """Move a node to ``position`` in its node space's view."""
         with self.lock:
             i = self._t.node(uid)
             self._t.nodes.pos[i] = checks.position(position)
             self._t.version += 1
 
     def move_nodes(self, uids: Sequence[str], positions: Any) -> None:
+        """Move several nodes at once (``positions``: one (x, y) per uid)."""
         with self.lock:
             idx = [self._t.node(u) for u in uids]
             pos = checks.floats(positions, "positions")
@@ -405,9 +415,12 @@ class Nodenet(ValueMethods, LinkMethods):
             return [nodes.uid[i] for i in alive]
 
     def has_node(self, uid: str) -> bool:
+        """Whether the net has a live node with this uid."""
         return uid in self._t.nodes.index
 
     def node(self, uid: str) -> NodeInfo:
+        """A read-only description of one node (``NodeInfo``: type, name, node space, position,
+        params)."""
         with self.lock:
             t = self._t
             i = t.node(uid)
@@ -422,10 +435,12 @@ class Nodenet(ValueMethods, LinkMethods):
             )
 
     def node_state(self, uid: str) -> dict[str, Any]:
+        """A copy of the node's free-form state (JSON values)."""
         with self.lock:
             return copy.deepcopy(self._t.nodes.state[self._t.node(uid)])
 
     def node_type(self, uid: str) -> NodeType:
+        """The node's type."""
         with self.lock:
             return self.types[self._t.nodes.type[self._t.node(uid)]]
 
@@ -437,6 +452,7 @@ class Nodenet(ValueMethods, LinkMethods):
             return int(self._t.nodes.uid_counter), int(self._t.spaces.counter)
 
     def set_uid_counters(self, nodes: int, spaces: int) -> None:
+        """Set the counters the next generated node and node space uids come from (loaders use it)."""
         with self.lock:
             for v in (nodes, spaces):
                 if isinstance(v, bool) or not isinstance(v, int) or v < 0:
@@ -451,6 +467,7 @@ class Nodenet(ValueMethods, LinkMethods):
 
     @property
     def node_count(self) -> int:
+        """The number of live nodes."""
         return len(self._t.nodes.index)
 
     # ------------------------------------------------------------------ stepping and state

@@ -158,16 +158,20 @@ class LinkMethods:
         return ids[0], ids[1]
 
     def delete_link(self, lid: int) -> None:
+        """Delete a link."""
         self.delete_links([lid])
 
     def delete_links(self, lids: Iterable[int]) -> None:
+        """Delete several links (all or none)."""
         with self.lock:
             self._t.delete_links(sorted({self._t.link(x) for x in lids}))
 
     def set_link_weight(self, lid: int, weight: float) -> None:
+        """Set a link's weight."""
         self.set_link_weights([lid], [weight])
 
     def set_link_weights(self, lids: Sequence[int], weights: Sequence[float] | np.ndarray) -> None:
+        """Set the weights of several links at once (one weight per link id)."""
         with self.lock:
             ids = np.asarray([self._t.link(x) for x in lids], np.int64)
             w = checks.floats(weights, "link weights")
@@ -178,11 +182,13 @@ class LinkMethods:
             self._t.version += 1
 
     def get_link_weights(self, lids: Sequence[int]) -> np.ndarray:
+        """The weights of the links ``lids``, as a numpy array."""
         with self.lock:
             ids = np.asarray([self._t.link(x) for x in lids], np.int64)
             return self._t.links.w[ids].copy()
 
     def set_link_st(self, lid: int, st: Sequence[float]) -> None:
+        """Set a link's spatio-temporal annotation st = (x, y, z, t)."""
         with self.lock:
             i = self._t.link(lid)
             vals = checks.floats(st, "st")
@@ -193,6 +199,7 @@ class LinkMethods:
             self._t.version += 1
 
     def link_info(self, lid: int) -> LinkInfo:
+        """A read-only description of one link (``LinkInfo``)."""
         with self.lock:
             t = self._t
             i = t.link(lid)
@@ -275,6 +282,7 @@ class LinkMethods:
 
     @property
     def link_count(self) -> int:
+        """The number of live links."""
         return self._t.links.live
 
     def weight_matrix(self) -> sp.csr_matrix:

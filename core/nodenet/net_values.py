@@ -69,6 +69,7 @@ class ValueMethods:
             return 0.0
 
     def gate_params(self, uid: str, gate: str = "gen") -> dict[str, Any]:
+        """The gate's parameters (theta, minimum, maximum, amp, fact) as a dict."""
         with self.lock:
             g = self._gate(uid, gate)
             gt = self._t.gates
@@ -117,6 +118,7 @@ class ValueMethods:
             t.version += 1
 
     def gate_defaults(self, uid: str, gate: str) -> GateDefaults:
+        """The gate parameters a new node of this node's type starts with."""
         with self.lock:
             i = self._t.node(uid)
             self._t.gate_index(i, gate)
@@ -183,6 +185,7 @@ class ValueMethods:
             return sorted(names)
 
     def datatarget_names(self) -> list[str]:
+        """The names of every DataTarget an actuator of the net writes."""
         with self.lock:
             nodes = self._t.nodes
             return sorted(
@@ -215,6 +218,7 @@ class ValueMethods:
                 io.ds_vals[k] = v
 
     def datasource(self, name: str, nodespace: str | None = ROOT) -> float:
+        """The current value of a DataSource (of ``nodespace``'s DataSources)."""
         with self.lock:
             io = self._t.io
             k = io.ds_keys.get((self._t.space(nodespace), name))

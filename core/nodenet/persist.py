@@ -181,6 +181,7 @@ def schema() -> dict[str, Any]:
 
 
 def schema_text() -> str:
+    """The net format's JSON Schema as text (``python -m core schema``; docs/net.schema.json)."""
     return json.dumps(schema(), indent=2, sort_keys=True) + "\n"
 
 

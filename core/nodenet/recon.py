@@ -173,6 +173,7 @@ class ReconKernel:
         return self.view
 
     def snapshot(self) -> dict[str, np.ndarray]:
+        """Copies of the kernel's per-node arrays (state, timer, confirm activation, cut)."""
         return {
             "state": self.state.copy(),
             "timer": self.timer.copy(),
@@ -181,10 +182,12 @@ class ReconKernel:
         }
 
     def restore(self, snap: dict[str, np.ndarray]) -> None:
+        """Set the kernel's per-node arrays from a ``snapshot``."""
         for attr in ("state", "timer", "ac", "cut"):
             setattr(self, attr, np.array(snap[attr], copy=True))
 
     def reset(self) -> None:
+        """Every recon node back to inactive."""
         self.state[:] = INACTIVE
         self.timer[:] = 0
         self.ac[:] = 0.0
@@ -489,6 +492,7 @@ def install(net: Any) -> None:
 
 
 def kernel_of(net: Any) -> ReconKernel:
+    """The recon kernel bound to ``net``; NodenetError when the net has no recon type."""
     t = net.types.get(TYPE_NAME)
     if t is None:
         raise NodenetError("this net has no recon node type")

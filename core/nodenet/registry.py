@@ -71,6 +71,7 @@ class NodeTypeRegistry:
         return NodeTypeRegistry(parent=self)
 
     def spec(self, name: str) -> TypeSpec:
+        """The registered spec of type ``name`` (looked up in the parent registries too)."""
         s = self._own.get(name)
         if s is None and self.parent is not None and name in self.parent:
             return self.parent.spec(name)

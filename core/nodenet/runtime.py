@@ -23,6 +23,7 @@ class StopCondition:
     """Something that ends a run: ``check(runner)`` returns a reason string or None."""
 
     def check(self, runner: Runner) -> str | None:
+        """A reason to stop now, or None to go on."""
         raise NotImplementedError
 
 
@@ -123,10 +124,12 @@ class Runner:
     # ------------------------------------------------------------------ the net
     @property
     def net(self) -> Nodenet:
+        """The net this runner runs."""
         return self._net
 
     @property
     def lock(self) -> threading.RLock:
+        """The net's lock (held during a step and an edit)."""
         return self._net.lock
 
     def replace_net(self, net: Nodenet) -> None:
@@ -145,16 +148,19 @@ class Runner:
         self._hooks.append(fn)
 
     def remove_step_hook(self, fn: StepHook) -> None:
+        """Stop calling a step hook; NodenetError when it is not registered."""
         try:
             self._hooks.remove(fn)
         except ValueError:
             raise NodenetError("that step hook is not registered") from None
 
     def add_condition(self, cond: StopCondition) -> None:
+        """Add a stop condition, checked after every step."""
         with self.lock:
             self.conditions.append(cond)
 
     def clear_conditions(self) -> None:
+        """Remove every stop condition."""
         with self.lock:
             self.conditions.clear()
 
@@ -219,6 +225,7 @@ class Runner:
     # ------------------------------------------------------------------ running
     @property
     def running(self) -> bool:
+        """Whether the background thread of ``run`` is running."""
         t = self._thread
         return t is not None and t.is_alive()
 
@@ -292,7 +299,9 @@ class Runner:
         return self.history.apply(self._net, cmd)
 
     def undo(self) -> str | None:
+        """Undo the newest edit; returns its label (None when there is nothing to undo)."""
         return self.history.undo(self._net)
 
     def redo(self) -> str | None:
+        """Redo the newest undone edit; returns its label (None when there is nothing to redo)."""
         return self.history.redo(self._net)

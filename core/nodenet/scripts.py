@@ -72,24 +72,31 @@ class Script:
         return out
 
     def parents(self, o: str) -> list[str]:
+        """Options that have ``o`` as a part."""
         return [p for p in self.options if o in self.parts(p)]
 
     def preds(self, o: str) -> list[str]:
+        """Options directly before ``o`` in a succession."""
         return [a for a, b in self.succ if b == o]
 
     def succs(self, o: str) -> list[str]:
+        """Options directly after ``o`` in a succession."""
         return [b for a, b in self.succ if a == o]
 
     def partners(self, o: str) -> list[str]:
+        """Options in a conjunction with ``o``."""
         return [b for a, b in self.conj if a == o] + [a for a, b in self.conj if b == o]
 
     def in_conj(self, o: str) -> bool:
+        """Whether ``o`` is in a conjunction."""
         return any(o in pair for pair in self.conj)
 
     def in_succ(self, o: str) -> bool:
+        """Whether ``o`` is in a succession."""
         return any(o in pair for pair in self.succ)
 
     def leaves(self) -> list[str]:
+        """Every condition and action of every option."""
         return [c for o in self.options for c in self.conditions.get(o, [])] + [
             a for o in self.options for a in self.actions.get(o, [])
         ]
@@ -243,6 +250,7 @@ class FormalExecutor:
         self._leaves = {o: s.conditions.get(o, []) + s.actions.get(o, []) for o in opts}
 
     def value(self, name: str) -> float:
+        """The current value of a condition or action's feedback."""
         v = self._values(name, self.step_count) if callable(self._values) else self._values[name]
         return float(v)
 
@@ -251,13 +259,16 @@ class FormalExecutor:
         self.requested = True
 
     def stop(self) -> None:
+        """Stop requesting the top option (it and its parts become inactive)."""
         self.requested = False
 
     @property
     def outcome(self) -> str:
+        """The top option's state."""
         return self.states[self.script.top]
 
     def step(self) -> dict[str, str]:
+        """One step of the formalism (rules R1-R5, docs/scripts.md); returns every option's state."""
         prev = self.states
         new = dict(prev)
         s = self.script
@@ -360,6 +371,7 @@ class ScriptNet:
     source: str  # the register whose activation requests the top option
 
     def uid(self, name: str) -> str:
+        """The net uid of the script element called ``name``."""
         return self.uids[name]
 
 
@@ -575,12 +587,15 @@ def set_values(net: Nodenet, values: Mapping[str, float]) -> None:
 
 __all__ = [
     "ALL_STATES",
+    "FAILURE",
     "OPTION_STATES",
+    "SUCCESS",
     "FormalExecutor",
     "Script",
     "ScriptNet",
     "build_net",
     "node_in_state",
+    "outcome",
     "request",
     "run_until_done",
     "script_state",

@@ -86,6 +86,7 @@ class GateDefaults:
     fact: str = "threshold"
 
     def as_dict(self) -> dict[str, Any]:
+        """The defaults as keyword arguments of ``set_gate_params``."""
         return {
             "theta": self.theta,
             "minimum": self.minimum,
@@ -127,6 +128,7 @@ class NodeType:
     source_file: str | None = None
 
     def defaults_for(self, gate: str) -> GateDefaults:
+        """The default parameters of ``gate`` for nodes of this type."""
         return self.gate_defaults.get(gate, DEFAULT_GATE)
 
     def check_params(

@@ -26,14 +26,17 @@ class NodeView:
 
     @property
     def uid(self) -> str:
+        """The node's uid."""
         return self._t.nodes.uid[self._i]
 
     @property
     def name(self) -> str:
+        """The node's name."""
         return self._t.nodes.name[self._i]
 
     @property
     def params(self) -> dict[str, Any]:
+        """The node's parameter values (read them, do not change them)."""
         return self._t.nodes.params[self._i]
 
     @property
@@ -43,9 +46,11 @@ class NodeView:
 
     @property
     def nodespace(self) -> str:
+        """The uid of the node's node space."""
         return self._t.spaces.uid[int(self._t.nodes.ns[self._i])]
 
     def slot(self, name: str) -> float:
+        """The slot's input in this step."""
         return float(self._t.slots.inp[self._t.slot_index(self._i, name)])
 
     def gate(self, name: str) -> float:
@@ -92,6 +97,7 @@ class KernelView:
 
     @property
     def version(self) -> int:
+        """The net's structure version (changes with every structural edit)."""
         return self._t.version
 
     @property
@@ -114,24 +120,30 @@ class KernelView:
         return _readonly(g.out[: g.n])
 
     def first_gate(self, rows: np.ndarray) -> np.ndarray:
+        """The row of the first gate of each node at ``rows``."""
         return self._t.nodes.g0[rows].astype(np.int64)
 
     def first_slot(self, rows: np.ndarray) -> np.ndarray:
+        """The row of the first slot of each node at ``rows``."""
         return self._t.nodes.s0[rows].astype(np.int64)
 
     def gate_node(self) -> np.ndarray:
+        """The node row of every gate (read-only)."""
         g = self._t.gates
         return _readonly(g.node[: g.n])
 
     def slot_node(self) -> np.ndarray:
+        """The node row of every slot (read-only)."""
         s = self._t.slots
         return _readonly(s.node[: s.n])
 
     def gate_type(self) -> np.ndarray:
+        """The gate-type code of every gate (read-only; see ``gate_code``)."""
         g = self._t.gates
         return _readonly(g.type[: g.n])
 
     def slot_type(self) -> np.ndarray:
+        """The gate-type code of every slot (read-only; see ``gate_code``)."""
         s = self._t.slots
         return _readonly(s.type[: s.n])
 
@@ -155,8 +167,10 @@ class KernelView:
         return self._t.node(uid)
 
     def uids(self, rows: np.ndarray) -> list[str]:
+        """The uids of the nodes at ``rows``."""
         u = self._t.nodes.uid
         return [u[i] for i in rows.tolist()]
 
     def type_of(self, row: int) -> str:
+        """The type name of the node at ``row``."""
         return self._t.nodes.type[row]

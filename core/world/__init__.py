@@ -2,7 +2,7 @@
 
 from .actions import ACTIONS, DATATARGETS, FAILURE, GRID_MOVES, SUCCESS, WHEELS, ActionResult
 from .adapter import THRESHOLD, Mailbox, WorldAdapter
-from .agents import BodyState
+from .agents import BodyState, heading_in_pi
 from .config import WorldConfig
 from .contract import Controller, WorldSpec
 from .errors import WorldError, WorldFileError
@@ -49,6 +49,7 @@ __all__ = [
     "dumps",
     "generate_island",
     "grow",
+    "heading_in_pi",
     "load_world",
     "load_world_model",
     "parse_world_text",

@@ -39,6 +39,7 @@ class ActionResult:
 
     @property
     def ok(self) -> bool:
+        """Whether the action succeeded."""
         return self.outcome == SUCCESS
 
 

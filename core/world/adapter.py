@@ -117,6 +117,7 @@ class WorldAdapter:
         return dict(self._seen)
 
     def set_feedback_state(self, seen: dict[str, int]) -> None:
+        """Restore ``feedback_state()`` (a reloaded run feeds no old result back)."""
         self._seen = {str(k): int(v) for k, v in seen.items()}
 
     def sense(self) -> dict[str, float]:
@@ -150,14 +151,18 @@ class Mailbox:
         self.targets: dict[str, float] = dict(self.idle)
 
     def datasource_names(self) -> list[str]:
+        """The DataSources the net reads."""
         return list(self._ds)
 
     def datatarget_names(self) -> list[str]:
+        """The DataTargets the net writes."""
         return list(self._dt)
 
     def set_datasources(self, values: dict[str, float]) -> None:
+        """Keep the readings the net reads (the adapter calls this when sensing)."""
         # Only what the net reads travels back to it.
         self.readings = {k: values[k] for k in self._ds if k in values}
 
     def datatargets(self) -> dict[str, float]:
+        """The DataTargets put in ``targets`` (all 0 for an idle net)."""
         return dict(self.targets)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,9 +26,21 @@ class Probe:
     parts: int
 
 
+def heading_in_pi(radians: float) -> float:
+    """A heading as the ``body.heading`` DataSource gives it to a net: the angle in units of
+    π, wrapped to [-1, 1) (DataSources are bounded activations; 0.5 is +y, -1 is -x)."""
+    return (radians / math.pi + 1.0) % 2.0 - 1.0
+
+
 @dataclass(frozen=True)
 class BodyState:
-    """A copy of one agent's body, for tests and tools."""
+    """A copy of one agent's body, for tests and tools.
+
+    ``heading`` is in radians, counter-clockwise from +x and not wrapped: it is the physics'
+    angle, continuous over turns (-14.29 after a few turns clockwise), as in world files and
+    traces. A net reads the same angle through the ``body.heading`` DataSource in units of π,
+    wrapped to [-1, 1): that is :attr:`heading_pi` (:func:`heading_in_pi`).
+    """
 
     id: int
     name: str
@@ -43,6 +56,11 @@ class BodyState:
     pending: str | None
     age: int = 0  # world ticks this body has lived
     signal: float = 0.0  # the social signal it emits
+
+    @property
+    def heading_pi(self) -> float:
+        """The heading as the net reads it (the ``body.heading`` DataSource)."""
+        return heading_in_pi(self.heading)
 
 
 class Agents:

@@ -39,8 +39,11 @@ class Controller(Protocol):
     agent_id: int
     ticks: int
 
-    def sense(self) -> Any: ...
+    def sense(self) -> Any:
+        """Read the world for this round."""
 
-    def think(self, elapsed: int = 1) -> Any: ...
+    def think(self, elapsed: int = 1) -> Any:
+        """Decide; ``elapsed`` is the world ticks since the last round (1 in lock-step)."""
 
-    def act(self) -> None: ...
+    def act(self) -> None:
+        """Write the decision into the world (actions, wheel speeds, signal)."""

@@ -267,6 +267,7 @@ class WorldEditing:
             return aid
 
     def remove_agent(self, aid: int) -> None:
+        """Take an agent's body out of the world."""
         with self.lock:
             row = self._row(aid)
             self.physics.remove_agent(aid)

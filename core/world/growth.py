@@ -35,4 +35,5 @@ class PlantGrowth:
     """The growth component as the world calls it: step(state) -> state."""
 
     def step(self, state: GrowthState) -> GrowthState:
+        """The next growth state (``grow``)."""
         return grow(state)

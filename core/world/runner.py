@@ -49,6 +49,7 @@ class Lockstep:
 
     @property
     def agents(self) -> list[Controller]:
+        """The controllers, in order (the adapters and agents given)."""
         return self.adapters
 
     def tick(self, n: int = 1) -> None:
@@ -113,9 +114,11 @@ class AsyncRunner:
 
     @property
     def running(self) -> bool:
+        """Whether the world's clock thread is running."""
         return self._thread is not None and self._thread.is_alive()
 
     def start(self) -> None:
+        """Start the world's clock thread (nothing when it already runs)."""
         if self.running:
             return
         self._stop.clear()
@@ -123,6 +126,7 @@ class AsyncRunner:
         self._thread.start()
 
     def stop(self, timeout: float = 5.0) -> None:
+        """Stop the world's clock thread and wait up to ``timeout`` seconds for it."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout)

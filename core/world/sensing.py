@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .actions import DATATARGETS
-from .agents import WHEELED
+from .agents import WHEELED, heading_in_pi
 from .objects import WHOLE
 
 if TYPE_CHECKING:
@@ -118,7 +118,7 @@ def sense(world: World, row: int, near_slots: int) -> dict[str, float]:
             "body.alive": float(alive),
             "body.x": x,
             "body.y": y,
-            "body.heading": (heading / math.pi + 1.0) % 2.0 - 1.0,
+            "body.heading": heading_in_pi(heading),
             "body.speed": float(ag.moved[row]),
             "body.terrain": float(code),
             "body.locomotion": float(terrain.locomotion[code]),

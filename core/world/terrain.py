@@ -101,18 +101,22 @@ class Terrain:
 
     @property
     def rows(self) -> int:
+        """The number of cell rows."""
         return self.codes.shape[0]
 
     @property
     def cols(self) -> int:
+        """The number of cell columns."""
         return self.codes.shape[1]
 
     @property
     def width(self) -> float:
+        """The map's width in world units."""
         return self.cols * self.cell_size
 
     @property
     def height(self) -> float:
+        """The map's height in world units."""
         return self.rows * self.cell_size
 
     def code_of(self, name: str) -> int:
@@ -151,9 +155,11 @@ class Terrain:
         return -1
 
     def cell_centre(self, row: int, col: int) -> tuple[float, float]:
+        """The world coordinates of a cell's centre."""
         return ((col + 0.5) * self.cell_size, (row + 0.5) * self.cell_size)
 
     def impassable_mask(self) -> np.ndarray:
+        """True for every cell no agent can enter."""
         return ~self.passable[self.codes]
 
     def to_rows(self) -> list[str]:

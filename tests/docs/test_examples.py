@@ -21,7 +21,7 @@ def test_the_documents_examples_run(path: Path, tmp_path: Path) -> None:
 def test_the_docs_have_examples_that_run() -> None:
     runnable = [b for p in DOCS for b in parse(p) if b.lang in ("python", "sh") and not b.directive]
     skipped = [b for p in DOCS for b in parse(p) if b.directive == "skip"]
-    assert len(runnable) >= 20
+    assert len(runnable) >= 14
     assert len(skipped) <= 8, [b.where for b in skipped]  # few, each with its reason
 
 

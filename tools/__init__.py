@@ -1,0 +1,1 @@
+"""Developer tools: the API reference generator and the tutorial's screenshots."""
