@@ -4,7 +4,7 @@ STAMP := $(VENV)/.installed
 # Ray (optional extra) must never send usage statistics out of this machine.
 export RAY_USAGE_STATS_ENABLED := 0
 
-.PHONY: run test test-load bench lint format clean
+.PHONY: run test test-load bench docs lint format clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -32,6 +32,11 @@ test-load: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m bench
+
+# The API reference (docs/reference/, from the docstrings) and the tutorial's screenshots.
+docs: $(STAMP)
+	$(PY) -m tools.apiref
+	$(PY) -m tools.screenshots
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -3,6 +3,7 @@ labelled), and the runner itself catches a broken example, a wrong output and a 
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -23,6 +24,16 @@ def test_the_docs_have_examples_that_run() -> None:
     skipped = [b for p in DOCS for b in parse(p) if b.directive == "skip"]
     assert len(runnable) >= 14
     assert len(skipped) <= 8, [b.where for b in skipped]  # few, each with its reason
+
+
+def test_every_picture_a_document_shows_exists() -> None:
+    missing = []
+    for path in DOCS:
+        for target in re.findall(r"!\[[^\]]*\]\(([^)\s]+)\)", path.read_text(encoding="utf-8")):
+            if not (path.parent / target).is_file():
+                missing.append(f"{path.relative_to(ROOT)}: {target}")
+    assert missing == []
+    assert (ROOT / "docs" / "tutorial" / "editor-recognised.png").is_file()
 
 
 def _doc(tmp_path: Path, text: str) -> Path:
