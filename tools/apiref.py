@@ -243,7 +243,11 @@ def _render_object(name: str, obj: Any, module: str) -> list[str]:
     defined = inspect.isclass(obj) or inspect.isfunction(obj)
     where = f" *(defined in `{home}`)*" if defined and home != module else ""
     if inspect.isclass(obj):
-        lines = [f"### class `{name}{_signature(obj)}`{where}", ""]
+        if isinstance(getattr(obj, "model_fields", None), dict):  # pydantic: keyword fields
+            head = f"### class `{name}` (pydantic model: keyword arguments = fields){where}"
+        else:
+            head = f"### class `{name}{_signature(obj)}`{where}"
+        lines = [head, ""]
         lines += [_class_doc(obj) or "", ""]
         fields = _fields(obj)
         if fields:
