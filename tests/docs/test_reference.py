@@ -34,7 +34,7 @@ def test_the_reference_covers_the_surface_the_issue_names() -> None:
     assert "### class `Runner(" in text["runner"]
     assert "### class `World(" in text["world"] and "### class `Controller(" in text["world"]
     assert "### `translate(" in text["learning"]
-    assert "### class `SweepSpec(" in text["sweeps"]
+    assert "### class `SweepSpec` (pydantic model" in text["sweeps"]
     for page in apiref.PAGES:
         assert f"({page}.md)" in text["index"]
 
