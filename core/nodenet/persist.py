@@ -181,6 +181,7 @@ def schema() -> dict[str, Any]:
 
 
 def schema_text() -> str:
+    """The net format's JSON Schema as text (``python -m core schema``; docs/net.schema.json)."""
     return json.dumps(schema(), indent=2, sort_keys=True) + "\n"
 
 
@@ -201,7 +202,7 @@ def node_model(net: Nodenet, uid: str) -> NodeModel:
         name=info.name,
         nodespace=info.nodespace,
         position=info.position,
-        parameters=info.parameters,
+        parameters=info.params,
         gates=gates,
         state=net.node_state(uid),
     )
