@@ -263,6 +263,8 @@ def _render_object(name: str, obj: Any, module: str) -> list[str]:
     if callable(obj):
         return [f"### `{name}{_signature(obj)}`{where}", "", _doc(obj) or "", ""]
     shown = sorted(obj) if isinstance(obj, (set, frozenset)) else obj  # hash order varies
+    if isinstance(obj, Path) and obj.is_absolute() and obj.is_relative_to(ROOT):
+        shown = obj.relative_to(ROOT)  # the same page in every checkout
     text = _ADDRESS.sub("", repr(shown))
     if isinstance(obj, (set, frozenset)):
         text = "{" + text[1:-1] + "}" if shown else "set()"
