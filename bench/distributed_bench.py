@@ -16,6 +16,13 @@ minds`` once more with a checkpoint every 50 ticks; and the first and third agai
 growth in the world's process (``growth_actor=False``: one call per tick in all). Sweeps: 8 runs of
 300 ticks, in process (``--serial``) and on a local Ray of 1 and 2 CPUs (workers warmed up).
 
+Ray starts its worker processes at nice 15 (``RAY_worker_niceness``); on a shared machine that
+starves the actors against every other process while the in-process baseline runs at the
+driver's niceness, so the benchmark starts its local Ray with worker niceness 0 (both sides
+compete alike; recorded in the result). The overhead of a tick is its time minus the in-process
+tick of the same run; ``overhead_vs_3_round_trips`` divides the old protocol's overhead by each
+new configuration's (issue 20: at least 2).
+
 Writes bench/results/distributed.json; ``main()`` returns the same dict. The load average
 is recorded because the machine is shared.
 """
@@ -192,10 +199,34 @@ def sweep_table(net: Path) -> dict[str, Any]:
     return out
 
 
+def overhead_ratios(ticks: dict[str, Any]) -> dict[str, dict[str, float]]:
+    """Per agent count that has the old protocol: its overhead over each configuration's (the
+    same growth placement compared with the same)."""
+    out: dict[str, dict[str, float]] = {}
+    for n, row in ticks.items():
+        over = row["overhead_ms"]
+        if "3 round trips" not in over:
+            continue
+        ratios = {}
+        for name, v in over.items():
+            if name.startswith("3 round trips"):
+                continue
+            old = over[
+                "3 round trips, growth in the world"
+                if name == "world hosts minds and growth"
+                else "3 round trips"
+            ]
+            ratios[name] = old / v if v > 0 else float("inf")
+        out[n] = ratios
+    return out
+
+
 def main() -> dict[str, Any]:
     from core.distributed.cluster import ensure_ray
 
     load_before = os.getloadavg()[0]
+    # see the module docstring: actors at the driver's niceness, not Ray's default 15
+    os.environ.setdefault("RAY_worker_niceness", "0")
     ray = ensure_ray(num_cpus=2)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     net = RESULTS.parent / ".bench_seeker.json"
@@ -210,7 +241,9 @@ def main() -> dict[str, Any]:
         "machine_cpus": os.cpu_count(),
         # The machine is shared: the load says how much the figures can be trusted.
         "load_average_1min": {"before": load_before, "after": os.getloadavg()[0]},
+        "ray_worker_niceness": int(os.environ["RAY_worker_niceness"]),
         "lockstep": ticks,
+        "overhead_vs_3_round_trips": overhead_ratios(ticks),
         "sweep_agent_steps_per_s": sweep,
     }
     print(
@@ -230,6 +263,9 @@ def main() -> dict[str, Any]:
                 f"{n:>6} | {name:<34} | {row['ms_per_tick'][name]:8.2f} | "
                 f"{'' if over is None else f'{over:8.2f}':>8} | {row['agent_steps_per_s'][name]:13.0f}"
             )
+    for n, ratios in result["overhead_vs_3_round_trips"].items():
+        text = ", ".join(f"{k} {v:.1f}x" for k, v in ratios.items())
+        print(f"{n} agent(s): overhead of 3 round trips / overhead of {text}")
     print(f"sweep: {SWEEP_RUNS} runs x {SWEEP_STEPS} ticks, agent-steps/s")
     base = sweep["1 worker"]
     for name, v in sweep.items():
