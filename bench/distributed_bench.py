@@ -10,17 +10,17 @@ Lock-step configurations, all on one local Ray, seeker nets on wheels on the isl
 * ``world hosts minds``: ``DistributedLockstep(groups=0)``, one call per tick;
 * ``2 groups``: ``DistributedLockstep(groups=2)``, the world's call and one group call;
 
-each with plant growth in its own actor (the default) and no checkpoints, the fastest of
-three rounds; ``world hosts
+each with plant growth in its own actor (the default) and no checkpoints; ``world hosts
 minds`` once more with a checkpoint every 50 ticks; and the first and third again with plant
-growth in the world's process (``growth_actor=False``: one call per tick in all). Sweeps: 8 runs of
-300 ticks, in process (``--serial``) and on a local Ray of 1 and 2 CPUs (workers warmed up).
+growth in the world's process (``growth_actor=False``: one call per tick in all). Each
+configuration is timed in rounds alternating with an in-process run of its own (REPEATS each;
+the fastest round counts), so a change of load on the shared machine hits both alike, and its
+overhead is over that run. Sweeps: 8 runs of 300 ticks, in process (``--serial``) and on a local Ray of 1 and 2 CPUs (workers warmed up).
 
 Ray starts its worker processes at nice 15 (``RAY_worker_niceness``); on a shared machine that
 starves the actors against every other process while the in-process baseline runs at the
 driver's niceness, so the benchmark starts its local Ray with worker niceness 0 (both sides
-compete alike; recorded in the result). The overhead of a tick is its time minus the in-process
-tick of the same run; ``overhead_vs_3_round_trips`` divides the old protocol's overhead by each
+compete alike; recorded in the result). ``overhead_vs_3_round_trips`` divides the old protocol's overhead by each
 new configuration's (issue 20: at least 2).
 
 Writes bench/results/distributed.json; ``main()`` returns the same dict. The load average
@@ -53,30 +53,20 @@ def _setup(n: int) -> tuple[str, list[Any]]:
     return world_text(world), [AgentSpec.from_net(a, seeker_net("mushroom", a)) for a in ids]
 
 
-def in_process(text: str, specs: list[Any], ticks: int) -> tuple[float, Any]:
+def in_process(text: str, specs: list[Any]) -> tuple[Any, Any, Any]:
+    """The baseline: (tick(k), final state(), close()) of a ``core.world.Lockstep``."""
     from core.nodenet.persist import loads_net
     from core.world import Lockstep, WorldAdapter
     from core.world.persistence import parse_world_text, world_from_model
 
     w = world_from_model(parse_world_text(text))
     loop = Lockstep(w, [WorldAdapter(w, s.agent_id, loads_net(s.net_text)[0]) for s in specs])
-    loop.tick(2)  # warm
-    return _best(lambda: loop.tick(ticks), ticks), w.state_arrays()
-
-
-def _best(run: Any, ticks: int) -> float:
-    """Seconds per tick of the fastest of REPEATS rounds of ``run()`` (``ticks`` each)."""
-    times = []
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
-        run()
-        times.append((time.perf_counter() - t0) / ticks)
-    return min(times)
+    return loop.tick, w.state_arrays, lambda: None
 
 
 def three_round_trips(
-    ray: Any, text: str, specs: list[Any], ticks: int, growth_actor: bool = True
-) -> tuple[float, Any]:
+    ray: Any, text: str, specs: list[Any], growth_actor: bool = True
+) -> tuple[Any, Any, Any]:
     """The previous protocol: sense (1 call), think (a call per agent), act and step (1 call)."""
     from core.distributed.actors import actor_classes
 
@@ -86,31 +76,43 @@ def three_round_trips(
     ray.get([world.bind.remote(s.binding()) for s in specs])
     agents = {s.agent_id: agent_cls.options(num_cpus=0).remote(**s.host_args(1)) for s in specs}
 
-    def tick() -> None:
-        readings = ray.get(world.sense_all.remote())
-        refs = {aid: a.think.remote(readings[aid], False) for aid, a in agents.items()}
-        targets = {aid: ray.get(ref)[0] for aid, ref in refs.items()}
-        ray.get(world.act_step.remote(targets, False))
+    def tick(k: int) -> None:
+        for _ in range(k):
+            readings = ray.get(world.sense_all.remote())
+            refs = {aid: a.think.remote(readings[aid], False) for aid, a in agents.items()}
+            targets = {aid: ray.get(ref)[0] for aid, ref in refs.items()}
+            ray.get(world.act_step.remote(targets, False))
 
-    try:
-        for _ in range(2):
-            tick()
-        per_tick = _best(lambda: [tick() for _ in range(ticks)], ticks)
-        state = ray.get(world.report.remote(True))["state"]
-    finally:
+    def close() -> None:
         for h in [world, *([growth] if growth else []), *agents.values()]:
             ray.kill(h)
-    return per_tick, state
+
+    return tick, lambda: ray.get(world.report.remote(True))["state"], close
 
 
-def lockstep(text: str, specs: list[Any], ticks: int, **options: Any) -> tuple[float, Any]:
+def lockstep(text: str, specs: list[Any], **options: Any) -> tuple[Any, Any, Any]:
     from core.distributed.sim import DistributedLockstep
 
     options.setdefault("snapshot_every", 10**9)
-    with DistributedLockstep(text, specs, **options) as sim:
-        sim.tick(2)
-        per_tick = _best(lambda: sim.tick(ticks), ticks)
-        return per_tick, sim.report(full=True)["state"]
+    sim = DistributedLockstep(text, specs, **options)
+    return sim.tick, lambda: sim.report(full=True)["state"], sim.close
+
+
+def paired(
+    base: tuple[Any, Any, Any], run: tuple[Any, Any, Any], ticks: int
+) -> tuple[float, float]:
+    """Seconds per tick of an in-process baseline and of one configuration, both warmed up
+    and then timed in REPEATS alternating rounds of ``ticks`` ticks (so a change of the
+    machine's load hits both alike); the fastest round of each counts."""
+    base[0](2)
+    run[0](2)
+    best = [float("inf"), float("inf")]
+    for _ in range(REPEATS):
+        for k, (tick, _, _) in enumerate((base, run)):
+            t0 = time.perf_counter()
+            tick(ticks)
+            best[k] = min(best[k], (time.perf_counter() - t0) / ticks)
+    return best[0], best[1]
 
 
 def _same(a: dict[str, Any], b: dict[str, Any]) -> bool:
@@ -123,23 +125,21 @@ def _same(a: dict[str, Any], b: dict[str, Any]) -> bool:
 
 
 def ticks_table(ray: Any) -> dict[str, Any]:
+    """Per agent count and configuration: ms per tick, and its overhead over an in-process
+    run timed alternately with it (its own baseline; ``in-process`` is the fastest of them)."""
     out: dict[str, Any] = {}
     for n in AGENTS:
         text, specs = _setup(n)
         ticks = TICKS[n]
-        rows: dict[str, float] = {}
-        base, ref = in_process(text, specs, ticks)
-        rows["in-process"] = base
         runs: dict[str, tuple[Any, ...]] = {}
         if n <= OLD_MAX_AGENTS:
-            runs["3 round trips"] = (three_round_trips, ray, text, specs, ticks)
-        runs["world hosts minds"] = (lockstep, text, specs, ticks, {"groups": 0})
-        runs["2 groups"] = (lockstep, text, specs, ticks, {"groups": 2})
+            runs["3 round trips"] = (three_round_trips, ray, text, specs)
+        runs["world hosts minds"] = (lockstep, text, specs, {"groups": 0})
+        runs["2 groups"] = (lockstep, text, specs, {"groups": 2})
         runs["world hosts minds, checkpoints/50"] = (
             lockstep,
             text,
             specs,
-            ticks,
             {"groups": 0, "snapshot_every": 50},
         )
         if n <= OLD_MAX_AGENTS:  # the same two without the growth actor's call in each tick
@@ -148,26 +148,38 @@ def ticks_table(ray: Any) -> dict[str, Any]:
                 ray,
                 text,
                 specs,
-                ticks,
                 False,
             )
         runs["world hosts minds and growth"] = (
             lockstep,
             text,
             specs,
-            ticks,
             {"groups": 0, "growth_actor": False},
         )
+        ms: dict[str, float] = {}
+        over: dict[str, float] = {}
+        bases: list[float] = []
         for name, (fn, *args) in runs.items():
             options = args.pop() if isinstance(args[-1], dict) else {}
-            per_tick, state = fn(*args, **options)
-            assert _same(state, ref), f"{name}, {n} agents: not the in-process run"
-            rows[name] = per_tick
+            base = in_process(text, specs)
+            run = fn(*args, **options)
+            try:
+                b, t = paired(base, run, ticks)
+                assert _same(run[1](), base[1]()), f"{name}, {n} agents: not the in-process run"
+            finally:
+                run[2]()
+            bases.append(b)
+            ms[name] = t * 1e3
+            over[name] = (t - b) * 1e3
         out[str(n)] = {
             "ticks": ticks,
-            "ms_per_tick": {k: v * 1e3 for k, v in rows.items()},
-            "agent_steps_per_s": {k: n / v for k, v in rows.items()},
-            "overhead_ms": {k: (v - base) * 1e3 for k, v in rows.items() if k != "in-process"},
+            "ms_per_tick": {"in-process": min(bases) * 1e3, **ms},
+            "in_process_ms_per_tick_paired": dict(zip(runs, (b * 1e3 for b in bases), strict=True)),
+            "agent_steps_per_s": {
+                "in-process": n / min(bases),
+                **{k: n / (v / 1e3) for k, v in ms.items()},
+            },
+            "overhead_ms": over,
         }
     return out
 
