@@ -14,6 +14,7 @@ import numpy as np
 
 from core.nodenet import RECIPROCAL
 from core.nodenet import commands as cmd
+from core.nodenet.layout import layout_nodespace
 
 from .forms import FormError, GateParamsForm, LinkForm, NameForm, parse_params, validate
 from .view import hit_test, in_rect, project
@@ -125,6 +126,9 @@ class Editing:
             )
         self._edit(cmd.create_link(src, gate, target, slot, 1.0, reciprocal=pair))
         cs.link_source = None
+        # the inspector follows what was just made: the new link, ready for its weight
+        cs.selection, cs.ns_selection = [], []
+        cs.link = net.find_link(src, gate, target, slot)
 
     def link(
         self,
@@ -247,6 +251,24 @@ class Editing:
     ) -> None:
         new = [(float(p[0]), float(p[1])) for p in positions]
         self._edit(cmd.MoveNodes(list(uids), new))
+
+    def layout(self, cs: ClientState) -> int:
+        """*Layout*: lay out the selection (nodes and node spaces), or the whole node space
+        when nothing is selected, by link type (``core.nodenet.layout``); one undo step."""
+        net = self.c.net
+        if cs.selection or cs.ns_selection:
+            p = layout_nodespace(net, cs.nodespace, cs.selection, cs.ns_selection)
+        else:
+            p = layout_nodespace(net, cs.nodespace)
+        parts: list[cmd.Command] = []
+        if p.nodes:
+            parts.append(cmd.MoveNodes(p.nodes, p.node_positions))
+        if p.spaces:
+            parts.append(cmd.MoveNodespaces(p.spaces, p.space_positions))
+        if not parts:
+            raise FormError("nothing to lay out in this node space")
+        self._edit(cmd.Batch(parts, label="layout"))
+        return len(p.nodes) + len(p.spaces)
 
     # ------------------------------------------------------------------ delete, undo
     def delete(self, cs: ClientState) -> int:
