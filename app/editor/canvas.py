@@ -17,18 +17,23 @@ import viser
 
 from app.tabs import CameraPose, TabView
 
+from .labels import Candidate, place, shorten
 from .publishing import Activity
 from .view import (
     NODESPACE_COLOR,
+    NS_SIZE,
     PORTAL_COLOR,
     PORTAL_SIZE,
     SHAPES,
+    Detail,
     Layout,
     arrowheads,
+    detail,
     ground_point,
     link_mesh,
     polygon,
     type_colors,
+    world_per_px,
     xheads,
 )
 
@@ -43,6 +48,9 @@ SELECTED_LABEL_LIMIT = 50
 IDLE_FILL = (55, 60, 75)
 LINK_WIDTH = (0.05, 0.15)  # link width in node radii: base + per unit |weight|
 FOV = float(np.deg2rad(40))
+FILL = 1.0  # activation disc diameter in drawn node radii: the type's shape rings it
+CANVAS_PX = 720  # canvas height assumed until the browser reports its own
+SQUARE = float(np.sqrt(2))  # the "square" shape's corners are at radius 1: its half side is 1/√2
 # toon3 rather than standard: the same colours under the app's ambient-only light, and a
 # cheaper fragment shader for software-GL browsers (1,000 merged 10-gons: 87-92 instead of
 # 105-111 ms of GPU-process CPU per frame, two interleaved pairs).
@@ -87,7 +95,25 @@ class Canvas:
         self._last_sel: tuple[list[int], list[int], int | None, tuple[str, str] | None] | None = (
             None
         )
+        self._wpp: float | None = None  # world units per pixel of this browser's camera
+        self._level: Any = None  # the level of detail last drawn
+        self._act: Activity | None = None
         self._bind_scene()
+        self._bind_camera()
+
+    def _bind_camera(self) -> None:
+        """Zooming changes what is drawn (sizes kept on screen, details by level): a camera
+        update that changes the level asks the controller to redraw this browser."""
+        redraw = self.ctl.publisher.redraw
+
+        @self.client.camera.on_update
+        def _(cam: Any) -> None:
+            if not self.view.shown:
+                return  # the World tab moves the same camera
+            self._wpp = world_per_px(float(cam.position[2]), float(cam.fov), cam.image_height)
+            lay = self._lay
+            if lay is not None and detail(lay, self._wpp).level != self._level:
+                self.ctl.post(self.cid, redraw)
 
     def _bind_scene(self) -> None:
         sc = self.scene
@@ -117,7 +143,16 @@ class Canvas:
 
     def frame(self, lay: Layout) -> None:
         """Fit the Node net tab's camera to the node space (applied when the tab is shown)."""
-        self.view.frame(fit_pose(lay))
+        pose = fit_pose(lay)
+        self.view.frame(pose)
+        h = self.client.camera.image_height or CANVAS_PX
+        self._wpp = world_per_px(pose.position[2], pose.fov, h)
+
+    def detail(self, lay: Layout) -> Detail:
+        """The level of detail this browser draws ``lay`` at now."""
+        if self._wpp is None:
+            self._wpp = world_per_px(fit_pose(lay).position[2], FOV, CANVAS_PX)
+        return detail(lay, self._wpp)
 
     def _set(self, key: str, make: Any, n: int, **props: Any) -> None:
         """Create, update or remove one batched scene node so it shows ``n`` instances."""
@@ -204,44 +239,86 @@ class Canvas:
             self._shape_uids = {s: [lay.uids[i] for i in ix] for s, ix in self._shape_idx.items()}
             self._shape_uids["spaces"] = list(lay.ns_uids)
             self._draw_positions(lay, lay.pos, full=True)
-            self._sync_labels(lay, lay.pos)
+            self._sync_labels(lay, lay.pos, self.detail(lay))
 
     # ------------------------------------------------------------------ labels
-    def _wanted_labels(self, lay: Layout, pos: np.ndarray) -> dict[str, tuple[str, Any, str]]:
-        """key -> (text, position, anchor) of every label to show.
+    def _wanted_labels(
+        self, lay: Layout, pos: np.ndarray, d: Detail, ns_pos: np.ndarray | None = None
+    ) -> dict[str, tuple[str, Any, str, float]]:
+        """key -> (text, position, anchor, scale) of every label to show at this zoom.
 
-        Labels are one scene node each (not batched in viser 1.1.1), so large node spaces
-        label only the selected nodes; node spaces, portals and (few) weights always.
+        Candidates in priority order (the selection with its activation, node spaces,
+        portals, node names by number of links, weights other than 1, other weights) are
+        kept while they overlap nothing kept before them (``labels.place``): shortened
+        names get a second try, the selection shows the full text. Labels are one scene
+        node each (not batched in viser 1.1.1), so large node spaces label the selection only.
         """
         r = lay.r
-        want: dict[str, tuple[str, Any, str]] = {}
-        if len(lay.uids) <= NODE_LABEL_LIMIT:
-            ks: Any = range(len(lay.uids))
-        else:
-            ks = self._label_sel[:SELECTED_LABEL_LIMIT]
-        for k in ks:
-            p = (float(pos[k, 0]), float(pos[k, 1] + 1.38 * r), 0.02 * r)
-            want[f"n:{lay.uids[k]}"] = (lay.names[k], p, "bottom-center")
+        nsp = lay.ns_pos if ns_pos is None else ns_pos
+        top = max(d.body, 1.18 * r + d.port) if d.ports else d.body
+        lift = top + 2 * d.wpp
+        sel = [k for k in self._label_sel if k < len(lay.uids)][:SELECTED_LABEL_LIMIT]
+        values = self._act.values if self._act is not None else None
+        cands: list[Candidate] = []
+        for k in sel:
+            text = lay.names[k]
+            if values is not None and len(values) == len(lay.uids):
+                text += f" = {values[k]:.3g}"
+            p = (float(pos[k, 0]), float(pos[k, 1] + lift), 0.03 * r)
+            cands.append(Candidate(f"n:{lay.uids[k]}", text, p, "bottom-center"))
         for k, u in enumerate(lay.ns_uids):
-            p = (float(lay.ns_pos[k, 0]), float(lay.ns_pos[k, 1]), 0.03 * r)
-            want[f"ns:{u}"] = (f"[{lay.ns_names[k]}]", p, "center-center")
+            n, m = lay.ns_counts[k] if k < len(lay.ns_counts) else (0, 0)
+            inside = f"{n} node{'s' if n != 1 else ''}" + (f", {m} node spaces" if m else "")
+            first = lay.ns_first[k] if k < len(lay.ns_first) else []
+            more = shorten(", ".join(first) + (", …" if n > len(first) else ""), 28)
+            text = f"{lay.ns_names[k]}\n{inside}" + (f"\n{more}" if first else "")
+            p = (float(nsp[k, 0]), float(nsp[k, 1] - NS_SIZE * r - 2 * d.wpp), 0.03 * r)
+            cands.append(Candidate(f"ns:{u}", text, p, "top-center", short=lay.ns_names[k]))
         for k, u in enumerate(lay.portal_uids):
+            into, out = lay.portal_counts[k] if k < len(lay.portal_counts) else (0, 0)
+            ways = " · ".join(
+                s for s in (f"{out} out" if out else "", f"{into} in" if into else "") if s
+            )
+            name = lay.portal_names[k]
             p = (float(lay.portal_pos[k, 0]), float(lay.portal_pos[k, 1]), 0.03 * r)
-            want[f"p:{u}"] = (f"↗ {lay.portal_names[k]}", p, "center-center")
-        if len(lay.link_ids) <= WEIGHT_LABEL_LIMIT:
-            mids = lay.segments(pos).mean(axis=1) if len(lay.link_ids) else np.zeros((0, 2))
-            for k, lid in enumerate(lay.link_ids):
-                p = (float(mids[k, 0]), float(mids[k, 1]), 0.02 * r)
-                want[f"w:{lid}"] = (f"{lay.link_weight[k]:.3g}", p, "center-center")
-        return want
+            cands.append(
+                Candidate(f"p:{u}", f"↗ {name}\n{ways} link(s)", p, short=f"↗ {shorten(name)}")
+            )
+        chosen = set(sel)
+        if d.node_labels and len(lay.uids) <= NODE_LABEL_LIMIT:
+            deg = np.bincount(lay.gate_node[lay.link_gate], minlength=len(lay.uids))
+            deg = deg + np.bincount(lay.slot_node[lay.link_slot], minlength=len(lay.uids))
+            for k in np.argsort(-deg, kind="stable"):
+                if int(k) in chosen:
+                    continue
+                p = (float(pos[k, 0]), float(pos[k, 1] + lift), 0.02 * r)
+                name = lay.names[k]
+                cands.append(
+                    Candidate(f"n:{lay.uids[k]}", name, p, "bottom-center", short=shorten(name, 8))
+                )
+        if d.weight_labels and 0 < len(lay.link_ids) <= WEIGHT_LABEL_LIMIT:
+            seg = lay.segments(pos)
+            at = seg[:, 0] + 0.38 * (seg[:, 1] - seg[:, 0])  # along the link, near its source
+            w = lay.link_weight
+            for k in [*np.nonzero(w != 1)[0], *np.nonzero(w == 1)[0]]:
+                p = (float(at[k, 0]), float(at[k, 1]), 0.02 * r)
+                cands.append(Candidate(f"w:{lay.link_ids[k]}", f"{w[k]:.3g}", p, scale=0.8))
+        # node bodies (with their ports) are kept free, so no label covers a node
+        blocked = np.c_[pos[:, 0] - d.body, pos[:, 1] - top, pos[:, 0] + d.body, pos[:, 1] + top]
+        if len(nsp):
+            h = NS_SIZE * r
+            blocked = np.r_[blocked, np.c_[nsp - h, nsp + h]]
+        return place(cands, d.wpp, blocked)
 
-    def _sync_labels(self, lay: Layout, pos: np.ndarray) -> None:
+    def _sync_labels(
+        self, lay: Layout, pos: np.ndarray, d: Detail, ns_pos: np.ndarray | None = None
+    ) -> None:
         """Add, change or remove label nodes so they match; unchanged ones send nothing."""
-        want = self._wanted_labels(lay, pos)
+        want = self._wanted_labels(lay, pos, d, ns_pos)
         for key in [k for k in self._labels if k not in want]:
             self._labels.pop(key).remove()
             self._label_state.pop(key, None)
-        for key, (text, p, anchor) in want.items():
+        for key, (text, p, anchor, scale) in want.items():
             h = self._labels.get(key)
             if h is None:
                 self._labels[key] = self.scene.add_label(
@@ -249,7 +326,7 @@ class Canvas:
                     text,
                     position=p,
                     font_size_mode="screen",  # cheap in software GL; readable at any zoom
-                    font_screen_scale=0.8 if key.startswith("w:") else 1.0,
+                    font_screen_scale=scale,
                     anchor=anchor,  # type: ignore[arg-type]
                 )
                 self._label_state[key] = (text, p)
@@ -264,11 +341,17 @@ class Canvas:
     # ------------------------------------------------------------------ shapes
     def _draw_positions(self, lay: Layout, pos: np.ndarray, full: bool = False) -> None:
         r = lay.r
+        d = self.detail(lay)
+        self._level = d.level
         for shape, ix in self._shape_idx.items():
             tc = lay.type_colors[ix] if len(ix) else np.zeros((0, 3), np.uint8)
-            self._batch(f"body/{shape}", shape, pos[ix], r, tc, 0.0, drag=True)
+            self._batch(f"body/{shape}", shape, pos[ix], d.body, tc, 0.0, drag=True)
+        # Ports only where they are big enough to read and click (the level of detail);
+        # the activation is a disc inside the node's shape, which rings it in its colour.
         gp, sp = lay.gate_pos(pos), lay.slot_pos(pos)
-        port = lay.port
+        if not d.ports:
+            gp, sp = gp[:0], sp[:0]
+        port = d.port
         # Ports and activity fills are point clouds: one vertex per dot, where a batched mesh
         # costs a polygon's vertices, each reading its transform from a texture. Software-GL
         # browsers redraw the whole scene after every change, so this is most of a frame.
@@ -276,18 +359,25 @@ class Canvas:
             "gates/outer", gp, type_colors(lay.gate_name), 2.84 * port, "square", 0.006 * r
         )
         self._points("slots/outer", sp, (200, 200, 210), 2.0 * port, "circle", 0.006 * r)
+        act = self._act
         self._points(
-            "act/nodes", pos, self._kept_pc("act/nodes", len(pos)), 1.4 * r, "circle", 0.008 * r
+            "act/nodes", pos, self._kept("act/nodes", len(pos)), FILL * d.body, "circle", 0.008 * r
         )
         self._points(
-            "act/gates", gp, self._kept_pc("act/gates", len(gp)), 1.8 * port, "circle", 0.008 * r
+            "act/gates", gp, self._kept("act/gates", len(gp)), 1.8 * port, "circle", 0.008 * r
         )
         self._points(
-            "act/slots", sp, self._kept_pc("act/slots", len(sp)), 1.3 * port, "circle", 0.008 * r
+            "act/slots", sp, self._kept("act/slots", len(sp)), 1.3 * port, "circle", 0.008 * r
         )
-        # node spaces: large squares; portals: smaller darker squares for other node spaces
-        self._batch("spaces", "square", lay.ns_pos, 1.35 * r, NODESPACE_COLOR, 0.0, drag=True)
-        self._batch("portals", "square", lay.portal_pos, PORTAL_SIZE * r, PORTAL_COLOR, 0.0)
+        del act
+        # node spaces: large squares with their nodes as dots inside; portals: smaller
+        # darker squares for the other node spaces links lead to
+        ns = SQUARE * max(NS_SIZE * r, 2 * d.body)  # a half side of NS_SIZE radii
+        self._batch("spaces", "square", lay.ns_pos, ns, NODESPACE_COLOR, 0.0, drag=True)
+        dot = max(0.14 * r, 2.5 * d.wpp)
+        self._points("ns_dots", lay.ns_dots(), lay.ns_dot_colors, dot, "circle", 0.004 * r)
+        pw = max(PORTAL_SIZE * r, 1.5 * d.body)
+        self._batch("portals", "square", lay.portal_pos, pw, PORTAL_COLOR, 0.0)
         # Links (inside and border-crossing) with their arrowheads (bars for negative
         # weights) are plain meshes, one per link type (its colour), rebuilt when the layout
         # changes: viser's screen-space line segments and batched meshes cost software-GL
@@ -296,6 +386,8 @@ class Canvas:
         types = [*lay.link_type, *lay.x_type]
         weight = np.r_[lay.link_weight, lay.x_weight]
         width = r * (LINK_WIDTH[0] + LINK_WIDTH[1] * np.minimum(np.abs(weight), 1.0))
+        width = np.maximum(width, d.link_min)
+        head = 1.6 * port if d.heads else 0.0  # zoomed out: plain wedges
         t1, _ = arrowheads(lay, pos)
         t2, _ = xheads(lay, pos)
         tip = np.r_[t1, t2]
@@ -305,7 +397,7 @@ class Canvas:
             self._handles.pop(key).remove()
         for t in sorted(present):
             m = tarr == t
-            v, f = link_mesh(seg[m], width[m], tip[m], 1.6 * port, weight[m] < 0, -0.01 * r)
+            v, f = link_mesh(seg[m], width[m], tip[m], head, weight[m] < 0, -0.01 * r)
             key = f"links/{t}"
             h = self._handles.get(key)
             if h is None:
@@ -323,11 +415,17 @@ class Canvas:
                 with self.client.atomic():
                     h.vertices, h.faces = v, f
 
-    def _kept_pc(self, key: str, n: int) -> Any:
-        """The colours a point cloud shows now if it keeps its size (activity survives a redraw)."""
+    def _kept(self, key: str, n: int) -> Any:
+        """The colours a point cloud shows now if it keeps its size, else those of the last
+        step if they fit (activity survives a redraw and a change of detail)."""
         h = self._handles.get(key)
         if h is not None and len(h.colors) == n:
             return h.colors
+        act = self._act
+        if act is not None:
+            c = {"act/nodes": act.node, "act/gates": act.gate, "act/slots": act.slot}[key]
+            if len(c) == n:
+                return c
         return IDLE_FILL
 
     def _points(
@@ -362,13 +460,17 @@ class Canvas:
     def show_positions(self, lay: Layout, pos: np.ndarray) -> None:
         with self.client.atomic():
             self._draw_positions(lay, pos)
-            self._sync_labels(lay, pos)
+            self._sync_labels(lay, pos, self.detail(lay))
             if self._last_sel is not None:
                 self._draw_selection(lay, pos, *self._last_sel)
 
     def show_activity(self, lay: Layout, act: Activity) -> None:
-        """Colours only: positions, shapes and labels are not resent on a step."""
+        """Colours only: positions, shapes and labels are not resent on a step (the
+        selected nodes' labels, which show their activation, follow)."""
+        self._act = act
         with self.client.atomic():
+            if self._label_sel:
+                self._sync_labels(lay, lay.pos, self.detail(lay))
             for key, colours in (
                 ("act/nodes", act.node),
                 ("act/gates", act.gate),
@@ -402,9 +504,9 @@ class Canvas:
         self._last_sel = (nodes, spaces, link, source)
         with self.client.atomic():
             self._draw_selection(lay, lay.pos, nodes, spaces, link, source)
-            if len(lay.uids) > NODE_LABEL_LIMIT:  # only selected nodes are labelled
+            if self._label_sel != list(nodes):  # selected nodes: full name and activation
                 self._label_sel = list(nodes)
-                self._sync_labels(lay, lay.pos)
+                self._sync_labels(lay, lay.pos, self.detail(lay))
 
     def _draw_selection(
         self,
@@ -417,10 +519,10 @@ class Canvas:
     ) -> None:
         r = lay.r
         with self.client.atomic():
-            self._batch("halo", "disc", pos[nodes], 1.22 * r, (255, 255, 255), -0.004 * r)
-            self._batch(
-                "halo_ns", "square", lay.ns_pos[spaces], 1.6 * r, (255, 255, 255), -0.004 * r
-            )
+            body = self.detail(lay).body
+            self._batch("halo", "disc", pos[nodes], 1.22 * body, (255, 255, 255), -0.004 * r)
+            h = SQUARE * (max(NS_SIZE * r, 2 * body) + 0.25 * r)
+            self._batch("halo_ns", "square", lay.ns_pos[spaces], h, (255, 255, 255), -0.004 * r)
             segs = lay.segments(pos)[[link]] if link is not None else np.zeros((0, 2, 2))
             pts = np.concatenate([segs, np.full((len(segs), 2, 1), -0.005 * r)], axis=2).astype(
                 np.float32

@@ -17,7 +17,7 @@ import numpy as np
 
 from core.nodenet import ROOT, NodenetError
 
-from .session import activations, script_states
+from .session import script_states
 from .view import SCRIPT_STATE_COLORS, Layout, activation_colors, build_layout
 
 if TYPE_CHECKING:
@@ -37,6 +37,7 @@ class Activity:
     slot: np.ndarray
     script: dict[int, tuple[int, int, int]]  # node index -> state colour
     script_names: dict[int, str]
+    values: np.ndarray = field(default_factory=lambda: np.zeros(0))  # node activations
 
 
 @dataclass
@@ -133,6 +134,14 @@ class Publisher:
         cs.port.frame(lay)
         cs.framed = lay.nodespace
 
+    def redraw(self, cs: ClientState | None) -> None:
+        """Draw the client's node space again (its zoom changed the level of detail)."""
+        if cs is None or cs.layout is None or cs.drag is not None:
+            return
+        lay = self.layout(cs.nodespace)
+        if lay is cs.layout:
+            cs.port.show_positions(lay, lay.pos)
+
     # ------------------------------------------------------------------ caches
     def layout(self, ns: str) -> Layout:
         net = self.c.net
@@ -151,7 +160,7 @@ class Publisher:
             return act
         with net.lock:  # one consistent step: the runner steps under this lock
             step = net.step_count
-            a, g, s = activations(net, lay.uids)
+            a, g, s = net.read_values(lay.rows)
             states = script_states(net)
         script: dict[int, tuple[int, int, int]] = {}
         names: dict[int, str] = {}
@@ -163,7 +172,7 @@ class Publisher:
                     script[k] = SCRIPT_STATE_COLORS.get(st, (200, 200, 200))
                     names[k] = st
         act = Activity(
-            step, activation_colors(a), activation_colors(g), activation_colors(s), script, names
+            step, activation_colors(a), activation_colors(g), activation_colors(s), script, names, a
         )
         self._activity[lay.nodespace] = act
         return act
@@ -240,10 +249,10 @@ class Publisher:
         cs.ns_selection = [u for u in cs.ns_selection if u in lay.ns_uids]
         if cs.link is not None and cs.link not in lay.link_ids:
             cs.link = None
-        cs.port.show_layout(lay)
-        if cs.framed != lay.nodespace:
+        if cs.framed != lay.nodespace:  # framed first: the zoom decides what is drawn
             cs.port.frame(lay)
             cs.framed = lay.nodespace
+        cs.port.show_layout(lay)
         cs.shown_step = -1
         cs.shown_sel = None
         d = cs.drag

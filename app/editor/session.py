@@ -65,13 +65,6 @@ def script_state_of(net: Nodenet, uid: str) -> str:
 
 
 def activations(net: Nodenet, uids: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Node activations, gate outputs and slot inputs for ``uids`` (in type gate/slot order)."""
-    act = np.empty(len(uids))
-    gates: list[float] = []
-    slots: list[float] = []
-    with net.lock:
-        for k, u in enumerate(uids):
-            act[k] = net.activation(u)
-            gates.extend(net.gates(u).values())
-            slots.extend(net.slots(u).values())
-    return act, np.asarray(gates), np.asarray(slots)
+    """Node activations, gate outputs and slot inputs for ``uids`` (in type gate/slot order),
+    read as arrays (``Nodenet.read_values``); a layout keeps the rows and reads them itself."""
+    return net.read_values(net.value_rows(uids))

@@ -23,15 +23,19 @@ from core.nodenet.types import ACTIVATION_FUNCTIONS
 from .canvas import Canvas
 from .controller import NODESPACE_TYPE, Controller
 from .forms import CONDITION_KINDS
+from .legend import legend_image
 from .publishing import Inspector, Status
 
 SCRIPT_STATES = ("confirmed", "failed", "requested", "requesting", "waiting", "inactive")
 STEP_TEXT_HZ = 4.0
 NO_TYPE = "(select)"
 PLACE_HELP = (
-    "Choose a type, then click the canvas (choose it again for another). Click a gate port, "
-    "then a node or slot, to link. Shift-click / shift-drag adds to the selection. Escape "
-    "cancels."
+    "Choose a type, then click the canvas. Link: click a gate port, then a node or slot. "
+    "Shift adds to the selection; Escape cancels."
+)
+LEGEND_HELP = (
+    "Fill = activation; ring = node type. Ports (gates below, slots above) appear when "
+    "zoomed in. Click a node for its full name and value."
 )
 PALETTE = ("#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#42d4f4", "#f032e6")
 
@@ -99,28 +103,33 @@ class ClientUI(Canvas):
         self.crumbs.on_click(lambda e: self._crumb(e.target.value))
         fit = gui.add_button("Fit", icon=viser.Icon.FOCUS_CENTERED, hint="Frame the node space")
         click(fit, ctl.publisher.fit)
-        with gui.add_folder("Run"):
+        # Tabs keep the panel short enough for a 1366×768 screen: Run, Edit (Create) and
+        # the Inspector below them are all in view without scrolling.
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Run", viser.Icon.PLAYER_PLAY):
             self.step_md = gui.add_markdown("step 0")
             click(gui.add_button("Step", icon=viser.Icon.PLAYER_TRACK_NEXT), run.step, 1)
             self.n_steps = gui.add_number("N steps", 10, min=1, step=1)
             click(gui.add_button("Step N"), run.step, self.n_steps)
+            # Run and Pause share a row: only the one that applies is shown
             self.run_btn = gui.add_button("Run", icon=viser.Icon.PLAYER_PLAY, color="green")
             click(self.run_btn, run.run)
             self.pause_btn = click(gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE), run.pause)
+            self.pause_btn.visible = False
             self.speed = gui.add_slider("Steps/s", min=1, max=100, step=1, initial_value=20)
             change(self.speed, run.set_rate)
             click(gui.add_button("Step back", icon=viser.Icon.PLAYER_TRACK_PREV), run.step_back, 1)
             click(gui.add_button("Reset", icon=viser.Icon.REFRESH), run.reset)
-        with gui.add_folder("Run until", expand_by_default=False):
-            self.cond_kind = gui.add_dropdown("Condition", CONDITION_KINDS)
-            self.cond_monitor = gui.add_dropdown("Monitor", ("(none)",))
-            self.cond_value = gui.add_text("Value", "0.5")
-            self.cond_node = gui.add_text("Node uid", "")
-            self.cond_state = gui.add_dropdown("State", SCRIPT_STATES)
-            self.cond_step = gui.add_number("Stop at step", 100, min=0, step=1)
-            gui.add_button("Set condition").on_click(lambda _: self._set_condition())
-            self.cond_md = gui.add_markdown("condition: none")
-        with gui.add_folder("Edit"):
+            with gui.add_folder("Run until", expand_by_default=False):
+                self.cond_kind = gui.add_dropdown("Condition", CONDITION_KINDS)
+                self.cond_monitor = gui.add_dropdown("Monitor", ("(none)",))
+                self.cond_value = gui.add_text("Value", "0.5")
+                self.cond_node = gui.add_text("Node uid", "")
+                self.cond_state = gui.add_dropdown("State", SCRIPT_STATES)
+                self.cond_step = gui.add_number("Stop at step", 100, min=0, step=1)
+                gui.add_button("Set condition").on_click(lambda _: self._set_condition())
+                self.cond_md = gui.add_markdown("condition: none")
+        with tabs.add_tab("Edit", viser.Icon.PENCIL):
             self.place = change(gui.add_dropdown("Create", (NO_TYPE,)), edits.set_place)
             self.place_md = gui.add_markdown(PLACE_HELP)
             self.recip = change(gui.add_checkbox("Reciprocal links", True), edits.set_reciprocal)
@@ -129,7 +138,42 @@ class ClientUI(Canvas):
             self.undo_btn = click(gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP), edits.undo)
             self.redo_btn = gui.add_button("Redo", icon=viser.Icon.ARROW_FORWARD_UP)
             click(self.redo_btn, edits.redo)
+            layout = gui.add_button(
+                "Layout", icon=viser.Icon.HIERARCHY, hint="Lay out the selection (or all)"
+            )
+            click(layout, edits.layout)
             click(gui.add_button("Up (leave node space)", icon=viser.Icon.ARROW_UP), edits.leave)
+            with gui.add_folder("Activators", expand_by_default=False):
+                self.act_md = gui.add_markdown("")
+                self.act_gate = gui.add_dropdown("Gate type", ("gen",))
+                self.act_value = gui.add_text("Activator", "1")
+                click(
+                    gui.add_button("Set activator"),
+                    edits.set_activator,
+                    self.act_gate,
+                    self.act_value,
+                )
+        with tabs.add_tab("Monitors", viser.Icon.CHART_LINE):
+            self.plot = gui.add_uplot(*_empty_plot(), title="monitors", aspect=1.6)
+            self.mon_md = gui.add_markdown("no monitors")
+            # Python monitors run code on the server: offered on loopback servers only.
+            self.py_expr = gui.add_text("Python expression", "", visible=False)
+            self.py_name = gui.add_text("Monitor name", "", visible=False)
+            self.py_btn = gui.add_button("Add Python monitor", icon=viser.Icon.CODE, visible=False)
+            click(self.py_btn, mons.add_custom, self.py_expr, self.py_name)
+            self.mon_remove = gui.add_dropdown("Monitor", ("(none)",))
+            gui.add_button("Remove monitor").on_click(lambda _: self._remove_monitor())
+            click(gui.add_button("Export CSV", icon=viser.Icon.DOWNLOAD), mons.export_csv)
+        with tabs.add_tab("Files", viser.Icon.FOLDER):
+            self.f_open = gui.add_dropdown("Net", ("(none)",))
+            click(gui.add_button("Open", icon=viser.Icon.FOLDER_OPEN), files.open, self.f_open)
+            click(gui.add_button("New", icon=viser.Icon.FILE_PLUS), files.new)
+            click(gui.add_button("Save", icon=viser.Icon.DEVICE_FLOPPY), files.save)
+            self.f_saveas = gui.add_text("File name", "my_net")
+            click(gui.add_button("Save as"), files.save_as, self.f_saveas)
+        with tabs.add_tab("Legend", viser.Icon.INFO_CIRCLE):
+            gui.add_markdown(LEGEND_HELP)
+            self.legend = gui.add_image(legend_image(), format="png")
         with gui.add_folder("Inspector"):
             self.insp_md = gui.add_markdown("Nothing selected")
             self.f_name = gui.add_text("Name", "")
@@ -163,31 +207,6 @@ class ClientUI(Canvas):
             )
             self.b_mlink = gui.add_button("Monitor link", icon=viser.Icon.CHART_LINE)
             click(self.b_mlink, mons.add, "link")
-        with gui.add_folder("Activators", expand_by_default=False):
-            self.act_md = gui.add_markdown("")
-            self.act_gate = gui.add_dropdown("Gate type", ("gen",))
-            self.act_value = gui.add_text("Activator", "1")
-            click(
-                gui.add_button("Set activator"), edits.set_activator, self.act_gate, self.act_value
-            )
-        with gui.add_folder("Monitors"):
-            self.plot = gui.add_uplot(*_empty_plot(), title="monitors", aspect=1.6)
-            self.mon_md = gui.add_markdown("no monitors")
-            # Python monitors run code on the server: offered on loopback servers only.
-            self.py_expr = gui.add_text("Python expression", "", visible=False)
-            self.py_name = gui.add_text("Monitor name", "", visible=False)
-            self.py_btn = gui.add_button("Add Python monitor", icon=viser.Icon.CODE, visible=False)
-            click(self.py_btn, mons.add_custom, self.py_expr, self.py_name)
-            self.mon_remove = gui.add_dropdown("Monitor", ("(none)",))
-            gui.add_button("Remove monitor").on_click(lambda _: self._remove_monitor())
-            click(gui.add_button("Export CSV", icon=viser.Icon.DOWNLOAD), mons.export_csv)
-        with gui.add_folder("Files"):
-            self.f_open = gui.add_dropdown("Net", ("(none)",))
-            click(gui.add_button("Open", icon=viser.Icon.FOLDER_OPEN), files.open, self.f_open)
-            click(gui.add_button("New", icon=viser.Icon.FILE_PLUS), files.new)
-            click(gui.add_button("Save", icon=viser.Icon.DEVICE_FLOPPY), files.save)
-            self.f_saveas = gui.add_text("File name", "my_net")
-            click(gui.add_button("Save as"), files.save_as, self.f_saveas)
         # Hotkeys are the browser's, whatever tab it shows: they act only on the Node net tab.
         for label, key, mod, handler in (
             ("Delete selected", "delete", None, edits.delete),
@@ -276,8 +295,8 @@ class ClientUI(Canvas):
             self.crumbs.options = crumbs
         self.undo_btn.disabled = not st.can_undo
         self.redo_btn.disabled = not st.can_redo
-        self.run_btn.disabled = st.running
-        self.pause_btn.disabled = not st.running
+        self.run_btn.visible = not st.running
+        self.pause_btn.visible = st.running
         if old is None or old.types != st.types:
             self.place.options = (NO_TYPE, NODESPACE_TYPE, *st.types)
         if old is None or old.armed != st.armed:

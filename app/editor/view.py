@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from core.nodenet import Nodenet
+from core.nodenet.net_values import ValueRows
 
 # ---------------------------------------------------------------------------- styles
 # Shapes: the number of polygon corners and a rotation; one batched mesh each.
@@ -38,6 +39,9 @@ NATIVE_STYLE: tuple[str, tuple[int, int, int]] = ("octagon", (120, 200, 90))
 NODESPACE_COLOR = (110, 120, 150)
 PORTAL_COLOR = (70, 75, 95)
 PORTAL_SIZE = 0.8  # half side of a portal square, in node radii
+NS_SIZE = 1.9  # half side of a node space's box, in node radii (room for its preview)
+PREVIEW_DOTS = 200  # at most this many nodes of a child node space drawn inside its box
+PREVIEW_NAMES = 3  # first names listed under a node space's box
 LINK_COLORS: dict[str, tuple[int, int, int]] = {
     "gen": (150, 150, 150),
     "por": (40, 170, 60),
@@ -155,6 +159,17 @@ class Layout:
     x_space: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # child or -1
     x_type: list[str] = field(default_factory=list)
     x_weight: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    # what a child node space holds: direct node and node-space counts, first names, and
+    # its nodes as dots inside its box (offsets from the box centre, type colours)
+    ns_counts: list[tuple[int, int]] = field(default_factory=list)
+    ns_first: list[list[str]] = field(default_factory=list)
+    ns_dot_space: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    ns_dot_off: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    ns_dot_colors: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.uint8))
+    # links through each portal: (into this node space, out of it)
+    portal_counts: list[tuple[int, int]] = field(default_factory=list)
+    # where the nodes' values live in the engine (read as arrays every step)
+    rows: ValueRows | None = None
 
     @property
     def index(self) -> dict[str, int]:
@@ -208,7 +223,13 @@ class Layout:
         pts = np.r_[self.pos, self.ns_pos, self.portal_pos]
         if not len(pts):
             return np.array([-5.0, -5.0]), np.array([5.0, 5.0])
-        return pts.min(axis=0) - 2 * self.r, pts.max(axis=0) + 2 * self.r
+        pad = (NS_SIZE + 1.0 if len(self.ns_pos) else 2.0) * self.r
+        return pts.min(axis=0) - pad, pts.max(axis=0) + pad
+
+    def ns_dots(self, ns_pos: np.ndarray | None = None) -> np.ndarray:
+        """World positions of the preview dots inside the child node spaces' boxes."""
+        p = self.ns_pos if ns_pos is None else ns_pos
+        return p[self.ns_dot_space] + self.ns_dot_off
 
 
 def node_radius(pos: np.ndarray) -> float:
@@ -291,8 +312,35 @@ def build_layout(net: Nodenet, nodespace: str, r: float | None = None) -> Layout
         lay.ns_uids = children
         lay.ns_names = [i.name for i in ns_infos]
         lay.ns_pos = ns_pos
+        lay.rows = net.value_rows(uids)
+        _previews(net, lay)
         _border_links(net, lay, gate_ix, slot_ix)
     return lay
+
+
+def _previews(net: Nodenet, lay: Layout) -> None:
+    """What each child node space holds: counts, first names and its nodes as dots placed
+    like the nodes inside it, scaled into its box."""
+    counts, first, dot_space, dot_off, dot_col = [], [], [], [], []
+    half = 0.8 * NS_SIZE * lay.r
+    for k, c in enumerate(lay.ns_uids):
+        inner = net.nodes(c)
+        counts.append((len(inner), len(net.nodespaces(c))))
+        infos = [net.node(u) for u in inner[:PREVIEW_DOTS]]
+        first.append([i.name for i in infos[:PREVIEW_NAMES]])
+        if not infos:
+            continue
+        p = np.array([i.position for i in infos], float)
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        span = float(max(hi[0] - lo[0], hi[1] - lo[1])) or 1.0
+        off = (p - (lo + hi) / 2) / span * 2 * half if len(p) > 1 else np.zeros((1, 2))
+        dot_off.append(off)
+        dot_space.extend([k] * len(infos))
+        dot_col.extend(style_for(net, i.type)[1] for i in infos)
+    lay.ns_counts, lay.ns_first = counts, first
+    lay.ns_dot_space = np.asarray(dot_space, np.int64)
+    lay.ns_dot_off = np.concatenate(dot_off) if dot_off else np.zeros((0, 2))
+    lay.ns_dot_colors = np.asarray(dot_col, np.uint8).reshape(-1, 3)
 
 
 def _border_links(
@@ -332,6 +380,11 @@ def _border_links(
                     (li.id, False, slot_ix[(u, li.slot)], far_end(li.source), li.gate, li.weight)
                 )
     lay.portal_uids = list(portal_ix)
+    pc = [[0, 0] for _ in portal_ix]
+    for row in rows:
+        if row[3][0] == "portal":
+            pc[row[3][1]][1 if row[1] else 0] += 1
+    lay.portal_counts = [(a, b) for a, b in pc]
     lay.portal_names = [net.nodespace(p).name for p in lay.portal_uids]
     r = lay.r
     if lay.portal_uids:
@@ -348,7 +401,7 @@ def _border_links(
         kind, k = row[3]
         if kind == "space":
             ends.append(lay.ns_pos[k])
-            sizes.append(1.35 * r)
+            sizes.append(NS_SIZE * r)
             spaces.append(k)
         else:
             ends.append(lay.portal_pos[k])
@@ -387,6 +440,68 @@ def xheads(lay: Layout, pos: np.ndarray | None = None) -> tuple[np.ndarray, np.n
     return heads(lay.xsegments(pos), back)
 
 
+# ---------------------------------------------------------------------------- level of detail
+MIN_BODY_PX = 4.0  # node bodies are never drawn smaller than this radius on screen
+MIN_LINK_PX = 1.2  # nor links thinner
+MIN_PORT_PX = 2.0  # nor ports (when drawn) smaller than this half side
+PORTS_PX = 9.0  # ports and their values from this node radius on screen
+HEADS_PX = 4.0  # arrowheads from here (below: plain wedges)
+NODE_LABELS_PX = 5.0  # node names from here (selected nodes are always labelled)
+WEIGHT_LABELS_PX = 12.0  # link weights from here
+
+
+@dataclass(frozen=True)
+class Detail:
+    """What the canvas draws at one zoom: sizes in world units that keep a minimum size on
+    screen, and which details are shown (``detail``)."""
+
+    wpp: float  # world units per CSS pixel
+    body: float  # drawn node radius
+    port: float  # drawn half side of a port
+    ports: bool
+    heads: bool
+    node_labels: bool
+    weight_labels: bool
+    link_min: float  # the thinnest link, in world units
+
+    @property
+    def level(self) -> tuple[bool, bool, bool, bool, float, float]:
+        """What changes the drawing (sizes rounded so that small zooms redraw nothing)."""
+        return (
+            self.ports,
+            self.heads,
+            self.node_labels,
+            self.weight_labels,
+            round(float(np.log2(self.body)), 1),
+            round(float(np.log2(self.wpp)) * 4) / 4,
+        )
+
+
+def world_per_px(height: float, fov: float, image_height: int) -> float:
+    """World units per CSS pixel on the ground plane of a top-down camera ``height`` above
+    it with vertical field of view ``fov`` (radians) in an ``image_height`` px tall canvas."""
+    return float(2 * abs(height) * np.tan(fov / 2) / max(1, image_height))
+
+
+def detail(lay: Layout, wpp: float | None) -> Detail:
+    """The level of detail for ``lay`` at ``wpp`` world units per pixel (None: everything,
+    at the layout's own sizes)."""
+    r = lay.r
+    if wpp is None or not np.isfinite(wpp) or wpp <= 0:
+        return Detail(r / 20, r, lay.port, True, True, True, True, 0.0)
+    r_px = r / wpp
+    return Detail(
+        wpp=wpp,
+        body=max(r, MIN_BODY_PX * wpp),
+        port=max(lay.port, MIN_PORT_PX * wpp),
+        ports=r_px >= PORTS_PX,
+        heads=r_px >= HEADS_PX,
+        node_labels=r_px >= NODE_LABELS_PX,
+        weight_labels=r_px >= WEIGHT_LABELS_PX,
+        link_min=MIN_LINK_PX * wpp,
+    )
+
+
 # ---------------------------------------------------------------------------- hit-testing
 @dataclass(frozen=True)
 class Hit:
@@ -419,7 +534,7 @@ def hit_test(lay: Layout, p: tuple[float, float], pos: np.ndarray | None = None)
     if len(lay.ns_uids):
         d = np.abs(lay.ns_pos - q).max(axis=1)
         k = int(np.argmin(d))
-        if d[k] <= 1.3 * lay.r:
+        if d[k] <= NS_SIZE * lay.r:
             return Hit("nodespace", lay.ns_uids[k])
     if len(lay.portal_uids):
         d = np.abs(lay.portal_pos - q).max(axis=1)

@@ -244,7 +244,7 @@ def _group(
         if s != t:
             nbrs[s].add(t)
             nbrs[t].add(s)
-    vertical = bool(down)
+    vertical = bool(down) or not right  # side links only: one row
     if vertical:
         layer = _longest_path(items, down)
         has = {v for a in down for v in a}

@@ -5,13 +5,26 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, NamedTuple
+
+import numpy as np
 
 from ..validation import describe
 from . import checks
 from .errors import NodenetError
 from .tables import ROOT, Tables
 from .types import ACTIVATION_FUNCTIONS, FACT_CODE, GateDefaults, NodeType
+
+
+class ValueRows(NamedTuple):
+    """Where the values of some nodes live (``Nodenet.value_rows``): for each node the gate
+    row of its activation (or -1) and the slot row used when it has no gate (or -1), then
+    every gate row and slot row of the nodes in order (the type's gate and slot order)."""
+
+    act_gate: np.ndarray
+    act_slot: np.ndarray
+    gates: np.ndarray
+    slots: np.ndarray
 
 
 class ValueMethods:
@@ -67,6 +80,45 @@ class ValueMethods:
             if nt.slots:
                 return float(t.slots.inp[int(t.nodes.s0[i])])
             return 0.0
+
+    def value_rows(self, uids: list[str]) -> ValueRows:
+        """The rows of ``uids``' activations, gates and slots, for ``read_values``. Rows never
+        move, so they stay valid while these nodes live (a front end computes them when it
+        lays out a node space and reads values every step as three array lookups)."""
+        with self.lock:
+            t = self._t
+            ag, asl, gates, slots = [], [], [], []
+            for u in uids:
+                i = t.node(u)
+                nt = t.types[t.nodes.type[i]]
+                g0, s0 = int(t.nodes.g0[i]), int(t.nodes.s0[i])
+                gates.extend(range(g0, g0 + len(nt.gates)))
+                slots.extend(range(s0, s0 + len(nt.slots)))
+                if nt.gates:
+                    ag.append(g0 + nt.gates.index("gen") if "gen" in nt.gates else g0)
+                    asl.append(-1)
+                else:
+                    ag.append(-1)
+                    asl.append(s0 if nt.slots else -1)
+            i64 = np.int64
+            return ValueRows(
+                np.asarray(ag, i64),
+                np.asarray(asl, i64),
+                np.asarray(gates, i64),
+                np.asarray(slots, i64),
+            )
+
+    def read_values(self, rows: ValueRows) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Activations, gate outputs and slot inputs at ``rows`` after the last step (the
+        values ``activation``, ``gates`` and ``slots`` give one node at a time)."""
+        with self.lock:
+            g, s = self._t.gates.out, self._t.slots.inp
+            act = np.zeros(len(rows.act_gate))
+            m = rows.act_gate >= 0
+            act[m] = g[rows.act_gate[m]]
+            m = rows.act_slot >= 0
+            act[m] = s[rows.act_slot[m]]
+            return act, g[rows.gates].astype(float), s[rows.slots].astype(float)
 
     def gate_params(self, uid: str, gate: str = "gen") -> dict[str, Any]:
         with self.lock:
