@@ -224,7 +224,6 @@ def _spread(
             x[row[i]] = max(x[row[i]], x[row[i - 1]] + 1.0)
 
     for k in range(1, len(rows)):  # top down: towards the row above
-        want = {}
         settle(rows[k], _wants(rows[k], k - 1))
     for k in range(len(rows) - 2, -1, -1):  # bottom up: parents over their parts
         settle(rows[k], _wants(rows[k], k + 1))
