@@ -34,7 +34,8 @@ from bench.chromium import ARGS, CHROMIUM, chromium_cpu
 
 RESULTS = Path(__file__).resolve().parent / "results" / "editor.json"
 WATCHED = "/net/act/nodes"
-SCENE_DONE = ["/net/act/nodes", "/net/links/gen", "/net/gates/outer", "/net/body/disc"]
+# (ports are not drawn at the fitted zoom of this space: nodes are a few pixels wide there)
+SCENE_DONE = ["/net/act/nodes", "/net/links/gen", "/net/body/disc"]
 
 _WATCH = """(key) => {
   window.__arrivals = [];
@@ -242,6 +243,15 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
             out["open_s"] = time.perf_counter() - t0
             time.sleep(2.0)  # shader compile, DPR settling
             ui = next(iter(panel.uis.values()))
+            d = ui.detail(ui._lay)
+            out["detail"] = {
+                "node_radius_px": round(ui._lay.r / d.wpp, 2),
+                "drawn_radius_px": round(d.body / d.wpp, 2),
+                "ports": d.ports,
+                "arrowheads": d.heads,
+                "node_labels": d.node_labels,
+                "weight_labels": d.weight_labels,
+            }
             sent: list[int] = []
             show = ui.show_activity
 
@@ -306,14 +316,36 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
         out.update(_stats("applied", applied))
         out.update(_stats("drawn", drawn))
         out.update(floor_out)
+        out["ratios"] = ratios(out)
         out["load_after"] = os.getloadavg()
     finally:
         server.stop()
     return out
 
 
+def ratios(r: dict[str, Any]) -> dict[str, float]:
+    """Each figure over the near-empty page's, measured in the same run (issue 18's targets:
+    GPU-process CPU per frame ≤ 2×, opening ≤ 1.5×)."""
+
+    def q(a: str, b: str) -> float:
+        return round(float(r[a]) / float(r[b]), 2) if r.get(b) else float("nan")
+
+    return {
+        "gpu_cpu_per_render": q("gpu_cpu_ms_per_render", "floor_gpu_cpu_ms_per_render"),
+        "drawn_median": q("drawn_median_ms", "floor_drawn_median_ms"),
+        "drawn_p95": q("drawn_p95_ms", "floor_drawn_p95_ms"),
+        "open": q("open_s", "floor_open_s"),
+    }
+
+
 def _report(r: dict[str, Any]) -> None:
+    x = r.get("ratios") or ratios(r)
     rows = [
+        (
+            "× near-empty page: GPU CPU/frame; drawn median; open",
+            f"{x['gpu_cpu_per_render']:.2f}× ; {x['drawn_median']:.2f}× ; {x['open']:.2f}×",
+            "targets 2× ; - ; 1.5×",
+        ),
         ("node space", f"{r['nodes']} nodes / {r['links']} links", ""),
         (
             "load average before / after",

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from bench.chromium import ARGS, CHROMIUM, chromium_cpu
+from bench.editor_bench import floor
 
 RESULTS = Path(__file__).parent / "results" / "worldview.json"
 AGENTS, MOTIVATED, OBJECTS, RATE, SECONDS = 100, 10, 1000, 20.0, 12.0
@@ -224,6 +225,9 @@ def run_browser(nice: int = 0) -> dict[str, Any]:
             time.sleep(0.5)  # let the last frames arrive
             frames = page.evaluate("window.__frames")
             raf = page.evaluate("window.__raf")
+            page.close()
+            # the near-empty viser page in the same browser, same run (editor_bench.floor)
+            floor_out = floor(browser, fixed_dpr=True)
             browser.close()
     finally:
         server.stop()
@@ -237,7 +241,14 @@ def run_browser(nice: int = 0) -> dict[str, Any]:
     third = max(1, len(delays) // 3)
     early, late = _stats(delays[:third]), _stats(delays[-third:])
     tick_rate = ticks / wall
+    gpu_ms = 1000 * chrome.get("gpu-process", 0.0) / max(len(got), 1)
+    fl_gpu, fl_drawn = floor_out["floor_gpu_cpu_ms_per_render"], floor_out["floor_drawn_median_ms"]
     return {
+        "floor": {k: round(v, 3) if isinstance(v, float) else v for k, v in floor_out.items()},
+        # issue 18's figures: this scene's GPU-process CPU per frame and tick -> drawn delay
+        # as multiples of the near-empty page's (target ≤ 2.5× per frame)
+        "ratio_gpu_cpu_per_frame": round(gpu_ms / fl_gpu, 2) if fl_gpu else None,
+        "ratio_delay_median": round(_stats(delays)["median"] / fl_drawn, 2) if fl_drawn else None,
         "chromium_nice": nice,
         "load_average_before_run": load0,
         "seconds": round(wall, 2),

@@ -145,8 +145,7 @@ class Canvas:
         """Fit the Node net tab's camera to the node space (applied when the tab is shown)."""
         pose = fit_pose(lay)
         self.view.frame(pose)
-        h = self.client.camera.image_height or CANVAS_PX
-        self._wpp = world_per_px(pose.position[2], pose.fov, h)
+        self._wpp = world_per_px(pose.position[2], pose.fov, _canvas_px(self.client))
 
     def detail(self, lay: Layout) -> Detail:
         """The level of detail this browser draws ``lay`` at now."""
@@ -554,6 +553,15 @@ class Canvas:
                     ]
                     src = lay.gate_pos(pos)[gk]
             self._batch("link_source", "square", src, 2.4 * lay.port, (255, 255, 255), 0.005 * r)
+
+
+def _canvas_px(client: Any) -> int:
+    """The browser's canvas height, or CANVAS_PX before its camera has reported (viser
+    asserts on reading it then)."""
+    try:
+        return int(client.camera.image_height) or CANVAS_PX
+    except (AssertionError, AttributeError):
+        return CANVAS_PX
 
 
 def _safe(key: str) -> str:

@@ -17,11 +17,21 @@ import numpy as np
 
 from core.world import WorldError
 
+from .model import EXTRA_BARS
 from .nets import NONE
 from .view import agent_frame, minimap_image, object_groups, terrain_image, to_scene
 
 if TYPE_CHECKING:
     from .controller import ClientState, WorldController
+
+MIN_AGENT_PX = 5.0  # agents are never drawn smaller than this radius on screen
+MIN_OBJECT_PX = 3.0  # nor objects
+
+
+def _count(n: int, what: str) -> str:
+    """``1 agent``, ``2 agents``, ``0 agents``."""
+    return f"{n} {what}{'' if n == 1 else 's'}"
+
 
 MODULATOR_LABELS = {
     "activation": "activation",
@@ -53,7 +63,8 @@ class Status:
         return (
             f"<p style='margin:0;padding:0 10px;font-size:0.875rem'><b>World clock: tick {self.tick}</b> · {state} at"
             f" {self.rate:g}/s (achieved {self.achieved:.1f}/s)<br>"
-            f"{self.agents} agents · {self.objects} objects · {html.escape(self.file)}</p>"
+            f"{_count(self.agents, 'agent')} · {_count(self.objects, 'object')} · "
+            f"{html.escape(self.file)}</p>"
         )
 
 
@@ -146,6 +157,36 @@ class WorldPublisher:
             bars,
             net_name,
         )
+
+    def bar_lines(self, aid: int) -> list[str]:
+        """The selected agent's scene bars, top to bottom as drawn (a motivated agent's urges
+        and modulators, then the demands), each as "name value"."""
+        s, w = self.c.session, self.c.session.world
+        row = w.agents.row_of[aid]
+        levels = w.agents_view()["levels"][row]
+        lines = []
+        extra = s.motivation_bars(np.array([aid]))
+        if extra is not None and np.isfinite(extra[0]).all():
+            for name, v in zip(EXTRA_BARS, extra[0], strict=True):
+                label = MODULATOR_LABELS.get(name, f"urge {name}")
+                lines.append(f"{label} {v:.2f}")
+        for name, lv in zip(("food", "water", "integrity"), levels, strict=True):
+            lines.append(f"{name} demand {1 - lv:.2f}")
+        return lines
+
+    def zoom(self, cs: ClientState | None, wpp: float) -> None:
+        """A browser showing the World tab zoomed to ``wpp`` world units per pixel: agents
+        and objects keep a minimum size on screen (the scene is shared by every browser,
+        so the last zoom reported sets it)."""
+        scene = self.c.scene
+        if scene is None or not np.isfinite(wpp) or wpp <= 0:
+            return
+        old = getattr(scene, "min_size", 0.0)
+        if old > 0 and abs(np.log2(wpp / old)) < 0.2:
+            return  # less than ~15 % change: nothing to redraw
+        scene.min_size = float(wpp)
+        self.dirty = True
+        self._shown_objects = None
 
     def _inspector(self, cs: ClientState) -> Inspector:
         if cs.selection is None:
@@ -274,6 +315,7 @@ class WorldPublisher:
                 sel, radius = to_scene(p, 0.06)[0], w.config.agent_radius * 1.6
                 a = self.c.session.nets.get(i)
                 label = f"{w.agents.names[row]} · {a.name if a else NONE}"
+                label += "".join(f"\n{t}" for t in self.bar_lines(i))
                 if cs.follow:
                     cs.port.look_at(float(p[0]), float(p[1]), 14.0)
             elif kind == "object" and i in w.objects.row_of:

@@ -17,10 +17,13 @@ from typing import Any
 import numpy as np
 import viser
 
+from app.editor.view import world_per_px
 from app.tabs import CameraPose, TabView
 
 from .controller import TOOLS, Inspector, Status, WorldController
+from .publishing import MIN_AGENT_PX, MIN_OBJECT_PX
 from .view import (
+    BAR_W,
     ORIGIN,
     AgentFrame,
     ObjectGroup,
@@ -128,6 +131,7 @@ class WorldScene:
         self._object_ids: dict[tuple[int, float], np.ndarray] = {}
         self._agent_ids = np.zeros(0, np.int64)
         self._bars: dict[str, Any] = {}
+        self.min_size = 0.0  # world units per pixel of the last zoom (``WorldPublisher.zoom``)
         self.clock = self.scene.add_label(
             f"{ROOT}/clock", "tick 0", position=(*ORIGIN, 0.2), anchor="bottom-left"
         )
@@ -201,6 +205,7 @@ class WorldScene:
                 # Per-instance opacities make viser draw the whole group in the transparent
                 # pass (blended, depth-sorted every frame): only send them when one is faint.
                 opac = g.opacities if bool(np.any(g.opacities < 1.0)) else None
+                scales = np.maximum(g.scales, MIN_OBJECT_PX * self.min_size).astype(np.float32)
                 if h is None:
                     v, f = polygon(*g.shape)
                     h = self.scene.add_batched_meshes_simple(
@@ -209,7 +214,7 @@ class WorldScene:
                         f,
                         batched_wxyzs=wx,
                         batched_positions=g.positions,
-                        batched_scales=g.scales,
+                        batched_scales=scales,
                         batched_colors=g.colours,
                         batched_opacities=opac,
                         **_MESH_KW,
@@ -219,7 +224,7 @@ class WorldScene:
                 else:
                     h.batched_wxyzs = wx
                     h.batched_positions = g.positions
-                    h.batched_scales = g.scales
+                    h.batched_scales = scales
                     h.batched_colors = g.colours
                     h.batched_opacities = opac
             for key in list(self._objects):
@@ -260,7 +265,7 @@ class WorldScene:
                 agent_mesh(),
                 batched_wxyzs=fr.wxyzs,
                 batched_positions=fr.positions,
-                batched_scales=np.full(n, r, np.float32),
+                batched_scales=np.full(n, max(r, MIN_AGENT_PX * self.min_size), np.float32),
                 batched_colors=fr.colours,
             )
             # Backgrounds and fills are one batch (backgrounds first, fills just above
@@ -304,6 +309,15 @@ class ClientUI:
         return self.ctl.post(self.cid, handler, *args)
 
     def _bind_scene(self) -> None:
+        zoom = self.ctl.publisher.zoom
+
+        @self.client.camera.on_update
+        def _(cam: Any) -> None:
+            if self.view.shown:  # the Node net tab moves the same camera
+                self._post(
+                    zoom, world_per_px(float(cam.position[2]), float(cam.fov), cam.image_height)
+                )
+
         @self.client.scene.on_click()
         def _(e: viser.SceneClickEvent) -> None:
             p = ground_point(e.ray_origin, e.ray_direction)
@@ -521,13 +535,19 @@ class ClientUI:
             if self._label is not None:
                 self._label.visible = False
             return
-        lp = (float(pos[0]), float(pos[1]) - radius - 0.1, 0.2)
+        if "\n" in label:  # an agent: its name, then its bars named, beside the bars
+            lp = (float(pos[0]) + BAR_W / 2 + 0.15, float(pos[1]) + radius, 0.2)
+            anchor = "bottom-left"
+        else:
+            lp = (float(pos[0]), float(pos[1]) - radius - 0.1, 0.2)
+            anchor = "top-center"
         if self._label is None:
             self._label = self.client.scene.add_label(
-                "/world_selection_label", label, position=lp, anchor="top-center"
+                "/world_selection_label", label, position=lp, anchor=anchor
             )
         else:
             self._label.text, self._label.position, self._label.visible = label, lp, True
+            self._label.anchor = anchor
         wx = np.array([[1.0, 0, 0, 0]], np.float32)
         p = np.asarray(pos, np.float32).reshape(1, 3)
         s = np.array([radius], np.float32)

@@ -152,3 +152,16 @@ def scene_floats(page: Any, name: str, prop: str) -> np.ndarray | None:
     """A float32 array property of scene node ``name`` as the browser has it (flat)."""
     flat = page.evaluate(FLOATS, [name, prop])
     return None if flat is None else np.asarray(flat, np.float32)
+
+
+def panel_tab(page: Any, name: str) -> None:
+    """Open the editor panel's tab ``name`` (Run, Edit, Monitors, Files, Legend), as a user
+    does before using a control in it."""
+    page.get_by_role("tab", name=name, exact=True).filter(visible=True).first.click()
+
+
+def back_to_run_tab(page: Any) -> None:
+    """After a test: the editor's Run tab again (where the panel opens), if it is in view."""
+    tab = page.get_by_role("tab", name="Run", exact=True).filter(visible=True)
+    if tab.count():
+        tab.first.click()

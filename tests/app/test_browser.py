@@ -15,7 +15,16 @@ import pytest
 from core.nodenet import Nodenet
 from core.world.png import read_png
 
-from .browser import open_page, point_colours, screen_point, wait_drawn, wait_framed, wait_scene
+from .browser import (
+    back_to_run_tab,
+    open_page,
+    panel_tab,
+    point_colours,
+    screen_point,
+    wait_drawn,
+    wait_framed,
+    wait_scene,
+)
 from .conftest import start_editor, wait_until
 from .drivers import pulse_driver
 
@@ -53,6 +62,12 @@ def page(browser: Any, editor: Any) -> Any:
     _framed(pg, editor)
     yield pg
     pg.context.close()
+
+
+@pytest.fixture(autouse=True)
+def _starts_on_the_run_tab(page: Any) -> Any:
+    yield
+    back_to_run_tab(page)
 
 
 def _ctl(editor: Any) -> Any:
@@ -140,6 +155,7 @@ def test_open_shows_the_net(page: Any, editor: Any, artifacts: Path) -> None:
 
 def test_create_node_at_clicked_point(page: Any, editor: Any, artifacts: Path) -> None:
     n0 = _net_of(editor).node_count
+    panel_tab(page, "Edit")
     _choose(page, "Create", "register")
     wait_until(lambda: next(iter(_ctl(editor).clients.values())).place_type == "register")
     _click_world(page, editor, (8.0, 5.0))
@@ -222,6 +238,7 @@ def test_bad_gate_input_is_refused(page: Any, editor: Any, artifacts: Path) -> N
 
 def test_save_delete_undo_reopen(page: Any, editor: Any, artifacts: Path, nets_dir: Path) -> None:
     net = _net_of(editor)
+    panel_tab(page, "Files")
     _type(page, editor, "File name", "f_saveas", "e2e_net")
     page.get_by_role("button", name="Save as").click()
     wait_until(lambda: (nets_dir / "e2e_net.json").is_file(), what="saved file")
@@ -242,8 +259,10 @@ def test_save_delete_undo_reopen(page: Any, editor: Any, artifacts: Path, nets_d
     page.keyboard.press("Delete")  # r1 is no longer selected after undo: nothing happens
     _click_world(page, editor, net.node(r1).position)
     wait_until(lambda: next(iter(_ctl(editor).clients.values())).selection == [r1])
+    panel_tab(page, "Edit")
     page.get_by_role("button", name="Delete selected").click()
     wait_until(lambda: not net.has_node(r1), what="deleted again")
+    panel_tab(page, "Files")
     _choose(page, "Net", "e2e_net")
     page.get_by_role("button", name="Open").click()
     wait_until(lambda: _ctl(editor).net is not net, what="reopened")
@@ -283,6 +302,7 @@ def test_python_monitor_and_links_into_node_spaces(page: Any, editor: Any, artif
     cid = next(iter(ctl.clients))
     tree = page.evaluate("() => Object.keys(window.__viserSceneTree.getState())")
     assert any(n.startswith("/net/links/") for n in tree)
+    panel_tab(page, "Monitors")
     page.get_by_role("button", name="Add Python monitor").wait_for(state="visible")
     _type(page, editor, "Python expression", "py_expr", "net.step_count / 10")
     page.get_by_role("button", name="Add Python monitor").click()

@@ -24,8 +24,10 @@ from core.nodenet import Nodenet
 from core.nodenet.persist import MonitorModel, save_net
 
 from .browser import (
+    back_to_run_tab,
     browser_camera,
     open_page,
+    panel_tab,
     point_colours,
     screen_point,
     wait_drawn,
@@ -45,6 +47,12 @@ from .worldview_helpers import (
 
 pytestmark = pytest.mark.browser
 W, H = 1280, 720
+
+
+@pytest.fixture(autouse=True)
+def _starts_on_the_run_tab(page: Any) -> Any:
+    yield
+    back_to_run_tab(page)
 
 
 def _wide_net() -> Nodenet:
@@ -191,6 +199,7 @@ def test_create_and_hotkeys_stay_on_their_tab(page: Any, app: Any, artifacts: Pa
     see = net.find_nodes("see")[0]
     _click_net(page, app, net.node(see).position)
     wait_until(lambda: cs.selection == [see], what="'see' selected")
+    panel_tab(page, "Edit")
     choose(page, "Create", "register")
     wait_until(lambda: cs.place_type == "register", what="Create armed")
     n_nodes = net.node_count
@@ -222,6 +231,7 @@ def test_create_and_hotkeys_stay_on_their_tab(page: Any, app: Any, artifacts: Pa
 def test_create_rearms_when_its_type_is_chosen_again(page: Any, app: Any) -> None:
     net, cs = app[1].controller.net, _client(app)
     n = net.node_count
+    panel_tab(page, "Edit")
     create = visible(page, page.get_by_label("Create", exact=True))
     # After a node is placed the dropdown shows "(select)" again ...
     wait_until(lambda: create.input_value() == "(select)", what="Create disarmed in the page")
@@ -240,6 +250,7 @@ def test_open_enter_and_up_frame_the_content(page: Any, app: Any, artifacts: Pat
     ctl, view = app[1].controller, _editor_ui(app).view
     old = ctl.net
     n = view.frames
+    panel_tab(page, "Files")
     choose(page, "Net", "wide")
     button(page, "Open").click()
     wait_until(lambda: ctl.net is not old, what="wide.json opened")
@@ -255,6 +266,7 @@ def test_open_enter_and_up_frame_the_content(page: Any, app: Any, artifacts: Pat
     _assert_camera(page, _fit_of(app, deep))
     _shot(page, artifacts, "one-app-4-entered.png")
     n = view.frames
+    panel_tab(page, "Edit")
     button(page, "Up (leave node space)").click()
     wait_until(lambda: _client(app).nodespace == "root", what="back at the root")
     _net_framed(page, app, n)
@@ -266,9 +278,11 @@ def test_monitor_legend_is_the_current_nets(page: Any, app: Any, artifacts: Path
     legend = page.locator(".u-legend")
     for name, shows in (("with_monitor", True), ("no_monitor", False), ("with_monitor", True)):
         old = ctl.net
+        panel_tab(page, "Files")
         choose(page, "Net", name)
         button(page, "Open").click()
         wait_until(lambda old=old: ctl.net is not old, what=f"{name} opened")
+        panel_tab(page, "Monitors")
         want = "probe.gen" if shows else "no monitors"
         visible(page, page.get_by_text(want, exact=False)).wait_for()
         wait_until(

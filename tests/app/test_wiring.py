@@ -44,6 +44,9 @@ class FakeWidget:
 
     on_click = on_update = on_trigger = on_submit = _record
 
+    def add_tab(self, *args: Any, **kw: Any) -> FakeWidget:  # a tab group's tabs
+        return FakeWidget("add_tab", args, kw)
+
     def __enter__(self) -> FakeWidget:
         return self
 
@@ -75,6 +78,8 @@ class FakeClient:
     def __init__(self) -> None:
         self.gui = FakeGui()
         self.scene = FakeGui()  # scene callbacks are recorded too, but not fired here
+        self.camera = FakeWidget("camera", (), {})  # camera updates are recorded, not fired
+        self.camera.image_height = 0
 
     def add_notification(self, *a: Any, **kw: Any) -> None:
         pass
@@ -144,7 +149,8 @@ def test_every_editor_control_posts_a_handler_that_runs(tmp_path: Path) -> None:
         assert getattr(h, "__self__", None) in roles, h
     reached = {f"{type(h.__self__).__name__}.{h.__name__}" for h in handlers}
     assert reached == {
-        *("Editing." + n for n in ("cancel", "delete", "enter", "leave", "redo", "rename")),
+        *("Editing." + n for n in ("cancel", "delete", "enter", "layout", "leave", "redo")),
+        "Editing.rename",
         *("Editing." + n for n in ("set_activator", "set_gate", "set_link", "set_params")),
         *("Editing." + n for n in ("set_place", "set_reciprocal", "undo")),
         *("Files." + n for n in ("new", "open", "save", "save_as")),

@@ -14,6 +14,7 @@ from app.worldview.controller import WorldController
 from app.worldview.forms import FormError
 from app.worldview.model import WorldSession, sidecar
 from app.worldview.nets import NetCatalogue
+from app.worldview.publishing import MODULATOR_LABELS
 from app.worldview.view import (
     ORIGIN,
     agent_frame,
@@ -24,6 +25,7 @@ from app.worldview.view import (
     terrain_image,
     upscale_factor,
 )
+from core.agents import MODULATORS
 from core.world import WorldError
 
 from .worldview_helpers import small_world
@@ -239,7 +241,15 @@ def test_motivated_agent_urges_modulators_bars_and_files(ctl: Any, tmp_path: Pat
     m = c.session.nets[mid].agent.motivation
     assert insp.bars["activation"] == pytest.approx(m.modulators["activation"])
     assert "motive" in insp.text
-    assert port.label == "agent1 · motivated:default"
+    # the selection's label names the scene bars top to bottom, with their values
+    name, *bars = port.label.split("\n")
+    assert name == "agent1 · motivated:default"
+    levels = w.agents_view()["levels"][w.agents.row_of[mid]]
+    assert bars == [
+        *(f"urge {u} {m.urges[u]:.2f}" for u in ("competence", "certainty", "affiliation")),
+        *(f"{MODULATOR_LABELS[k]} {m.modulators[k]:.2f}" for k in MODULATORS),
+        *(f"{d} demand {1 - v:.2f}" for d, v in zip(DEMANDS, levels, strict=True)),
+    ]
     assert "| motive |" in port.table
     # Scene: 3 demand bars for the forager, 3 + 7 for the motivated agent.
     fr = c.scene.agents
@@ -354,3 +364,21 @@ def test_editor_link_uses_show_net_and_reframes_only_the_asking_browser() -> Non
     link.open(net, client_id=2, nodespace="plan-space").result(timeout=5)
     assert ctl.entered == (2, "plan-space")
     assert ctl.calls.count("show_net") == 1 and ctl.framed == [1, 2]  # shown once, framed
+
+
+DEMANDS = ("food", "water", "integrity")
+
+
+def test_status_line_counts_one_agent_and_zoom_keeps_a_minimum_size(ctl: Any) -> None:
+    c, cs, port = ctl
+    do(c, c.set_tool, "agent", {"net": "forager:mushroom"})
+    do(c, c.click, 3.5, 3.5)
+    assert "1 agent · 0 objects" in port.status.html()
+    do(c, c.set_tool, "object", {"kind": "champignon"})
+    do(c, c.click, 6.5, 6.5)
+    assert "1 agent · 1 object ·" in port.status.html()
+    c.scene.min_size = 0.0
+    do(c, c.publisher.zoom, 0.25)  # a far zoom: a quarter unit per pixel
+    assert c.scene.min_size == 0.25
+    do(c, c.publisher.zoom, 0.26)  # under 15 % more: nothing to redraw
+    assert c.scene.min_size == 0.25
