@@ -4,7 +4,7 @@ STAMP := $(VENV)/.installed
 # Ray (optional extra) must never send usage statistics out of this machine.
 export RAY_USAGE_STATS_ENABLED := 0
 
-.PHONY: run test test-load bench lint format clean
+.PHONY: run test test-load bench lint format clean screenshots
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -32,6 +32,9 @@ test-load: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m bench
+
+screenshots: $(STAMP)  # docs/img/editor-*.png and worldview.png (headless Chromium)
+	$(PY) -m bench.screenshots
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -34,8 +34,8 @@ from bench.chromium import ARGS, CHROMIUM, chromium_cpu
 
 RESULTS = Path(__file__).resolve().parent / "results" / "editor.json"
 WATCHED = "/net/act/nodes"
-# (ports are not drawn at the fitted zoom of this space: nodes are a few pixels wide there)
-SCENE_DONE = ["/net/act/nodes", "/net/links/gen", "/net/body/disc"]
+# (no ports, and bodies are dots at the fitted zoom of this space: nodes are ~4 px there)
+SCENE_DONE = ["/net/act/nodes", "/net/links/gen", "/net/body_dots"]  # nodes are dots here
 
 _WATCH = """(key) => {
   window.__arrivals = [];

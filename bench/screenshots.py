@@ -78,10 +78,12 @@ def worldview_shot(out: Path) -> Path:
             browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
             page = open_page(browser, server.url, **SIZE)
             page.get_by_role("tab", name="World").click()
-            world = panels[-1]
-            if hasattr(world, "select_first_agent"):
-                world.select_first_agent()
-            time.sleep(3.0)
+            wctl = panels[-1].controller
+            time.sleep(2.0)
+            ids = wctl.session.world.agents.ids
+            if len(ids) and wctl.clients:  # one agent selected: its bars are named
+                wctl.call(next(iter(wctl.clients)), wctl.select, "agent", int(ids[0]))
+            time.sleep(2.0)
             page.screenshot(path=str(path))
             browser.close()
     finally:

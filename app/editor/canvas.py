@@ -342,9 +342,15 @@ class Canvas:
         r = lay.r
         d = self.detail(lay)
         self._level = d.level
+        # Zoomed out, a body is a dot in its type's colour (one vertex: software GL draws
+        # batched meshes instance by instance); clicks and box selection still work (they
+        # are hit-tested on the server), dragging needs the shapes: zoom in.
         for shape, ix in self._shape_idx.items():
+            ix = ix[:0] if d.dots else ix
             tc = lay.type_colors[ix] if len(ix) else np.zeros((0, 3), np.uint8)
             self._batch(f"body/{shape}", shape, pos[ix], d.body, tc, 0.0, drag=True)
+        dots = pos if d.dots else pos[:0]
+        self._points("body_dots", dots, lay.type_colors, 2 * d.body, "circle", 0.0)
         # Ports only where they are big enough to read and click (the level of detail);
         # the activation is a disc inside the node's shape, which rings it in its colour.
         gp, sp = lay.gate_pos(pos), lay.slot_pos(pos)

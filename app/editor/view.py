@@ -446,6 +446,7 @@ MIN_LINK_PX = 1.2  # nor links thinner
 MIN_PORT_PX = 2.0  # nor ports (when drawn) smaller than this half side
 PORTS_PX = 9.0  # ports and their values from this node radius on screen
 HEADS_PX = 4.0  # arrowheads from here (below: plain wedges)
+DOTS_PX = 5.0  # below this node radius on screen, bodies are dots (one vertex each)
 NODE_LABELS_PX = 5.0  # node names from here (selected nodes are always labelled)
 WEIGHT_LABELS_PX = 12.0  # link weights from here
 
@@ -463,11 +464,13 @@ class Detail:
     node_labels: bool
     weight_labels: bool
     link_min: float  # the thinnest link, in world units
+    dots: bool = False  # bodies drawn as dots in the type's colour (too small for shapes)
 
     @property
-    def level(self) -> tuple[bool, bool, bool, bool, float, float]:
+    def level(self) -> tuple[bool, bool, bool, bool, bool, float, float]:
         """What changes the drawing (sizes rounded so that small zooms redraw nothing)."""
         return (
+            self.dots,
             self.ports,
             self.heads,
             self.node_labels,
@@ -499,6 +502,7 @@ def detail(lay: Layout, wpp: float | None) -> Detail:
         node_labels=r_px >= NODE_LABELS_PX,
         weight_labels=r_px >= WEIGHT_LABELS_PX,
         link_min=MIN_LINK_PX * wpp,
+        dots=r_px < DOTS_PX,
     )
 
 
