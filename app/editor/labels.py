@@ -63,12 +63,10 @@ def place(
     ``blocked`` (k, 4) boxes (x0, y0, x1, y1) in world units are kept free too.
     """
     kept = np.zeros((0, 4)) if blocked is None else np.asarray(blocked, float).reshape(-1, 4)
-    boxes = [kept] if len(kept) else []
     n_kept = len(kept)
-    arr = np.zeros((max(16, 2 * len(cands) + n_kept), 4))
+    arr = np.zeros((max(16, len(cands) + n_kept), 4))  # the kept boxes, filled in order
     arr[:n_kept] = kept
     out: dict[str, tuple[str, tuple[float, float, float], str, float]] = {}
-    del boxes
     for c in cands:
         for text in (c.text, c.short):
             if not text:
