@@ -318,6 +318,10 @@ def example_nets() -> dict[str, Nodenet]:
     net.set_link_weight(lid, 0.5)  # grab first: it has the higher pre-activation
     script_module.attach(net, sn.uid("plan"), sn.source, wait=5)
     out["backtracking"] = net
+    from .layout import lay_out_net
+
+    for net in out.values():  # drawn as the editor's Layout draws them (docs/editor.md)
+        lay_out_net(net)
     return out
 
 
