@@ -19,12 +19,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 from app.__main__ import build_panels, parser
 from app.server import AppServer
 from app.worldview.view import ORIGIN
 from core.nodenet.native import NativeModules
-from tests.waiting import wait_until
+from tests.waiting import limit, wait_until
 
 from .browser import (
     open_page,
@@ -49,6 +50,9 @@ KEEP_NOTICES = """() => {
   }).observe(document, {childList: true, subtree: true});
 }"""
 W, H = 1280, 720
+
+# The editor panel's tabs, in the order a user looks through them (app/editor/ui.py).
+PANEL_TABS = ("Run", "Edit", "Monitors", "Files", "Legend")
 
 
 @contextmanager
@@ -144,8 +148,29 @@ class AppPage:
         tabs = next(iter(self.server.tabs.values()))
         wait_until(lambda: tabs.shown == title, what=f"the {title} tab shown")
 
+    def reveal(self, find: Any) -> Any:
+        """``find()`` (a visible locator), opening the editor panel's tab that holds it when
+        it is not in view, as a user looks through Run, Edit, Monitors, Files."""
+        loc = find()
+        if loc.count():
+            return loc
+        for name in PANEL_TABS:
+            tab = self.page.get_by_role("tab", name=name, exact=True).filter(visible=True)
+            if not tab.count():
+                continue
+            tab.first.click()
+            loc = find()
+            try:
+                loc.wait_for(state="visible", timeout=1000 * limit(0.5))
+            except PlaywrightTimeout:
+                continue
+            return loc
+        return find()
+
     def button(self, name: str) -> Any:
-        return self.visible(self.page.get_by_role("button", name=name, exact=True))
+        return self.reveal(
+            lambda: self.visible(self.page.get_by_role("button", name=name, exact=True))
+        )
 
     def click(self, name: str) -> None:
         """Click the visible button ``name`` once it is enabled."""
@@ -165,22 +190,25 @@ class AppPage:
 
     def folder(self, title: str, inside: str) -> None:
         """Open folder ``title`` unless the control labelled ``inside`` already shows."""
-        probe = self.visible(self.page.get_by_text(inside, exact=True))
+        # the folder may be open on a panel tab not in view: look there before toggling it
+        probe = self.reveal(lambda: self.visible(self.page.get_by_text(inside, exact=True)))
         if probe.count() and probe.is_visible():
             return
-        self.visible(self.page.get_by_text(title, exact=True)).click()
+        self.reveal(lambda: self.visible(self.page.get_by_text(title, exact=True))).click()
         probe.wait_for()
 
     def choose(self, label: str, option: str) -> None:
-        self.visible(self.page.get_by_label(label, exact=True)).click()
+        self.reveal(lambda: self.visible(self.page.get_by_label(label, exact=True))).click()
         self.page.get_by_role("option", name=option, exact=True).click()
 
     def field(self, label: str) -> Any:
         """A visible text field by its label (viser's inputs are not tied to labels by id)."""
-        return self.visible(
-            self.page.locator(
-                f"xpath=//label[normalize-space(.)='{label}']"
-                "/following::input[not(@type) or @type='text'][1]"
+        return self.reveal(
+            lambda: self.visible(
+                self.page.locator(
+                    f"xpath=//label[normalize-space(.)='{label}']"
+                    "/following::input[not(@type) or @type='text'][1]"
+                )
             )
         )
 
