@@ -42,12 +42,12 @@ from core.world import (
     WorldSpec,
 )
 
-from . import senses
 from .build import ensure_motor
 from .layout import ensure_layout
 from .memory import ACTIONS, CONSUMPTIVE, MOVES, REVERSE, ProtocolMemory, Situation
 from .motivation import E_MIN, MODULATORS, PHYSICAL, URGES, Motivation
 from .motor import Motor
+from .percepts import Field
 from .planner import Plan, make_plan
 from .recognition import Recogniser
 from .state import LifeLog, Pending, RunningPlan, Tracked
@@ -81,10 +81,6 @@ def place_agent(world: World, seed: int) -> int:
     world's own generator is left alone)."""
     x, y = world.random_free_position(rng=np.random.default_rng(seed))
     return world.add_agent(x, y)
-
-
-def _percept_name(concept: str, s: senses.Seen) -> str:
-    return f"{concept} at {s.dx:+.1f},{s.dy:+.1f}"
 
 
 class Agent:
@@ -123,6 +119,7 @@ class Agent:
         self.ids = ensure_layout(net, gestalts)
         self.recogniser = Recogniser(net, self.runner, self.ids, gestalts)
         self.memory = ProtocolMemory(net, self.ids, self.recogniser.things)
+        self.field = Field(net, self.recogniser, self.memory)
         self.motivation = Motivation()
         self.rng = np.random.default_rng(seed)
         if not (math.isfinite(threshold) and threshold > 0):
@@ -166,17 +163,14 @@ class Agent:
         self.pending: Pending | None = None
         self.plan: RunningPlan | None = None
         self.sit: str | None = None
-        self.percept: Situation | None = None
         self.alive = True
         self.log = LifeLog()
         self.depleted: dict[tuple[tuple[int, int], str], int] = {}  # (place, action) -> tick
         self.harmed_by: str | None = None
         self._reversed = False
         self._heading: str | None = None
-        # perception: the objects of the field recognised so far (by where they stand), their
-        # percept nodes, the ground concept under the agent
-        self.tracked: dict[tuple[int, float, float], Tracked] = {}
-        self.ground_code: int | None = None
+        # perception starts afresh with the body (core.agents.percepts)
+        self.field.tracked, self.field.ground_code, self.field.situation = {}, None, None
         self.motor = Motor()
         self.wheeled = False
 
@@ -203,7 +197,7 @@ class Agent:
         )
         self.memory.trace.clear()
         self.recogniser.stats.clear()  # perception counts are per life, like the life log
-        self._clear_percepts()
+        self.field.clear()
         self._begin(world, aid, world.spec(self.near_slots))
 
     # ---------------------------------------------------------------- stepping
@@ -382,94 +376,36 @@ class Agent:
         return 1 + int(round(2 * self.motivation.modulators["resolution"]))
 
     def _perceive(self, values: dict[str, float], expected: Mapping[str, float]) -> str:
-        """Perceive the field: objects new to it are recognised in the net (core.agents.
-        recognition; ``expected``: situation uid -> activation, what memory predicts here),
-        the ground if it changed; the percepts space shows the field; returns the situation
-        node (recognised in protocol memory, or new)."""
-        fld = senses.field(values, self.spec.gestalts, self.spec.near_slots)
-        keys = {s.key for s in fld}
-        new = [s for s in fld if s.key not in self.tracked]
-        code = int(round(values["body.terrain"]))
-        ask_ground = code if code != self.ground_code else None
-        recs = []
-        if new or ask_ground is not None:
-            recs, _ = self.recogniser.perceive(new, ask_ground, expected)
-            self.ground_code = code
-        # the percepts change after the tests, with the memory's changes: the net's
-        # structure changes once per perception
-        gone = [k for k in self.tracked if k not in keys]
-        if gone:
-            self.net.delete_nodes(
-                [self.tracked[k].percept for k in gone if self.tracked[k].percept]
-            )
-            for k in gone:
-                del self.tracked[k]
-        made = [(s, r) for s, r in zip(new, recs, strict=True) if r.concept is not None]
-        self._move_percepts([s for s in fld if s.key in self.tracked])
-        for (s, r), p in zip(made, self._percept_nodes(made), strict=True):
-            self.tracked[s.key] = Tracked(r.concept, r.name, p)  # type: ignore[arg-type]
-        objects, offsets = [], {}
-        for s in fld:
-            t = self.tracked.get(s.key)
-            if t is None:
-                continue
-            objects.append(f"{t.name}@{s.where}")
-            offsets.setdefault(t.name, (round(s.dx, 2), round(s.dy, 2)))
-        place = (int(math.floor(values["body.x"])), int(math.floor(values["body.y"])))
-        sit = Situation(place, code, tuple(objects))
-        self.percept = sit
-        uid, _known = self.memory.recognise(sit, self._tested(), offsets)
-        return uid
+        """Perceive the field (core.agents.percepts): the situation node it makes up."""
+        return self.field.perceive(values, expected, self.spec, self._tested())
 
-    def _percept_nodes(self, made: list[tuple[senses.Seen, Any]]) -> list[str]:
-        """A percept node per recognised object in the percepts space (an instance cat-linked
-        to its object concept, st = its offset; placed where it is relative to the agent)."""
-        if not made:
-            return []
-        net = self.net
-        ns = self.recogniser.perception.percept_space
-        uids = net.create_nodes(
-            "concept",
-            ns,
-            count=len(made),
-            names=[_percept_name(r.name, s) for s, r in made],
-            positions=[(100.0 * s.dx, 100.0 * s.dy) for s, _ in made],
-        )
-        n = len(made)
-        concepts = [r.concept for _, r in made]
-        st = [(s.dx, s.dy, 0.0, 0.0) for s, _ in made]
-        net.create_links(
-            list(uids) + concepts,
-            ["cat"] * n + ["exp"] * n,
-            concepts + list(uids),
-            ["gen"] * (2 * n),
-            [1.0] * (2 * n),
-            st + st,
-        )
-        return list(uids)
+    # the field's state, read and restored by core.agents.state and the app
+    @property
+    def tracked(self) -> dict[tuple[int, float, float], Tracked]:
+        """Objects of the field recognised so far (by where they stand), with percept nodes."""
+        return self.field.tracked
 
-    def _move_percepts(self, kept: list[senses.Seen]) -> None:
-        """The agent moved: the percepts of the objects still in the field follow (name,
-        place and the st of their cat link give the new offset)."""
-        net = self.net
-        moved = []
-        for s in kept:
-            t = self.tracked[s.key]
-            name = _percept_name(t.name, s)
-            if t.percept and net.node(t.percept).name != name:
-                net.rename_node(t.percept, name)
-                for cat in net.outgoing_links(t.percept, "cat"):
-                    net.set_link_st(cat.id, (s.dx, s.dy, 0.0, 0.0))
-                moved.append((t.percept, (100.0 * s.dx, 100.0 * s.dy)))
-        if moved:
-            net.move_nodes([u for u, _ in moved], [p for _, p in moved])
+    @tracked.setter
+    def tracked(self, value: dict[tuple[int, float, float], Tracked]) -> None:
+        self.field.tracked = value
 
-    def _clear_percepts(self) -> None:
-        gone = [t.percept for t in self.tracked.values() if t.percept]
-        if gone:
-            self.net.delete_nodes(gone)
-        self.tracked = {}
-        self.ground_code = None
+    @property
+    def ground_code(self) -> int | None:
+        """The terrain code last perceived under the agent."""
+        return self.field.ground_code
+
+    @ground_code.setter
+    def ground_code(self, value: int | None) -> None:
+        self.field.ground_code = value
+
+    @property
+    def percept(self) -> Situation | None:
+        """The arrangement perceived last."""
+        return self.field.situation
+
+    @percept.setter
+    def percept(self, value: Situation | None) -> None:
+        self.field.situation = value
 
     # ---------------------------------------------------------------- learning
     def _on_result(self, action: str, ok: bool, values: dict[str, float]) -> None:
