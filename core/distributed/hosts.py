@@ -9,7 +9,6 @@ in-process path and the tests share the exact code.
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -20,6 +19,7 @@ from core.world import Mailbox, World, WorldAdapter
 from core.world.codec import world_to_model
 from core.world.growth import GrowthState, grow
 from core.world.persistence import parse_world_text, world_from_model
+from core.world.runner import step_on_schedule
 
 from .minds import AgentGroup, AgentHost, HostState
 
@@ -309,18 +309,8 @@ class WorldHost:
         self._clock.start()
 
     def _run_clock(self, rate: float | None, until: int | None) -> None:
-        period = 0.0 if rate is None else 1.0 / rate
-        due = time.monotonic()
         try:
-            while not self._stop.is_set() and (until is None or self.world.tick < until):
-                self.world.step()
-                due += period
-                # Sleep to a schedule, not a fixed pause, so the rate holds when ticks vary.
-                delay = due - time.monotonic()
-                if delay > 0:
-                    self._stop.wait(delay)
-                else:
-                    due = time.monotonic()
+            step_on_schedule(self.world, self._stop, 0.0 if rate is None else 1.0 / rate, until)
         except Exception as exc:  # kept for the coordinator: a dying clock must not go unseen
             self.clock_error = f"{type(exc).__name__}: {exc}"
 

@@ -10,7 +10,7 @@ from typing import Any
 
 from .errors import NodenetError
 from .net import Nodenet
-from .persist import LinkModel, NodeModel, NodespaceModel
+from .persist import LinkModel, NodeModel, NodespaceModel, nodespace_model
 from .persist import link_model as _capture_link
 from .persist import node_model as _capture_node
 from .types import RECIPROCAL
@@ -321,19 +321,7 @@ class DeleteNodespace(Command):
         while k < len(order):
             order.extend(net.nodespaces(order[k]))
             k += 1
-        spaces = []
-        for s in order:
-            info = net.nodespace(s)
-            spaces.append(
-                NodespaceModel(
-                    uid=s,
-                    name=info.name,
-                    parent=info.parent,
-                    position=info.position,
-                    own_io=net.nodespace_owns_io(s),
-                    activators=net.activators(s),
-                )
-            )
+        spaces = [nodespace_model(net, s) for s in order]
         nodes = [_capture_node(net, u) for s in order for u in net.nodes(s)]
         lids = sorted({lid for m in nodes for lid in net.links(m.uid)})
         self._links = [_capture_link(net, lid) for lid in lids]

@@ -217,24 +217,25 @@ def link_model(net: Nodenet, lid: int) -> LinkModel:
 
 
 # ---------------------------------------------------------------------- net -> model
+def nodespace_model(net: Nodenet, uid: str) -> NodespaceModel:
+    """Describe node space ``uid`` of ``net`` (its parent, name, place, io and activators)."""
+    info = net.nodespace(uid)
+    return NodespaceModel(
+        uid=uid,
+        name=info.name,
+        parent=info.parent,
+        position=info.position,
+        own_io=net.nodespace_owns_io(uid) if uid != ROOT else False,
+        activators=net.activators(uid),
+    )
+
+
 def net_to_model(
     net: Nodenet, monitors: Sequence[MonitorModel] = (), include_state: bool = False
 ) -> NetFile:
     """Describe ``net`` as a :class:`NetFile` (nodes in creation order, links by id)."""
     with net.lock:
-        spaces = []
-        for uid in net.nodespaces():
-            info = net.nodespace(uid)
-            spaces.append(
-                NodespaceModel(
-                    uid=uid,
-                    name=info.name,
-                    parent=info.parent,
-                    position=info.position,
-                    own_io=net.nodespace_owns_io(uid) if uid != ROOT else False,
-                    activators=net.activators(uid),
-                )
-            )
+        spaces = [nodespace_model(net, uid) for uid in net.nodespaces()]
         nodes = [node_model(net, uid) for uid in net.nodes()]
         cols = net.link_columns()  # checked values from the net: no need to validate again
         links = [

@@ -97,6 +97,21 @@ class Lockstep:
             a.think(1)
 
 
+def step_on_schedule(world: World, stop: threading.Event, period: float, until: int | None) -> None:
+    """Step ``world`` every ``period`` seconds (0: as fast as it goes) until ``stop`` is set or
+    its tick reaches ``until``. It sleeps to a schedule, not a fixed pause, so the rate holds
+    when steps take varying time; a step that overruns restarts the schedule."""
+    due = time.monotonic()
+    while not stop.is_set() and (until is None or world.tick < until):
+        world.step()
+        due += period
+        delay = due - time.monotonic()
+        if delay > 0:
+            stop.wait(delay)
+        else:
+            due = time.monotonic()
+
+
 class AsyncRunner:
     """Steps a world in a background thread at `rate` ticks per second of wall time (until
     tick ``until`` when given). Agents run on their own clocks (``run_agent``) and talk to the
@@ -139,20 +154,8 @@ class AsyncRunner:
         return not self.running
 
     def _run(self) -> None:
-        period = 1.0 / self.rate
-        due = time.monotonic()
         try:
-            while not self._stop.is_set():
-                if self.until is not None and self.world.tick >= self.until:
-                    break
-                self.world.step()
-                due += period
-                # Sleeping to a schedule (not a fixed pause) keeps the rate when steps vary.
-                delay = due - time.monotonic()
-                if delay > 0:
-                    self._stop.wait(delay)
-                else:
-                    due = time.monotonic()
+            step_on_schedule(self.world, self._stop, 1.0 / self.rate, self.until)
         except BaseException as exc:  # kept for the owner; a dying clock must not go unseen
             self.error = exc
             raise
