@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -22,7 +23,29 @@ settings.register_profile("suite", deadline=None, suppress_health_check=[HealthC
 settings.load_profile("suite")
 
 
+def _xdist_group(item: pytest.Item) -> str | None:
+    """The group of tests one pytest-xdist worker runs together (``--dist loadgroup``).
+
+    Tests that use Ray run in one worker (one local Ray instance, one loopback cluster at a
+    time); the tests of a module with a module-scoped fixture (a browser, a server, a cluster)
+    stay in one worker, so the fixture is built once. Other tests go wherever a worker is free.
+    """
+    defs = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
+    path = Path(str(item.fspath))
+    if "distributed" in path.parts or {"ray_session", "ray_local"} & set(defs):
+        return "ray"
+    for fixturedefs in defs.values():
+        fixture = fixturedefs[-1]
+        if fixture.scope == "module" and fixture.baseid:
+            return item.nodeid.split("::")[0]
+    return None
+
+
 def pytest_collection_modifyitems(config: Any, items: list[pytest.Item]) -> None:
+    for item in items:
+        group = _xdist_group(item)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
     if SCALE == 1:
         return
     base = float(config.getini("timeout") or 0)

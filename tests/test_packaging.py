@@ -2,8 +2,9 @@
 (``micropsi``) without the web stack; ``python -m app`` then says which extra to install.
 
 The install test builds the package from a copy of the source (not editable) and installs it,
-with its dependencies, into a fresh virtual environment; pip's cache keeps that quick. It needs
-PyPI (or a warm cache): deselect it with ``-m 'not install'`` where neither is at hand.
+with its dependencies, into a fresh virtual environment (not byte-compiled up front: that took
+half the test's time). It needs PyPI (or a warm cache): deselect it with ``-m 'not install'``
+where neither is at hand.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import grimp
 import pytest
 
 from core.cli import main
+from tests.waiting import limit
 
 ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
@@ -61,7 +63,7 @@ def test_python_m_app_without_viser_says_to_install_the_extra() -> None:
         "runpy.run_module('app', run_name='__main__', alter_sys=True)\n"
     )
     done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=limit(60)
     )
     assert done.returncode == 1
     assert done.stderr == (
@@ -81,7 +83,7 @@ def _source_copy(dest: Path) -> Path:
 
 
 def _run(cmd: list[str], cwd: Path, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=240)
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=limit(240))
 
 
 @pytest.mark.install
@@ -93,7 +95,9 @@ def test_headless_install_runs_a_saved_net_without_the_web_stack(tmp_path: Path)
     env["PIP_DISABLE_PIP_VERSION_CHECK"] = "1"
     source = _source_copy(tmp_path / "source")
     # This environment's pip installs into the new one (--python): no pip inside it needed.
-    pip = [sys.executable, "-m", "pip", "--python", str(python), "install", "-q"]
+    # --no-compile: Python compiles what it imports when it imports it; byte-compiling every
+    # module of numpy and scipy up front took half of this test's time.
+    pip = [sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-compile"]
     done = _run([*pip, str(source)], tmp_path, env)
     assert done.returncode == 0, done.stderr[-3000:]
 

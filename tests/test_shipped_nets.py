@@ -18,6 +18,7 @@ import pytest
 
 from core.nodenet import Nodenet
 from core.nodenet.persist import load_net, loads_net
+from tests.waiting import limit
 
 ROOT = Path(__file__).resolve().parents[1]
 SAVED = ROOT / "saved_nets"
@@ -55,7 +56,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess[str]:
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=limit(120),
         env=env,
     )
 

@@ -11,6 +11,7 @@ import pytest
 from core.agents import Agent, build_agent_net
 from core.agents.simulation import Simulation
 from core.world import AsyncRunner, WorldAdapter, WorldError, run_agent
+from tests.waiting import limit
 
 from .population import KINDS, NET_STEPS, WATER_DECAY, mixed
 
@@ -59,9 +60,9 @@ def test_six_agents_of_mixed_kinds_on_their_own_clocks() -> None:
     clock = AsyncRunner(sim.world, rate=200.0, until=until)
     clock.start()
     try:
-        assert clock.join(60)
+        assert clock.join(limit())
         for t in threads:
-            t.join(60)
+            t.join(limit())
     finally:
         stop.set()
         clock.stop()

@@ -14,6 +14,7 @@ from core.agents.cli import FIELDS, trace_rows
 from core.agents.simulation import Simulation
 from core.agents.worlds import BRAITENBERG, ISLAND
 from core.cli import main
+from tests.waiting import limit
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -110,7 +111,7 @@ def test_the_module_entry_point_runs_a_shipped_world(tmp_path: Path) -> None:
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=limit(120),
     )
     assert p.returncode == 0, p.stderr
     assert p.stderr == "" and "now at tick 10" in p.stdout

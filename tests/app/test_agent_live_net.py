@@ -4,7 +4,6 @@ the percepts of its field and its situations (controller level, both controller 
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -16,6 +15,7 @@ from app.worldview.nets import NetCatalogue
 from app.worldview.panel import WorldViewPanel
 from core.agents.worlds import ISLAND
 from core.nodenet import Nodenet
+from tests.waiting import wait_until
 
 
 class Port:
@@ -35,11 +35,8 @@ class Port:
         self.notes.append((title, body, color))
 
 
-def _wait(cond: Any, timeout: float = 30.0) -> None:
-    end = time.monotonic() + timeout
-    while not cond():
-        assert time.monotonic() < end, "timed out"
-        time.sleep(0.02)
+def _wait(cond: Any) -> None:
+    wait_until(cond, what="the editor and the world view's state", interval=0.02)
 
 
 def test_open_its_net_shows_sensors_schemas_percepts_and_situations(tmp_path: Path) -> None:

@@ -18,6 +18,7 @@ from app.editor.controller import Controller
 from app.editor.session import Session
 from app.editor.view import activation_colors, build_layout, hit_test, project
 from core.nodenet import Nodenet
+from tests.waiting import limit, wait_until
 
 
 class FakePort:
@@ -457,7 +458,7 @@ def test_run_steps_in_the_runner_thread_and_stops_at_condition(tmp_path: Path) -
         c.call(None, c.connect, 1, port)
         c.call(1, c.stepper.set_condition, kind="at step", step="5")
         c.call(1, c.stepper.run, 200)
-        assert c.runner.wait(10)  # the runner's own thread stopped at the condition
+        assert c.runner.wait(limit())  # the runner's own thread stopped at the condition
         assert c.net.step_count == 5 and c.runner.stop_reason == "reached step 5"
         c.flush()
         _wait(lambda: any(n[0] == "Condition met" for n in port.notes))
@@ -473,13 +474,8 @@ def test_run_steps_in_the_runner_thread_and_stops_at_condition(tmp_path: Path) -
         c.stop()
 
 
-def _wait(cond: Any, timeout: float = 10.0) -> None:
-    import time
-
-    end = time.monotonic() + timeout
-    while not cond():
-        assert time.monotonic() < end, "timed out"
-        time.sleep(0.01)
+def _wait(cond: Any) -> None:
+    wait_until(cond, what="the controller's state", interval=0.01)
 
 
 def test_monitors_are_saved_with_the_net_and_restored_on_open(ctl: Any, tmp_path: Path) -> None:

@@ -27,6 +27,7 @@ from app.worldview.view import (
 )
 from core.agents import MODULATORS
 from core.world import WorldError
+from tests.waiting import limit
 
 from .worldview_helpers import small_world
 
@@ -355,13 +356,13 @@ def test_editor_link_uses_show_net_and_reframes_only_the_asking_browser() -> Non
     ctl = FakeEditorController()
     link = EditorLink(SimpleNamespace(controller=ctl))
     net = forager_net("mushroom")
-    link.open(net, client_id=1).result(timeout=5)
+    link.open(net, client_id=1).result(timeout=limit())
     assert ctl.calls[0] == "show_net"
     assert ctl.session.net is net and ctl.session.before_step is None
     assert ctl.framed == [1]  # only the asking browser is framed
     assert link.showing(net)
     # A motivated agent's running plan: its node space is entered in the asking browser.
-    link.open(net, client_id=2, nodespace="plan-space").result(timeout=5)
+    link.open(net, client_id=2, nodespace="plan-space").result(timeout=limit())
     assert ctl.entered == (2, "plan-space")
     assert ctl.calls.count("show_net") == 1 and ctl.framed == [1, 2]  # shown once, framed
 

@@ -21,6 +21,7 @@ from core.distributed.cluster import (
 )
 from tests.distributed.conftest import need_ray
 from tests.distributed.material import ROOT
+from tests.waiting import limit
 
 
 @pytest.mark.parametrize(
@@ -126,7 +127,7 @@ def test_unreachable_and_bad_addresses_fail_in_one_line_in_time(tmp_path: Path) 
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=CONNECT_TIMEOUT * 3 + 120,
+        timeout=limit(CONNECT_TIMEOUT * 3 + 120),
     )
     silent.close()
     for s in held:

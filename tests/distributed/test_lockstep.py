@@ -10,6 +10,7 @@ from core.distributed.sim import AgentSpec, DistributedLockstep, world_text
 from core.nodenet.persist import loads_net
 from core.world import Lockstep, WorldAdapter
 from core.world.persistence import parse_world_text, world_from_model
+from tests.waiting import limit
 
 TICKS = 120
 
@@ -108,7 +109,7 @@ def test_six_agents_of_mixed_kinds_on_ray_with_their_own_clocks(ray_session) -> 
     text = mixed(seed=1).dumps()
     with AsyncSimulation(text, agent_specs(text), rate=60.0, agent_rate=None) as sim:
         sim.start(ticks=ticks)
-        assert sim.wait(timeout=120) == ticks
+        assert sim.wait(timeout=limit(120)) == ticks
         counts = sim.tick_counts()
         assert counts == dict.fromkeys(counts, ticks) and len(counts) == 6
         bodies = sim.report(full=False)["bodies"]

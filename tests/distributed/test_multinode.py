@@ -27,6 +27,7 @@ from core.distributed.sweep import load_spec, run_sweep, table_text
 from core.nodenet.native import NativeModules
 from tests.distributed.conftest import need_ray
 from tests.distributed.material import ROOT, project
+from tests.waiting import limit
 
 TICKS = 40
 
@@ -57,17 +58,17 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
         )
     info: dict[str, Any] = {}
     try:
-        line = _read_line(proc, 240)
+        line = _read_line(proc, limit(240))
         assert line, f"the cluster did not start: {log.read_text()[-2000:]}"
         info = json.loads(line)
         yield info
     finally:
         proc.stdin.close()  # the launcher shuts its nodes down
         try:
-            proc.wait(120)
+            proc.wait(limit(120))
         except subprocess.TimeoutExpired:
             proc.terminate()
-            proc.wait(30)
+            proc.wait(limit(30))
         if info:
             shutil.rmtree(info["tmpdir"], ignore_errors=True)
 
@@ -79,7 +80,12 @@ def driver_env(cluster: dict[str, Any], **extra: str) -> dict[str, str]:
 
 def run(args: list[str], env: dict[str, str], timeout: float = 300) -> subprocess.CompletedProcess:
     done = subprocess.run(
-        [sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout
+        [sys.executable, *args],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=limit(timeout),
     )
     assert done.returncode == 0, done.stderr[-3000:]
     return done

@@ -14,6 +14,7 @@ from core.distributed.sim import AsyncSimulation, DistributedLockstep, RunFailed
 from tests.agents.population import mixed
 from tests.distributed.test_faults import two_seekers
 from tests.distributed.test_lockstep import same_state
+from tests.waiting import limit
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +93,7 @@ def test_async_run_restarts_its_world_growth_and_agents(ray_session) -> None:
     ticks = 100_000  # stopped below
     with AsyncSimulation(text, specs, rate=100.0, agent_rate=None, snapshot_every=5) as sim:
         sim.start(ticks=ticks)
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + limit(120)
 
         def until(cond) -> None:
             while not cond() and time.monotonic() < deadline:

@@ -35,6 +35,8 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from tests.waiting import limit
+
 ROOT = Path(__file__).resolve().parents[2]
 RUN = {"python", "sh"}
 PARSED = {"json", "toml"}
@@ -149,10 +151,10 @@ def _run_sh(block: Block, cwd: Path, timeout: float) -> str:
             env=_env(),
             capture_output=True,
             text=True,
-            timeout=timeout,
+            timeout=limit(timeout),
         )
     except subprocess.TimeoutExpired as e:
-        raise ExampleError(f"{block.where}: still running after {timeout:.0f} s") from e
+        raise ExampleError(f"{block.where}: still running after {limit(timeout):.0f} s") from e
     if done.returncode != 0:
         raise ExampleError(
             f"{block.where}: exit status {done.returncode}\n{done.stdout}{done.stderr}"

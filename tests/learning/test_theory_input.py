@@ -11,6 +11,7 @@ import pytest
 from core.learning.data import promoter_theory_text
 from core.learning.kbann import sufficient_omega, translate
 from core.learning.theory import TheoryError, parse_theory, theory_lines
+from tests.waiting import limit
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -76,7 +77,7 @@ def bench(tmp_path: Path, theory: bytes | str) -> subprocess.CompletedProcess[st
         text=True,
         cwd=ROOT,
         env={"MICROPSI_DATA_DIR": str(data), "PATH": "/usr/bin:/bin"},
-        timeout=300,
+        timeout=limit(300),
     )
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import io
 import json
-import time
 from pathlib import Path
 
 import pytest
@@ -13,6 +12,7 @@ from core.cli import main
 from core.nodenet import Nodenet
 from core.nodenet.native import NativeModules
 from core.nodenet.persist import save_net
+from tests.waiting import wait_until
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -63,15 +63,21 @@ def test_native_module_reload_by_watching(tmp_path: Path) -> None:
     reports = []
     nm.add_listener(reports.append)
     nm.watch()
+    edits = 0
+
+    def edit_and_look() -> list:
+        # The watcher reports changes made after it started: edit until one is reported
+        # (each edit is new text, so every one of them is a change).
+        nonlocal edits
+        edits += 1
+        (tmp_path / "counter.py").write_text(V1.replace("/ 10", "/ 1000") + f"# edit {edits}\n")
+        return reports
+
     try:
-        time.sleep(0.3)
-        (tmp_path / "counter.py").write_text(V1.replace("/ 10", "/ 1000"))
-        deadline = time.time() + 10
-        while not reports and time.time() < deadline:
-            time.sleep(0.05)
+        wait_until(edit_and_look, what="a reload report after editing the file", interval=0.5)
     finally:
         nm.stop()
-    assert reports and reports[-1].ok
+    assert reports[-1].ok and str(tmp_path / "counter.py") in reports[-1].loaded
 
 
 def test_native_error_is_recorded_and_net_keeps_running(tmp_path: Path) -> None:

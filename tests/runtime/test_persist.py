@@ -27,6 +27,7 @@ from core.nodenet.persist import (
     save_net,
     schema_text,
 )
+from tests.waiting import limit
 
 ROOT = Path(__file__).resolve().parents[2]
 FUZZ_COUNT = {"cases": 0}
@@ -203,13 +204,13 @@ def test_killed_save_never_damages_the_previous_file(tmp_path: Path) -> None:
     before = path.read_bytes()
     script = textwrap.dedent(
         f"""
-        import os, sys, time
+        import os, sys, threading
         sys.path.insert(0, {str(ROOT)!r})
         import core.nodenet.persist as persist
         real_fsync = os.fsync
         def slow_fsync(fd):
             print("writing", flush=True)
-            time.sleep(30)
+            threading.Event().wait()  # until the test kills this process mid-save
             real_fsync(fd)
         os.fsync = slow_fsync
         from core.nodenet import Nodenet
@@ -223,7 +224,7 @@ def test_killed_save_never_damages_the_previous_file(tmp_path: Path) -> None:
     assert proc.stdout is not None
     assert proc.stdout.readline().strip() == "writing"  # the temp file is being written
     proc.send_signal(signal.SIGKILL)
-    proc.wait(10)
+    proc.wait(limit())
     assert path.read_bytes() == before
     assert load_net(path).name == "sample"
     leftovers = [p for p in os.listdir(tmp_path) if p != "net.json"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +13,7 @@ import pytest
 from core.nodenet import Nodenet, NodenetError
 from core.nodenet import commands as c
 from core.nodenet.runtime import AtStep, MonitorCrosses, NodeInState, Predicate, Runner
+from tests.waiting import limit, wait_until
 
 
 def doubling_net() -> tuple[Nodenet, str]:
@@ -49,7 +51,7 @@ def test_background_run_stops_at_step_and_at_state() -> None:
     run = Runner(net)
     run.add_condition(AtStep(50))
     run.run()
-    assert run.wait(10)
+    assert run.wait(limit())
     assert net.step_count == 50 and run.stop_reason == "reached step 50"
     run.clear_conditions()
     run.add_condition(
@@ -57,19 +59,22 @@ def test_background_run_stops_at_step_and_at_state() -> None:
     )
     net.set_gate_output(r, "gen", 0.1)
     run.run(rate=1000.0)
-    assert run.wait(10)
+    assert run.wait(limit())
     assert net.gate(r) == 1.0 and "entered state 'saturated'" in run.stop_reason
 
 
 def test_pause_and_rate() -> None:
     net, _ = doubling_net()
     run = Runner(net)
+    t0 = time.monotonic()
     run.run(rate=50.0)
-    threading.Event().wait(0.3)
+    wait_until(lambda: net.step_count >= 5, what="five steps at 50 steps/s", interval=0.01)
     run.pause()
+    elapsed = time.monotonic() - t0
     assert not run.running
     n = net.step_count
-    assert 3 <= n <= 40  # 50 steps/s for 0.3 s, not as fast as possible
+    # 50 steps/s, not as fast as possible (a busy machine may only make it slower)
+    assert 5 <= n <= 1 + 50 * elapsed
     threading.Event().wait(0.1)
     assert net.step_count == n
 

@@ -20,6 +20,7 @@ from core.world import (
     datasource_names,
     dumps,
 )
+from tests.waiting import limit
 
 from .helpers import make_world
 
@@ -160,9 +161,9 @@ def test_adapters_runners_and_motivated_agents_use_only_the_contract() -> None:
 def test_wait_tick_wakes_up_on_the_next_step() -> None:
     world = two_agents()
     got: list[int] = []
-    t = threading.Thread(target=lambda: got.append(world.wait_tick(0, timeout=10)))
+    t = threading.Thread(target=lambda: got.append(world.wait_tick(0, timeout=limit())))
     t.start()
     world.step()
-    t.join(10)
+    t.join(limit())
     assert got == [1]
     assert world.wait_tick(5, timeout=0.01) == 1  # a timeout returns the tick as it is
