@@ -19,13 +19,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 from app.__main__ import build_panels, parser
 from app.server import AppServer
 from app.worldview.view import ORIGIN
 from core.nodenet.native import NativeModules
-from tests.waiting import limit, wait_until
+from tests.waiting import wait_until
 
 from .browser import (
     open_page,
@@ -159,12 +158,15 @@ class AppPage:
             if not tab.count():
                 continue
             tab.first.click()
+            # A tab's panel is shown in the same render that selects the tab: once it is
+            # selected, what is not visible is not on this tab (no time-boxed look).
+            wait_until(
+                lambda t=tab.first: t.get_attribute("aria-selected") == "true",
+                what=f"the {name} tab selected",
+            )
             loc = find()
-            try:
-                loc.wait_for(state="visible", timeout=1000 * limit(0.5))
-            except PlaywrightTimeout:
-                continue
-            return loc
+            if loc.count():
+                return loc
         return find()
 
     def button(self, name: str) -> Any:
