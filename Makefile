@@ -15,8 +15,14 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(PY) -m app
 
+# Two pytest-xdist workers (this machine has 2 cores; PYTEST_WORKERS=0 runs in one process).
+# --dist loadgroup keeps together what shares a fixture: the Ray tests, and the tests of a
+# module with a browser, a server or a cluster of its own (tests/conftest.py).
+PYTEST_WORKERS ?= 2
+PYTEST := $(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadgroup
+
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PYTEST)
 
 # The whole suite with two CPU-bound processes beside it (a busy shared CI machine). The
 # target starts them and stops them by process id, whatever the outcome. Time limits in the
@@ -26,7 +32,7 @@ test-load: $(STAMP)
 	$(PY) -c 'while True: pass' & hog2=$$!; \
 	trap 'kill $$hog1 $$hog2 2>/dev/null' EXIT INT TERM; \
 	echo "test-load: CPU-bound processes $$hog1 $$hog2; load average $$(cut -d' ' -f1-3 /proc/loadavg)"; \
-	start=$$(date +%s); $(PY) -m pytest -q; status=$$?; \
+	start=$$(date +%s); $(PYTEST); status=$$?; \
 	echo "test-load: $$(($$(date +%s) - start)) s; load average $$(cut -d' ' -f1-3 /proc/loadavg)"; \
 	exit $$status
 
