@@ -18,8 +18,9 @@ run: $(STAMP)
 # Two pytest-xdist workers (this machine has 2 cores; PYTEST_WORKERS=0 runs in one process).
 # --dist loadgroup keeps together what shares a fixture: the Ray tests, and the tests of a
 # module with a browser, a server or a cluster of its own (tests/conftest.py).
+# PYTEST_ARGS: more pytest arguments, e.g. PYTEST_ARGS="tests/app tests/distributed".
 PYTEST_WORKERS ?= 2
-PYTEST := $(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadgroup
+PYTEST := $(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
 
 test: $(STAMP)
 	$(PYTEST)
