@@ -11,7 +11,8 @@
 
 Joining a cluster ships this project's code to the workers (``project_runtime_env``), so they
 need Python, Ray and the project's dependencies, not the project. A cluster that does not
-answer gives ``ClusterUnreachable`` (one line) within ``CONNECT_TIMEOUT`` seconds.
+answer gives ``ClusterUnreachable`` (one line) within ``CONNECT_TIMEOUT`` seconds
+(``$MICROPSI_CONNECT_TIMEOUT`` sets another limit).
 """
 
 from __future__ import annotations
@@ -34,9 +35,27 @@ from core.errors import ProjectError
 
 INSTALL_HINT = "Ray is not installed; install the extra with: pip install .[distributed]"
 CONNECT_TIMEOUT = 15.0  # seconds from the first packet to a joined cluster, or an error
+TIMEOUT_VARIABLE = "MICROPSI_CONNECT_TIMEOUT"  # a slow cluster (or a busy machine) waits longer
 
 _LOOPBACK_SWITCH = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 _ADDRESS_FORMS = "HOST:PORT, auto or ray://HOST:PORT"
+
+
+def connect_timeout() -> float:
+    """Seconds to wait for a cluster to answer: ``$MICROPSI_CONNECT_TIMEOUT`` if set (a
+    positive number), else ``CONNECT_TIMEOUT``."""
+    raw = os.environ.get(TIMEOUT_VARIABLE)
+    if raw is None or not raw.strip():
+        return CONNECT_TIMEOUT
+    try:
+        value = float(raw)
+    except ValueError:
+        value = float("nan")
+    if not (value > 0 and value < 1e6):
+        raise ClusterUnreachable(
+            f"{TIMEOUT_VARIABLE}={raw!r}: expected a positive number of seconds below 1e6"
+        )
+    return value
 
 
 class RayMissing(ProjectError, ImportError):
@@ -174,7 +193,7 @@ def check_address(address: str) -> None:
         _, host, port = parse_address(target)
     except ValueError as exc:
         raise ClusterUnreachable(str(exc)) from None
-    _probe(target, host, port, time.monotonic() + CONNECT_TIMEOUT)
+    _probe(target, host, port, time.monotonic() + connect_timeout())
 
 
 def _probe(address: str, host: str, port: int, deadline: float) -> None:
@@ -185,7 +204,7 @@ def _probe(address: str, host: str, port: int, deadline: float) -> None:
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__
         if isinstance(exc, TimeoutError | socket.timeout):
-            reason = f"no answer within {CONNECT_TIMEOUT:g} s"
+            reason = f"no answer within {connect_timeout():g} s"
         raise ClusterUnreachable(f"cannot reach the Ray cluster at {address} ({reason})") from None
 
 
@@ -227,7 +246,7 @@ def _join(ray: ModuleType, address: str, options: dict[str, Any], deadline: floa
             else ("; is this machine one of its nodes? From elsewhere use ray://HEAD:10001")
         )
         raise ClusterUnreachable(
-            f"the Ray cluster at {address} did not answer within {CONNECT_TIMEOUT:g} s{hint}"
+            f"the Ray cluster at {address} did not answer within {connect_timeout():g} s{hint}"
         )
     if "error" in box:
         exc = box["error"]
@@ -274,7 +293,7 @@ def ensure_ray(
             **options,
         )
         return ray
-    deadline = time.monotonic() + CONNECT_TIMEOUT
+    deadline = time.monotonic() + connect_timeout()
     target = _resolve_auto() if address.strip() == "auto" else address.strip()
     if target != "auto":
         try:

@@ -10,7 +10,7 @@ from typing import Any
 
 from core.console import CliError
 
-from .cluster import CONNECT_TIMEOUT, resources_option
+from .cluster import CONNECT_TIMEOUT, TIMEOUT_VARIABLE, resources_option
 
 
 @dataclass(frozen=True)
@@ -28,7 +28,8 @@ def add_cluster_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--address",
         help="Ray cluster to join: HOST:PORT (this machine is a node), auto, or "
-        f"ray://HOST:PORT (Ray Client); default: a local Ray. Gives up after {CONNECT_TIMEOUT:g} s",
+        f"ray://HOST:PORT (Ray Client); default: a local Ray. Gives up after {CONNECT_TIMEOUT:g} s "
+        f"(or ${TIMEOUT_VARIABLE})",
     )
     p.add_argument(
         "--resources",

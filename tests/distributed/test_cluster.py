@@ -14,6 +14,9 @@ import pytest
 
 from core.distributed.cluster import (
     CONNECT_TIMEOUT,
+    ClusterUnreachable,
+    check_address,
+    connect_timeout,
     is_loopback,
     parse_address,
     project_runtime_env,
@@ -22,6 +25,38 @@ from core.distributed.cluster import (
 from tests.distributed.conftest import need_ray
 from tests.distributed.material import ROOT
 from tests.waiting import limit
+
+
+def test_the_connect_timeout_comes_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("MICROPSI_CONNECT_TIMEOUT", raising=False)
+    assert connect_timeout() == CONNECT_TIMEOUT == 15.0
+    monkeypatch.setenv("MICROPSI_CONNECT_TIMEOUT", "42.5")
+    assert connect_timeout() == 42.5
+    for bad in ("soon", "0", "-3", "nan", "inf", "1e9"):
+        monkeypatch.setenv("MICROPSI_CONNECT_TIMEOUT", bad)
+        with pytest.raises(ClusterUnreachable) as err:
+            connect_timeout()
+        assert str(err.value) == (
+            f"MICROPSI_CONNECT_TIMEOUT={bad!r}: expected a positive number of seconds below 1e6"
+        )
+
+
+def test_a_silent_address_gives_up_after_the_set_timeout(monkeypatch: pytest.MonkeyPatch) -> None:
+    silent = socket.socket()  # a listener whose backlog is full: Linux drops further SYNs
+    silent.bind(("127.0.0.1", 0))
+    silent.listen(0)
+    filler = socket.create_connection(silent.getsockname())
+    host, port = silent.getsockname()
+    monkeypatch.setenv("MICROPSI_CONNECT_TIMEOUT", "0.5")
+    try:
+        with pytest.raises(ClusterUnreachable) as err:
+            check_address(f"{host}:{port}")
+        assert str(err.value) == (
+            f"cannot reach the Ray cluster at {host}:{port} (no answer within 0.5 s)"
+        )
+    finally:
+        filler.close()
+        silent.close()
 
 
 @pytest.mark.parametrize(

@@ -75,7 +75,15 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
 
 def driver_env(cluster: dict[str, Any], **extra: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    return {**env, "RAY_USAGE_STATS_ENABLED": "0", "RAY_AUTH_TOKEN_PATH": cluster["token"], **extra}
+    # joining is slower on a busy machine: the limit scales like every other in the suite
+    wait = {"MICROPSI_CONNECT_TIMEOUT": str(limit(60))}
+    return {
+        **env,
+        "RAY_USAGE_STATS_ENABLED": "0",
+        "RAY_AUTH_TOKEN_PATH": cluster["token"],
+        **wait,
+        **extra,
+    }
 
 
 def run(args: list[str], env: dict[str, str], timeout: float = 300) -> subprocess.CompletedProcess:
