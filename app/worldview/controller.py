@@ -240,7 +240,7 @@ class WorldController(RequestQueue):
         """A click at world (x, y) with the client's tool; returns what it did."""
         w = self.session.world
         if cs.tool == "select":
-            hit = hit_test(w, x, y)
+            hit = hit_test(w, x, y, *self._hit_radii())
             if hit.kind == "outside":
                 return "outside"
             cs.selection = None if hit.kind == "ground" else (hit.kind, int(hit.id or 0))
@@ -259,6 +259,10 @@ class WorldController(RequestQueue):
         aid = self.session.add_agent(x, y, cs.net, cs.locomotion)
         cs.selection = ("agent", aid)
         return "agent"
+
+    def _hit_radii(self) -> tuple[float, float, float]:
+        """hit_test's slack and the smallest agent and object radii drawn at this zoom."""
+        return (0.15, *self.publisher.min_radii())
 
     def drag(
         self,
@@ -285,6 +289,10 @@ class WorldController(RequestQueue):
         if cs.tool != "select":
             return
         if phase == "start":
+            if oid is None:  # started on the terrain: on an object dot or beside a body?
+                hit = hit_test(self.session.world, x, y, *self._hit_radii())
+                if hit.kind in ("agent", "object"):
+                    kind, oid = hit.kind, hit.id
             cs.drag = None if oid is None else (kind, int(oid))
             if cs.drag is not None:
                 cs.selection = cs.drag

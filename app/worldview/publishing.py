@@ -19,7 +19,15 @@ from core.world import WorldError
 
 from .model import EXTRA_BARS
 from .nets import NONE
-from .view import agent_frame, minimap_image, object_groups, terrain_image, to_scene
+from .view import (
+    agent_frame,
+    detailed,
+    minimap_image,
+    object_groups,
+    selected_bar_scale,
+    terrain_texture,
+    to_scene,
+)
 
 if TYPE_CHECKING:
     from .controller import ClientState, WorldController
@@ -176,17 +184,32 @@ class WorldPublisher:
 
     def zoom(self, cs: ClientState | None, wpp: float) -> None:
         """A browser showing the World tab zoomed to ``wpp`` world units per pixel: agents
-        and objects keep a minimum size on screen (the scene is shared by every browser,
-        so the last zoom reported sets it)."""
+        and objects keep a minimum size on screen, and the level of detail follows the zoom
+        (the scene is shared by every browser, so the last zoom reported sets both)."""
         scene = self.c.scene
         if scene is None or not np.isfinite(wpp) or wpp <= 0:
             return
         old = getattr(scene, "min_size", 0.0)
-        if old > 0 and abs(np.log2(wpp / old)) < 0.2:
+        was = getattr(scene, "detail", True)
+        detail = detailed(wpp, was)
+        if old > 0 and abs(np.log2(wpp / old)) < 0.2 and detail == was:
             return  # less than ~15 % change: nothing to redraw
         scene.min_size = float(wpp)
+        scene.detail = detail
         self.dirty = True
         self._shown_objects = None
+
+    def min_radii(self) -> tuple[float, float]:
+        """The smallest agent and object radii drawn at the current zoom (world units)."""
+        wpp = float(getattr(self.c.scene, "min_size", 0.0) or 0.0)
+        return MIN_AGENT_PX * wpp, MIN_OBJECT_PX * wpp
+
+    def bar_scale(self) -> float:
+        """The selected agents' bar enlargement at the current zoom (view.selected_bar_scale)."""
+        scene = self.c.scene
+        return selected_bar_scale(
+            float(getattr(scene, "min_size", 0.0) or 0.0), getattr(scene, "detail", True)
+        )
 
     def _inspector(self, cs: ClientState) -> Inspector:
         if cs.selection is None:
@@ -253,13 +276,19 @@ class WorldPublisher:
         if self.c.scene is not None and changed:
             if s.terrain_version != self._shown_terrain or self._shown_terrain < 0:
                 self._shown_terrain = s.terrain_version
-                self.c.scene.show_terrain(*terrain_image(w))
+                self.c.scene.show_terrain(*terrain_texture(w))
             amounts = w.objects_view()["perceivable"]
             key = (s.objects_version, np.packbits(amounts).tobytes())
             if key != self._shown_objects:
                 self._shown_objects = key
                 self.c.scene.show_objects(object_groups(w))
-            frame = agent_frame(w, s.motivation_bars(w.agents.ids))
+            # Without detail only the agents selected in some browser have bars (enlarged).
+            self.c.scene.selected_agents = frozenset(
+                cs.selection[1]
+                for cs in self.c.clients.values()
+                if cs.selection is not None and cs.selection[0] == "agent"
+            )
+            frame = agent_frame(w, s.motivation_bars(w.agents.ids), self.bar_scale())
             self.c.scene.show_agents(frame)
             self._shown_tick = frame.tick
             self.c.frame_log.append((frame.tick, time.time()))
@@ -312,7 +341,8 @@ class WorldPublisher:
             if kind == "agent" and i in w.agents.row_of:
                 row = w.agents.row_of[i]
                 p = w.agents.pos[row]
-                sel, radius = to_scene(p, 0.06)[0], w.config.agent_radius * 1.6
+                r_min = self.min_radii()[0]
+                sel, radius = to_scene(p, 0.06)[0], max(w.config.agent_radius, r_min) * 1.6
                 a = self.c.session.nets.get(i)
                 label = f"{w.agents.names[row]} · {a.name if a else NONE}"
                 label += "".join(f"\n{t}" for t in self.bar_lines(i))
@@ -320,7 +350,8 @@ class WorldPublisher:
                     cs.port.look_at(float(p[0]), float(p[1]), 14.0)
             elif kind == "object" and i in w.objects.row_of:
                 r = w.objects.row_of[i]
-                sel, radius = to_scene(w.objects.pos[r], 0.06)[0], float(w.objects.radius[r]) + 0.2
+                r_obj = max(float(w.objects.radius[r]), self.min_radii()[1])
+                sel, radius = to_scene(w.objects.pos[r], 0.06)[0], r_obj + 0.2
                 label = f"{w.objects.kinds[int(w.objects.kind[r])].name} {i}"
         key = None if sel is None else (tuple(np.round(sel, 3)), round(radius, 3), label)
         if key != cs.shown_sel:

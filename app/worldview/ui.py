@@ -21,14 +21,17 @@ from app.editor.view import world_per_px
 from app.tabs import CameraPose, TabView
 
 from .controller import TOOLS, Inspector, Status, WorldController
+from .glb import quad_glb
 from .publishing import MIN_AGENT_PX, MIN_OBJECT_PX
 from .view import (
     BAR_W,
+    GESTALT_SHAPES,
     ORIGIN,
     AgentFrame,
     ObjectGroup,
     agent_mesh,
     bar_mesh,
+    dart_mesh,
     fit_view,
     from_scene,
     ground_point,
@@ -49,6 +52,10 @@ _MESH_KW: dict[str, Any] = dict(
     material="toon3",
 )
 FOV = float(np.deg2rad(40))
+# Objects without detail are dots of one point cloud per (point shape, size): one vertex
+# each instead of a 3-12-gon's triangles, in exact colours (point clouds are not
+# tone-mapped). viser has five point shapes; Gestalts map onto them in their order.
+DOT_SHAPES = ("circle", "sparkle", "square", "diamond", "rounded", "circle", "circle")
 # Panel bars of the selected agent: demands (every agent), then a motivated agent's urges and
 # modulators (colours match the scene bars where there is one).
 BAR_WIDGETS = (
@@ -129,9 +136,13 @@ class WorldScene:
         self._terrain: Any = None
         self._objects: dict[tuple[int, float], Any] = {}
         self._object_ids: dict[tuple[int, float], np.ndarray] = {}
+        self._dots: dict[tuple[str, float], Any] = {}
         self._agent_ids = np.zeros(0, np.int64)
+        self._agent_detail: bool | None = None  # the agents mesh's level (body or dart)
         self._bars: dict[str, Any] = {}
         self.min_size = 0.0  # world units per pixel of the last zoom (``WorldPublisher.zoom``)
+        self.detail = True  # level of detail (view.detailed), set with min_size
+        self.selected_agents: frozenset[int] = frozenset()  # with bars when not detailed
         self.clock = self.scene.add_label(
             f"{ROOT}/clock", "tick 0", position=(*ORIGIN, 0.2), anchor="bottom-left"
         )
@@ -171,65 +182,118 @@ class WorldScene:
 
     # ------------------------------------------------------------------ drawing
     def show_terrain(self, image: np.ndarray, width: float, height: float) -> None:
+        """The terrain: one opaque unlit quad, a texel per cell (glb.py; view.terrain_texture)."""
         if self._terrain is not None:
             self._terrain.remove()
-        self._terrain = self.scene.add_image(
+        self._terrain = self.scene.add_glb(
             f"{ROOT}/terrain",
-            image,
-            render_width=width,
-            render_height=height,
-            format="png",
-            position=(float(ORIGIN[0] + width / 2), float(ORIGIN[1] + height / 2), 0.0),
+            quad_glb(image, width, height),
+            position=(float(ORIGIN[0]), float(ORIGIN[1]), 0.0),
+            cast_shadow=False,
+            receive_shadow=False,
         )
         self._bind_terrain(self._terrain)
         self.clock.position = (float(ORIGIN[0]), float(ORIGIN[1] + height + 0.3), 0.2)
 
     def show_objects(self, groups: list[ObjectGroup]) -> None:
-        seen = set()
+        """Objects by Gestalt: shapes (batched meshes) in detail, else dots."""
         with self.server.atomic():
-            for g in groups:
-                key = g.shape
-                # Gestalts sharing a shape after the palette wraps get their own node.
-                while key in seen:
-                    key = (key[0], key[1] + 1e-3)
-                seen.add(key)
-                h = self._objects.get(key)
-                n = len(g.ids)
-                self._object_ids[key] = g.ids
-                if n == 0:
-                    if h is not None:
-                        h.remove()
-                        del self._objects[key]
-                    continue
-                wx = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)).astype(np.float32)
-                # Per-instance opacities make viser draw the whole group in the transparent
-                # pass (blended, depth-sorted every frame): only send them when one is faint.
-                opac = g.opacities if bool(np.any(g.opacities < 1.0)) else None
-                scales = np.maximum(g.scales, MIN_OBJECT_PX * self.min_size).astype(np.float32)
-                if h is None:
-                    v, f = polygon(*g.shape)
-                    h = self.scene.add_batched_meshes_simple(
-                        f"{ROOT}/objects/{len(self._objects)}_{g.gestalt}",
-                        v,
-                        f,
-                        batched_wxyzs=wx,
-                        batched_positions=g.positions,
-                        batched_scales=scales,
-                        batched_colors=g.colours,
-                        batched_opacities=opac,
-                        **_MESH_KW,
-                    )
-                    self._objects[key] = h
-                    self._bind_objects(key, h)
-                else:
-                    h.batched_wxyzs = wx
-                    h.batched_positions = g.positions
-                    h.batched_scales = scales
-                    h.batched_colors = g.colours
-                    h.batched_opacities = opac
-            for key in list(self._objects):
-                if key not in seen:
-                    self._objects.pop(key).remove()
+            if self.detail:
+                self._clear(self._dots)
+                self._show_shapes(groups)
+            else:
+                self._clear(self._objects)
+                self._object_ids.clear()
+                self._show_dots(groups)
+
+    @staticmethod
+    def _clear(handles: dict[Any, Any]) -> None:
+        for h in handles.values():
+            h.remove()
+        handles.clear()
+
+    def _show_dots(self, groups: list[ObjectGroup]) -> None:
+        """One point cloud per (shape, drawn radius); faint objects blended over the
+        terrain beforehand (point clouds are opaque)."""
+        parts: dict[tuple[str, float], list[tuple[np.ndarray, np.ndarray]]] = {}
+        floor = MIN_OBJECT_PX * self.min_size
+        for g in groups:
+            if not len(g.ids):
+                continue
+            shape = DOT_SHAPES[GESTALT_SHAPES.index(g.shape) % len(DOT_SHAPES)]
+            radii = np.round(np.maximum(g.scales, floor), 3)
+            colours = g.blended()
+            for r in np.unique(radii):
+                m = radii == r
+                parts.setdefault((shape, float(r)), []).append((g.positions[m], colours[m]))
+        for key in list(self._dots):
+            if key not in parts:
+                self._dots.pop(key).remove()
+        for key, chunks in parts.items():
+            pos = np.concatenate([c[0] for c in chunks]).astype(np.float32)
+            col = np.concatenate([c[1] for c in chunks]).astype(np.uint8)
+            h = self._dots.get(key)
+            if h is not None and len(h.points) == len(pos):
+                h.points, h.colors = pos, col
+                continue
+            if h is not None:
+                h.remove()
+            # viser sizes a point at 2 * point_size on screen: point_size is the radius.
+            self._dots[key] = self.scene.add_point_cloud(
+                f"{ROOT}/object_dots/{key[0]}_{key[1]:g}",
+                pos,
+                col,
+                point_size=key[1],
+                point_shape=key[0],  # type: ignore[arg-type]
+                precision="float32",  # float16 would round x near -1000 to 0.5 units
+            )
+
+    def _show_shapes(self, groups: list[ObjectGroup]) -> None:
+        """One batched mesh per Gestalt, its shape (view.GESTALT_SHAPES)."""
+        seen = set()
+        for g in groups:
+            key = g.shape
+            # Gestalts sharing a shape after the palette wraps get their own node.
+            while key in seen:
+                key = (key[0], key[1] + 1e-3)
+            seen.add(key)
+            h = self._objects.get(key)
+            n = len(g.ids)
+            self._object_ids[key] = g.ids
+            if n == 0:
+                if h is not None:
+                    h.remove()
+                    del self._objects[key]
+                continue
+            wx = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)).astype(np.float32)
+            # Per-instance opacities make viser draw the whole group in the transparent
+            # pass (blended, depth-sorted every frame): only send them when one is faint.
+            opac = g.opacities if bool(np.any(g.opacities < 1.0)) else None
+            scales = np.maximum(g.scales, MIN_OBJECT_PX * self.min_size).astype(np.float32)
+            if h is None:
+                v, f = polygon(*g.shape)
+                h = self.scene.add_batched_meshes_simple(
+                    f"{ROOT}/objects/{len(self._objects)}_{g.gestalt}",
+                    v,
+                    f,
+                    batched_wxyzs=wx,
+                    batched_positions=g.positions,
+                    batched_scales=scales,
+                    batched_colors=g.colours,
+                    batched_opacities=opac,
+                    **_MESH_KW,
+                )
+                self._objects[key] = h
+                self._bind_objects(key, h)
+            else:
+                h.batched_wxyzs = wx
+                h.batched_positions = g.positions
+                h.batched_scales = scales
+                h.batched_colors = g.colours
+                h.batched_opacities = opac
+        for key in list(self._objects):
+            if key not in seen:
+                self._objects.pop(key).remove()
 
     def _batch(self, name: str, mesh: tuple[np.ndarray, np.ndarray], **arrays: Any) -> None:
         n = len(arrays["batched_positions"])
@@ -254,15 +318,27 @@ class WorldScene:
                 setattr(h, k, v)
 
     def show_agents(self, fr: AgentFrame) -> None:
+        """Agents (a body with a nose in detail, else an arrowhead: one batched mesh either
+        way) and their bars (every agent's in detail, else only the selected agents')."""
         self._agent_ids = fr.ids
-        n, nb = len(fr.ids), len(fr.bar_positions)
+        n = len(fr.ids)
         r = self.ctl.session.world.config.agent_radius
+        keep = slice(None) if self.detail else np.isin(fr.bar_agent, list(self.selected_agents))
+        bar_pos, back_pos = fr.bar_positions[keep], fr.back_positions[keep]
+        bar_scales, bar_colours = fr.bar_scales[keep], fr.bar_colours[keep]
+        nb = len(bar_pos)
         ident = np.tile([1.0, 0.0, 0.0, 0.0], (2 * nb, 1)).astype(np.float32)
-        back_scale = np.c_[np.ones(nb), fr.bar_scales[:, 1:]].astype(np.float32)
+        # the backgrounds are the bars' full length
+        back_scale = np.c_[np.full(nb, BAR_W * fr.bar_scale), bar_scales[:, 1:]]
         with self.server.atomic():
+            if self._agent_detail is not None and self._agent_detail != self.detail:
+                h = self._bars.pop("agents", None)
+                if h is not None:
+                    h.remove()  # another mesh: a new node (same name)
+            self._agent_detail = self.detail
             self._batch(
                 "agents",
-                agent_mesh(),
+                agent_mesh() if self.detail else dart_mesh(),
                 batched_wxyzs=fr.wxyzs,
                 batched_positions=fr.positions,
                 batched_scales=np.full(n, max(r, MIN_AGENT_PX * self.min_size), np.float32),
@@ -274,9 +350,9 @@ class WorldScene:
                 "bars",
                 bar_mesh(),
                 batched_wxyzs=ident,
-                batched_positions=np.r_[fr.back_positions, fr.bar_positions],
-                batched_scales=np.r_[back_scale, fr.bar_scales],
-                batched_colors=np.r_[np.full((nb, 3), 40, np.uint8), fr.bar_colours],
+                batched_positions=np.r_[back_pos, bar_pos],
+                batched_scales=np.r_[back_scale, bar_scales].astype(np.float32),
+                batched_colors=np.r_[np.full((nb, 3), 40, np.uint8), bar_colours],
             )
             self.clock.text = f"tick {fr.tick}"
 
@@ -536,7 +612,13 @@ class ClientUI:
                 self._label.visible = False
             return
         if "\n" in label:  # an agent: its name, then its bars named, beside the bars
-            lp = (float(pos[0]) + BAR_W / 2 + 0.15, float(pos[1]) + radius, 0.2)
+            k = self.ctl.publisher.bar_scale()  # the bars' enlargement without detail
+            r = self.ctl.session.world.config.agent_radius
+            lp = (
+                float(pos[0]) + k * (BAR_W / 2 + 0.15),
+                float(pos[1]) + max(radius, r + 0.2 * k),
+                0.2,
+            )
             anchor = "bottom-left"
         else:
             lp = (float(pos[0]), float(pos[1]) - radius - 0.1, 0.2)

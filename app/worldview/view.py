@@ -52,6 +52,28 @@ AGENT_COLOURS = {
     "dead": (90, 90, 90),
 }
 Z_TERRAIN, Z_OBJECT, Z_AGENT, Z_BAR = 0.0, 0.02, 0.08, 0.1
+# Level of detail (docs/worldview.md): shapes, agents with a nose and every agent's bars
+# from DETAIL_PPU screen pixels per world unit on (a cell of 1 unit is 16 px); below
+# DETAIL_PPU_OFF, dots, arrowhead agents and only the selected agents' bars, drawn at least
+# MIN_BAR_PX wide. Between the two the level stays as it was, so a zoom near the threshold
+# does not flip it back and forth.
+DETAIL_PPU, DETAIL_PPU_OFF, MIN_BAR_PX = 16.0, 13.0, 60.0
+
+
+def detailed(wpp: float, was: bool = True) -> bool:
+    """Whether a view of ``wpp`` world units per pixel is drawn in detail (``was``: the
+    level so far)."""
+    if not np.isfinite(wpp) or wpp <= 0:
+        return True
+    return 1.0 / wpp >= (DETAIL_PPU_OFF if was else DETAIL_PPU)
+
+
+def selected_bar_scale(wpp: float, detail: bool) -> float:
+    """How much the selected agent's bars are enlarged: at full-map zoom (no detail) they
+    are drawn at least MIN_BAR_PX pixels wide, so they and their label can be read."""
+    if detail or not np.isfinite(wpp) or wpp <= 0:
+        return 1.0
+    return float(max(1.0, MIN_BAR_PX * wpp / BAR_W))
 
 
 def agent_mesh() -> tuple[np.ndarray, np.ndarray]:
@@ -60,6 +82,13 @@ def agent_mesh() -> tuple[np.ndarray, np.ndarray]:
     nose = np.array([[1.7, 0.0, 0.001], [0.5, 0.6, 0.001], [0.5, -0.6, 0.001]], np.float32)
     n = len(v)
     return np.r_[v, nose], np.r_[f, [[n, n + 1, n + 2]]].astype(np.uint32)
+
+
+def dart_mesh() -> tuple[np.ndarray, np.ndarray]:
+    """An arrowhead along +x, about a unit disc's size: an agent at full-map zoom (2
+    triangles instead of 11, and the heading still shows)."""
+    v = np.array([[1.5, 0, 0], [-0.9, 0.95, 0], [-0.35, 0, 0], [-0.9, -0.95, 0]], np.float32)
+    return v, np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
 
 
 def ring_mesh(inner: float = 0.8, corners: int = 32) -> tuple[np.ndarray, np.ndarray]:
@@ -125,6 +154,26 @@ def terrain_image(world: World) -> tuple[np.ndarray, float, float]:
     return np.ascontiguousarray(img), float(t.width), float(t.height)
 
 
+def terrain_texture(world: World) -> tuple[np.ndarray, float, float]:
+    """The terrain as one texel per cell (row 0 = the south edge), in the colours that the
+    canvas shows as the terrain palette (see glb.py), and its size in world units."""
+    from .glb import precompensate
+
+    t = world.terrain
+    palette = np.round(np.array([ty.colour for ty in t.types]) * 255).astype(np.uint8)
+    return np.ascontiguousarray(precompensate(palette)[t.codes]), float(t.width), float(t.height)
+
+
+def ground_colours(world: World, xy: np.ndarray) -> np.ndarray:
+    """The terrain colour (uint8) under each world point ``xy`` (N, 2)."""
+    t = world.terrain
+    palette = np.round(np.array([ty.colour for ty in t.types]) * 255).astype(np.uint8)
+    cell = np.floor(np.asarray(xy, float).reshape(-1, 2) / t.cell_size).astype(int)
+    c = np.clip(cell[:, 0], 0, t.cols - 1)
+    r = np.clip(cell[:, 1], 0, t.rows - 1)
+    return palette[t.codes[r, c]]
+
+
 # ---------------------------------------------------------------------------- objects
 @dataclass
 class ObjectGroup:
@@ -137,6 +186,13 @@ class ObjectGroup:
     scales: np.ndarray  # (N,)
     colours: np.ndarray  # (N, 3) uint8
     opacities: np.ndarray  # (N,)
+    ground: np.ndarray  # (N, 3) uint8: the terrain colour under each object
+
+    def blended(self) -> np.ndarray:
+        """The colours as drawn with their opacities over the terrain (an opaque stand-in
+        for a faint object: what opacity 0.25 would show)."""
+        a = self.opacities[:, None]
+        return np.round(a * self.colours + (1 - a) * self.ground).astype(np.uint8)
 
 
 def object_groups(world: World) -> list[ObjectGroup]:
@@ -164,6 +220,7 @@ def object_groups(world: World) -> list[ObjectGroup]:
                 np.asarray(v["radius"])[m].astype(np.float32),
                 col[m],
                 opac[m],
+                ground_colours(world, v["pos"][m]),
             )
         )
     return out
@@ -185,13 +242,18 @@ class AgentFrame:
     back_positions: np.ndarray  # (N*B, 3) the full-length backgrounds
     world_pos: np.ndarray  # (N, 2) world coordinates
     levels: np.ndarray  # (N, 3)
+    bar_agent: np.ndarray  # (N*B,) the id of the agent each bar belongs to
+    bar_scale: float = 1.0  # the bars' enlargement (agent_frame)
 
 
-def agent_frame(world: World, extra_bars: np.ndarray | None = None) -> AgentFrame:
+def agent_frame(
+    world: World, extra_bars: np.ndarray | None = None, bar_scale: float = 1.0
+) -> AgentFrame:
     """Agents with heading, and bars above each: the demands (1 − level: food, water,
     integrity, the urges of a body) and then any ``extra_bars`` (N, k) values in [0, 1]
     (motivated agents: cognitive and social urges, modulators). NaN values draw no bar, so
-    agents without motivation show only their three demands."""
+    agents without motivation show only their three demands. ``bar_scale`` enlarges the
+    bars and their spacing (the selected agent's bars at full-map zoom)."""
     v = world.agents_view()
     n = len(v["id"])
     r = world.config.agent_radius
@@ -212,15 +274,19 @@ def agent_frame(world: World, extra_bars: np.ndarray | None = None) -> AgentFram
     # Bars stack upwards from the agent: the extra bars first in thinner rows (the first
     # extra topmost), then the three demands with food on top.
     ne = b - 3
-    thin = 0.6 * BAR_GAP
-    lift = np.where(k < 3, ne * thin + (2 - k) * BAR_GAP, (b - 1 - k) * thin)
-    height = np.where(k < 3, BAR_H, 0.6 * BAR_H)
-    base = np.repeat(v["pos"], b, axis=0) + np.c_[np.full(n * b, -BAR_W / 2), r + 0.2 + lift]
-    base, flat, k, height = base[keep], flat[keep], k[keep], height[keep]
+    s = float(bar_scale)
+    thin = 0.6 * BAR_GAP * s
+    lift = np.where(k < 3, ne * thin + (2 - k) * BAR_GAP * s, (b - 1 - k) * thin)
+    height = np.where(k < 3, BAR_H, 0.6 * BAR_H) * s
+    base = (
+        np.repeat(v["pos"], b, axis=0) + np.c_[np.full(n * b, -BAR_W * s / 2), r + 0.2 * s + lift]
+    )
+    owner = np.repeat(v["id"], b)
+    base, flat, k, height, owner = base[keep], flat[keep], k[keep], height[keep], owner[keep]
     m = len(flat)
     bar_pos = to_scene(base, Z_BAR + 0.005)
     back = to_scene(base, Z_BAR)
-    lens = np.clip(flat, 0.0, 1.0) * BAR_W
+    lens = np.clip(flat, 0.0, 1.0) * BAR_W * s
     scales = np.c_[np.maximum(lens, 1e-3), height, np.ones(m)].astype(np.float32)
     palette = np.r_[BAR_COLOURS, EXTRA_COLOURS[: max(0, b - 3)]].astype(np.uint8)
     return AgentFrame(
@@ -235,6 +301,8 @@ def agent_frame(world: World, extra_bars: np.ndarray | None = None) -> AgentFram
         back_positions=back,
         world_pos=v["pos"].copy(),
         levels=v["levels"].copy(),
+        bar_agent=owner.astype(np.int64),
+        bar_scale=s,
     )
 
 
@@ -245,8 +313,18 @@ class Hit:
     id: int | None = None
 
 
-def hit_test(world: World, x: float, y: float, slack: float = 0.15) -> Hit:
-    """What is under world point (x, y): an agent first, then the smallest object."""
+def hit_test(
+    world: World,
+    x: float,
+    y: float,
+    slack: float = 0.15,
+    min_agent: float = 0.0,
+    min_object: float = 0.0,
+) -> Hit:
+    """What is under world point (x, y): an agent first, then the smallest object.
+
+    ``min_agent`` and ``min_object`` are the smallest radii drawn (world units; the
+    minimum on-screen sizes at the current zoom): what is drawn larger is hit larger."""
     t = world.terrain
     if not (0 <= x <= t.width and 0 <= y <= t.height):
         return Hit("outside")
@@ -255,12 +333,12 @@ def hit_test(world: World, x: float, y: float, slack: float = 0.15) -> Hit:
     if len(a["id"]):
         d = np.hypot(*(a["pos"] - p).T)
         i = int(np.argmin(d))
-        if d[i] <= world.config.agent_radius + slack:
+        if d[i] <= max(world.config.agent_radius, min_agent) + slack:
             return Hit("agent", int(a["id"][i]))
     o = world.objects_view()
     if len(o["id"]):
         d = np.hypot(*(o["pos"] - p).T)
-        inside = np.flatnonzero(d <= o["radius"] + slack)
+        inside = np.flatnonzero(d <= np.maximum(o["radius"], min_object) + slack)
         if len(inside):
             best = inside[np.argmin(o["radius"][inside] + 1e-3 * d[inside])]
             return Hit("object", int(o["id"][best]))
