@@ -3,8 +3,9 @@
 ``python -m bench.screenshots [--out docs/img] [--only NAME ...]`` (or ``make screenshots``)
 starts the app in this process on a free loopback port, opens each net of saved_nets/ through
 Files → Open in headless Chromium at 1366×768, waits until the browser has drawn it framed, and
-writes ``editor-<net>.png``; then ``worldview.png`` of the World tab. docs/editor.md and
-docs/worldview.md show these files.
+writes ``editor-<net>.png``; then ``worldview.png`` of the World tab (the whole map, drawn
+without detail) and ``worldview-detail.png`` (zoomed in on the selected agent: shapes and
+every agent's bars). docs/editor.md and docs/worldview.md show these files.
 """
 
 from __future__ import annotations
@@ -61,8 +62,9 @@ def editor_shots(out: Path, only: list[str] | None = None) -> list[Path]:
     return written
 
 
-def worldview_shot(out: Path) -> Path:
-    """The World tab of the default app (the island with its agents), one agent selected."""
+def worldview_shot(out: Path) -> list[Path]:
+    """The World tab of the default app (the island with its agents), one agent selected:
+    the whole map, then zoomed in on that agent (the level of detail switches)."""
     from playwright.sync_api import sync_playwright
 
     from app.__main__ import build_panels, parser
@@ -72,23 +74,30 @@ def worldview_shot(out: Path) -> Path:
     args = parser().parse_args(["--port", "0"])
     panels = build_panels(args)
     server = AppServer(panels, host="127.0.0.1", port=0)
-    path = out / "worldview.png"
+    paths = [out / "worldview.png", out / "worldview-detail.png"]
     try:
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
             page = open_page(browser, server.url, **SIZE)
             page.get_by_role("tab", name="World").click()
-            wctl = panels[-1].controller
+            wv = panels[-1]
+            wctl = wv.controller
             time.sleep(2.0)
             ids = wctl.session.world.agents.ids
-            if len(ids) and wctl.clients:  # one agent selected: its bars are named
-                wctl.call(next(iter(wctl.clients)), wctl.select, "agent", int(ids[0]))
-            time.sleep(2.0)
-            page.screenshot(path=str(path))
+            cid = next(iter(wctl.clients), None)
+            if len(ids) and cid is not None:  # one agent selected: its bars are named
+                wctl.call(cid, wctl.select, "agent", int(ids[0]))
+            _settle(page, wv, 2.0)
+            page.screenshot(path=str(paths[0]))
+            if len(ids) and cid is not None:
+                b = wctl.session.world.body(int(ids[0]))
+                wv.uis[cid].look_at(b.x, b.y, 12.0)
+            _settle(page, wv, 3.0)
+            page.screenshot(path=str(paths[1]))
             browser.close()
     finally:
         server.stop()
-    return path
+    return paths
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -96,12 +105,14 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img")
     ap.add_argument("--only", nargs="*", default=None, help="net names (default: all)")
     ap.add_argument("--no-world", action="store_true")
+    ap.add_argument("--world-only", action="store_true", help="only the world view's pictures")
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
-    for p in editor_shots(a.out, a.only):
+    for p in [] if a.world_only else editor_shots(a.out, a.only):
         print(p.relative_to(ROOT) if p.is_relative_to(ROOT) else p)
     if not a.no_world and not a.only:
-        print(worldview_shot(a.out))
+        for p in worldview_shot(a.out):
+            print(p.relative_to(ROOT) if p.is_relative_to(ROOT) else p)
 
 
 if __name__ == "__main__":

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from bench.chromium import ARGS, CHROMIUM, chromium_cpu
-from bench.editor_bench import floor
+from bench.editor_bench import _COUNT_RENDERS, floor
 
 RESULTS = Path(__file__).parent / "results" / "worldview.json"
 AGENTS, MOTIVATED, OBJECTS, RATE, SECONDS = 100, 10, 1000, 20.0, 12.0
@@ -201,10 +201,21 @@ def run_browser(nice: int = 0) -> dict[str, Any]:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=exe, headless=True, args=ARGS)
             page = browser.new_page(viewport={"width": 1280, "height": 720})
+            page.add_init_script(_COUNT_RENDERS)  # WebGL renders, as the floor counts them
+            t_open = time.perf_counter()
             page.goto(server.url + "?fixedDpr=1&hideViserLogo")
+            # opened: the terrain, the objects and the agents are in the page and drawn
             page.wait_for_function(
-                "() => !!window.__viserSceneTree?.getState()['/world/agents']", timeout=60000
+                "() => { const s = window.__viserSceneTree?.getState(); return !!(s &&"
+                " s['/world/agents'] && s['/world/terrain'] && Object.keys(s).some("
+                "k => k.startsWith('/world/object'))); }",
+                timeout=60000,
+                polling=10,
             )
+            page.evaluate(
+                "() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))"
+            )
+            open_s = time.perf_counter() - t_open
             _user_setup(page, panel)
             time.sleep(2.0)  # shader compile, first frames
             page.evaluate(RECORDER)
@@ -215,12 +226,14 @@ def run_browser(nice: int = 0) -> dict[str, Any]:
             load0 = [round(x, 2) for x in os.getloadavg()]
             tick0, t0, cpu0 = session.world.tick, time.perf_counter(), time.process_time()
             chrome0 = chromium_cpu()
+            renders0 = page.evaluate("() => window.__renders")
             ctl.call(None, ctl.run)
             time.sleep(SECONDS)
             ctl.call(None, ctl.pause)
             wall = time.perf_counter() - t0
             cpu = time.process_time() - cpu0
             chrome = {k: v - chrome0.get(k, 0.0) for k, v in chromium_cpu().items()}
+            renders = page.evaluate("() => window.__renders") - renders0
             ticks = session.world.tick - tick0
             time.sleep(0.5)  # let the last frames arrive
             frames = page.evaluate("window.__frames")
@@ -242,13 +255,21 @@ def run_browser(nice: int = 0) -> dict[str, Any]:
     early, late = _stats(delays[:third]), _stats(delays[-third:])
     tick_rate = ticks / wall
     gpu_ms = 1000 * chrome.get("gpu-process", 0.0) / max(len(got), 1)
+    per_render = 1000 * chrome.get("gpu-process", 0.0) / max(renders, 1)
     fl_gpu, fl_drawn = floor_out["floor_gpu_cpu_ms_per_render"], floor_out["floor_drawn_median_ms"]
+    fl_open = floor_out["floor_open_s"]
     return {
         "floor": {k: round(v, 3) if isinstance(v, float) else v for k, v in floor_out.items()},
-        # issue 18's figures: this scene's GPU-process CPU per frame and tick -> drawn delay
-        # as multiples of the near-empty page's (target ≤ 2.5× per frame)
+        # issue 18's figures: this scene's GPU-process CPU per render (what the floor and
+        # the editor bench count) and per applied world frame, tick -> drawn delay and
+        # opening time, as multiples of the near-empty page's (target ≤ 2.5× per frame)
+        "ratio_gpu_cpu_per_render": round(per_render / fl_gpu, 2) if fl_gpu else None,
         "ratio_gpu_cpu_per_frame": round(gpu_ms / fl_gpu, 2) if fl_gpu else None,
         "ratio_delay_median": round(_stats(delays)["median"] / fl_drawn, 2) if fl_drawn else None,
+        "ratio_open": round(open_s / fl_open, 2) if fl_open else None,
+        "open_s": round(open_s, 2),
+        "renders_per_s": round(renders / wall, 2),
+        "chromium_gpu_process_cpu_ms_per_render": round(per_render, 1),
         "chromium_nice": nice,
         "load_average_before_run": load0,
         "seconds": round(wall, 2),

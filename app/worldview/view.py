@@ -15,6 +15,8 @@ from app.editor.view import ground_point as scene_ground_point
 from app.editor.view import polygon
 from core.world import World
 
+from .glb import precompensate
+
 ORIGIN = np.array([-1000.0, 0.0])
 # Object shapes by Gestalt (first seen, first served): corners and rotation of a flat polygon.
 # Software WebGL (SwiftShader) pays per triangle on every re-render, and most objects are a
@@ -134,31 +136,9 @@ def ground_point(
 
 
 # ---------------------------------------------------------------------------- terrain
-def upscale_factor(rows: int, cols: int, target: int = 1024, limit: int = 16) -> int:
-    """Pixels per cell: textures are filtered linearly, so small maps are upscaled to stay
-    crisp (about ``target`` pixels on the long side)."""
-    return int(max(1, min(limit, target // max(rows, cols, 1))))
-
-
-def terrain_image(world: World) -> tuple[np.ndarray, float, float]:
-    """The terrain as an RGB image upscaled with np.repeat, and its size in world units.
-
-    Image row 0 is map row 0 (the south edge): viser's add_image puts the first image row
-    at −y of its quad, which is the bottom of the top-down view (checked in a browser).
-    """
-    t = world.terrain
-    palette = np.round(np.array([ty.colour for ty in t.types]) * 255).astype(np.uint8)
-    img = palette[t.codes]
-    k = upscale_factor(t.rows, t.cols)
-    img = np.repeat(np.repeat(img, k, axis=0), k, axis=1)
-    return np.ascontiguousarray(img), float(t.width), float(t.height)
-
-
 def terrain_texture(world: World) -> tuple[np.ndarray, float, float]:
     """The terrain as one texel per cell (row 0 = the south edge), in the colours that the
     canvas shows as the terrain palette (see glb.py), and its size in world units."""
-    from .glb import precompensate
-
     t = world.terrain
     palette = np.round(np.array([ty.colour for ty in t.types]) * 255).astype(np.uint8)
     return np.ascontiguousarray(precompensate(palette)[t.codes]), float(t.width), float(t.height)

@@ -12,6 +12,7 @@ import pytest
 
 from app.worldview.controller import WorldController
 from app.worldview.forms import FormError
+from app.worldview.glb import tone_mapped
 from app.worldview.model import WorldSession, sidecar
 from app.worldview.nets import NetCatalogue
 from app.worldview.publishing import MODULATOR_LABELS
@@ -22,8 +23,7 @@ from app.worldview.view import (
     hit_test,
     minimap_image,
     object_groups,
-    terrain_image,
-    upscale_factor,
+    terrain_texture,
 )
 from core.agents import MODULATORS
 from core.world import WorldError
@@ -196,11 +196,12 @@ def test_save_and_load_keeps_world_and_nets(ctl: Any, tmp_path: Path) -> None:
 def test_views_terrain_objects_agents_hits() -> None:
     w = small_world()
     s = WorldSession(w)
-    img, width, height = terrain_image(w)
-    k = upscale_factor(12, 16)
-    assert img.shape == (12 * k, 16 * k, 3) and (width, height) == (16, 12)
+    img, width, height = terrain_texture(w)  # a texel per cell, drawn nearest-filtered
+    assert img.shape == (12, 16, 3) and (width, height) == (16, 12)
     water = np.round(np.array(w.terrain.types[4].colour) * 255)
-    assert (img[-1, 0] == water).all()  # the north row is the last image row
+    # the north row is the last image row; the canvas shows it in the palette colour
+    assert np.abs(tone_mapped(img[-1, 0]) - water).max() <= 4
+    assert np.abs(tone_mapped(img[0, 0]) - water).max() > 40  # grass in the south
     s.add_object("hazel_bush", 5.0, 5.0)
     s.add_object("champignon", 10.0, 5.0)
     aid = s.add_agent(2.5, 2.5)

@@ -265,3 +265,45 @@ def test_motivated_agent_bars_and_dragging_it(page: Any, app: Any, artifacts: Pa
     wait_until(lambda: agents_drawn(page, wv), what="the dragged agent in the browser")
     wait_drawn(page)
     _shot(page, artifacts, "worldview_8_agent_dragged.png")
+
+
+_NODES_UNDER = """(prefix) => {
+  const s = window.__viserSceneTree && window.__viserSceneTree.getState();
+  return s ? Object.keys(s).filter((k) => k.startsWith(prefix)).length : 0;
+}"""
+
+
+def test_full_map_zoom_draws_dots_and_a_dot_drags_its_object(
+    page: Any, app: Any, artifacts: Path
+) -> None:
+    """Without detail (a zoom of 5 px per unit, as on the whole 128 × 128 map) objects are
+    point-cloud dots, which viser gives no drag events: a drag from a dot still moves it."""
+    wv = app[2]
+    w, ctl = _world(app), wv.controller
+    _tool(page, app, "Place object", "object", Object="champignon")
+    _click(page, app, (9.5, 3.5))
+    wait_until(lambda: any(tuple(p) == (9.5, 3.5) for p in w.objects.pos), what="placed")
+    ctl.flush()
+    at = [
+        int(i) for i, p in zip(w.objects.ids, w.objects.pos, strict=True) if tuple(p) == (9.5, 3.5)
+    ]
+    oid = at[0]
+    cid = next(iter(wv.uis))
+    ctl.call(cid, ctl.publisher.zoom, 0.2)  # as the camera reports a far zoom
+    ctl.flush()
+    page.wait_for_function(f"() => ({_NODES_UNDER})('/world/object_dots/') > 0", polling=50)
+    page.wait_for_function(f"() => ({_NODES_UNDER})('/world/objects/') === 0", polling=50)
+    assert len(wv.scene._bars["agents"].faces) == 2  # arrowheads
+    wait_drawn(page)
+    _shot(page, artifacts, "worldview_9_no_detail.png")
+    _tool(page, app, "Select / move", "select")
+    a, b = world_px(page, (9.5, 3.5)), world_px(page, (12.5, 3.5))
+    page.mouse.move(*a)
+    page.mouse.down()
+    page.mouse.move(*b, steps=20)
+    page.mouse.up()
+    wait_until(lambda: tuple(w.objects.pos[w.objects.row_of[oid]]) == (12.5, 3.5), what="moved")
+    ctl.call(cid, ctl.publisher.zoom, 1 / 40)  # zoomed in again: shapes
+    ctl.flush()
+    page.wait_for_function(f"() => ({_NODES_UNDER})('/world/object_dots/') === 0", polling=50)
+    assert wv.scene.detail and len(wv.scene._bars["agents"].faces) == 11
