@@ -133,7 +133,10 @@ class WorldScene:
         self.shown = shown  # whether a browser shows the World tab (drags count only then)
         self.scene = server.scene
         self.ctl = controller
-        self._terrain: Any = None
+        self._terrain: Any = None  # the first quad of this map size: it takes the drags
+        self._terrain_size: tuple[float, float] | None = None
+        self._overlays: list[Any] = []  # repainted terrain above it (show_terrain)
+        self._paints = 0
         self._objects: dict[tuple[int, float], Any] = {}
         self._object_ids: dict[tuple[int, float], np.ndarray] = {}
         self._dots: dict[tuple[str, float], Any] = {}
@@ -182,18 +185,40 @@ class WorldScene:
 
     # ------------------------------------------------------------------ drawing
     def show_terrain(self, image: np.ndarray, width: float, height: float) -> None:
-        """The terrain: one opaque unlit quad, a texel per cell (glb.py; view.terrain_texture)."""
-        if self._terrain is not None:
-            self._terrain.remove()
-        self._terrain = self.scene.add_glb(
-            f"{ROOT}/terrain",
-            quad_glb(image, width, height),
-            position=(float(ORIGIN[0]), float(ORIGIN[1]), 0.0),
-            cast_shadow=False,
-            receive_shadow=False,
-        )
-        self._bind_terrain(self._terrain)
-        self.clock.position = (float(ORIGIN[0]), float(ORIGIN[1] + height + 0.3), 0.2)
+        """The terrain: one opaque unlit quad, a texel per cell (glb.py; view.terrain_texture).
+
+        A re-sent glTF node is absent while the browser parses it, and a drag that starts
+        then would move the camera instead of painting. So the first quad of a map size
+        stays (it takes the drags) and a repainted terrain is an overlay just above it
+        without drag handlers (those let the pointer through); the newest of two overlays
+        lies on top, so the older one shows until the newer has arrived.
+        """
+        glb = quad_glb(image, width, height)
+        x0, y0 = float(ORIGIN[0]), float(ORIGIN[1])
+        kw: dict[str, Any] = dict(cast_shadow=False, receive_shadow=False)
+        if self._terrain is None or self._terrain_size != (width, height):
+            for h in (self._terrain, *self._overlays):
+                if h is not None:
+                    h.remove()
+            self._overlays = []
+            self._terrain_size = (width, height)
+            self._terrain = self.scene.add_glb(f"{ROOT}/terrain", glb, position=(x0, y0, 0.0), **kw)
+            self._bind_terrain(self._terrain)
+        else:
+            if len(self._overlays) == 2:
+                self._overlays.pop(0).remove()
+            for h in self._overlays:
+                h.position = (x0, y0, 0.001)
+            self._paints += 1
+            self._overlays.append(
+                self.scene.add_glb(
+                    f"{ROOT}/terrain_painted/{self._paints % 2}",
+                    glb,
+                    position=(x0, y0, 0.002),
+                    **kw,
+                )
+            )
+        self.clock.position = (x0, float(ORIGIN[1] + height + 0.3), 0.2)
 
     def show_objects(self, groups: list[ObjectGroup]) -> None:
         """Objects by Gestalt: shapes (batched meshes) in detail, else dots."""

@@ -18,8 +18,10 @@ from app.worldview.controller import WorldController
 from app.worldview.glb import precompensate, quad_glb, tone_mapped
 from app.worldview.model import WorldSession
 from app.worldview.nets import NetCatalogue
+from app.worldview.ui import DOT_SHAPES
 from app.worldview.view import (
     BAR_W,
+    ORIGIN,
     agent_frame,
     dart_mesh,
     detailed,
@@ -111,12 +113,14 @@ def test_agent_frame_bars_name_their_agent_and_scale() -> None:
     w = small_world()
     a = w.add_agent(3.5, 3.5)
     b = w.add_agent(8.5, 5.5)
+    w.set_levels(a, food=0.25, water=0.5, integrity=0.9)  # demands 0.75, 0.5, 0.1
     one, big = agent_frame(w), agent_frame(w, bar_scale=3.0)
     assert one.bar_agent.tolist() == [a, a, a, b, b, b]
     assert big.bar_scale == 3.0
     # lengths, heights and the offsets from the agent grow three times (x from the agent,
     # y above the body, which keeps its radius)
-    assert np.allclose(big.bar_scales[:, :2], 3 * one.bar_scales[:, :2])
+    assert np.allclose(one.bar_scales[:3, 0], [0.75 * BAR_W, 0.5 * BAR_W, 0.1 * BAR_W])
+    assert np.allclose(big.bar_scales[:3, :2], 3 * one.bar_scales[:3, :2])
     r = w.config.agent_radius
     off1 = one.bar_positions[:, :2] - np.repeat(one.positions[:, :2], 3, axis=0)
     off3 = big.bar_positions[:, :2] - np.repeat(big.positions[:, :2], 3, axis=0)
@@ -189,7 +193,9 @@ def test_full_map_zoom_draws_dots_arrowheads_and_only_the_selected_agents_bars(
     _do(ctl, ctl.publisher.zoom, 1 / 8, cid=5)  # the whole map: no detail
     assert not sc.detail and not sc._objects
     dots = {k: len(h.points) for k, h in sc._dots.items()}
-    assert sum(dots.values()) == 4 and {k[0] for k in dots} == {"circle", "sparkle"}
+    gestalt = {k.name: list(w.gestalts).index(k.gestalt) for k in w.objects.kinds}
+    want = {DOT_SHAPES[gestalt[n]] for n in ("champignon", "hazelnut")}
+    assert sum(dots.values()) == 4 and {k[0] for k in dots} == want and len(want) == 2
     for (_shape, r), h in sc._dots.items():
         assert r >= 3 / 8 - 1e-6  # at least MIN_OBJECT_PX = 3 px
         assert h.precision == "float32"
@@ -212,11 +218,19 @@ def test_full_map_zoom_draws_dots_arrowheads_and_only_the_selected_agents_bars(
 
 def test_faint_objects_as_dots_are_blended_over_the_terrain(scene: Any) -> None:
     ctl, sc, w = scene
-    oid = w.add_object("champignon", 3.5, 3.5)
-    w.set_object_amount(oid, 0.0)
+    bush = w.add_object("hazel_bush", 5.0, 5.0)
+    row = int(np.flatnonzero(w.objects.parent == w.objects.row_of[bush])[0])
+    nut = int(w.objects.ids[row])
+    w.set_object_amount(nut, 0.0)  # eaten: not perceivable, drawn faint
+    assert not w.objects_view()["perceivable"][row]
     _do(ctl, ctl.publisher.zoom, 1 / 8)
-    (h,) = sc._dots.values()
-    kind = w.objects.kinds[int(w.objects.kind[0])]
+    x, y = w.objects.pos[row]
+    got = [
+        np.asarray(h.colors, float)[i]
+        for h in sc._dots.values()
+        for i in np.flatnonzero(np.all(np.abs(h.points[:, :2] - (x + ORIGIN[0], y + ORIGIN[1])) < 1e-4, axis=1))
+    ]
+    kind = w.objects.kinds[int(w.objects.kind[row])]
     grass = np.array(w.terrain.types[0].colour) * 255
     want = 0.25 * np.array(kind.colour) * 255 + 0.75 * grass
-    assert np.abs(np.asarray(h.colors, float)[0] - want).max() <= 1.0
+    assert len(got) == 1 and np.abs(got[0] - want).max() <= 1.0
