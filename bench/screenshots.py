@@ -86,12 +86,14 @@ def worldview_shot(out: Path) -> list[Path]:
             ids = wctl.session.world.agents.ids
             cid = next(iter(wctl.clients), None)
             if len(ids) and cid is not None:  # one agent selected: its bars are named
+                for _ in range(30):  # a living world: the urges and demands have grown
+                    wctl.call(cid, wctl.step)
                 wctl.call(cid, wctl.select, "agent", int(ids[0]))
             _settle(page, wv, 2.0)
             page.screenshot(path=str(paths[0]))
             if len(ids) and cid is not None:
                 b = wctl.session.world.body(int(ids[0]))
-                wv.uis[cid].look_at(b.x, b.y, 12.0)
+                wv.uis[cid].look_at(b.x, b.y, 24.0)
             _settle(page, wv, 3.0)
             page.screenshot(path=str(paths[1]))
             browser.close()
