@@ -228,7 +228,9 @@ def test_faint_objects_as_dots_are_blended_over_the_terrain(scene: Any) -> None:
     got = [
         np.asarray(h.colors, float)[i]
         for h in sc._dots.values()
-        for i in np.flatnonzero(np.all(np.abs(h.points[:, :2] - (x + ORIGIN[0], y + ORIGIN[1])) < 1e-4, axis=1))
+        for i in np.flatnonzero(
+            np.all(np.abs(h.points[:, :2] - (x + ORIGIN[0], y + ORIGIN[1])) < 1e-4, axis=1)
+        )
     ]
     kind = w.objects.kinds[int(w.objects.kind[row])]
     grass = np.array(w.terrain.types[0].colour) * 255
