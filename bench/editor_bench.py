@@ -14,8 +14,13 @@ The same browser also opens a near-empty viser page (one 1-instance mesh recolou
 browser. Frames are counted as animation frames in which WebGL drew (cleared),
 and on Linux the CPU time of Chromium's GPU process (SwiftShader draws there) per render.
 
-Run with ``python -m bench.editor_bench [--fixed-dpr]``; writes bench/results/editor.json
-(editor-fixed-dpr.json with ``--fixed-dpr``).
+The machine's load drifts while it runs, so the editor and the near-empty page are measured
+in turn, ``--rounds=N`` times each (3 by default; the editor's page is opened anew each
+round): every ratio is taken within a round, and the medians over the rounds are reported
+(each round's figures too).
+
+Run with ``python -m bench.editor_bench [--fixed-dpr] [--rounds=N]``; writes
+bench/results/editor.json (editor-fixed-dpr.json with ``--fixed-dpr``).
 """
 
 from __future__ import annotations
@@ -34,8 +39,10 @@ from bench.chromium import ARGS, CHROMIUM, chromium_cpu
 
 RESULTS = Path(__file__).resolve().parent / "results" / "editor.json"
 WATCHED = "/net/act/nodes"
-# (no ports, and bodies are dots at the fitted zoom of this space: nodes are ~4 px there)
-SCENE_DONE = ["/net/act/nodes", "/net/links/gen", "/net/body_dots"]  # nodes are dots here
+# (no ports, and bodies are dots at the fitted zoom of this space: nodes are ~4 px there;
+# the links are one scene node under /net/links/, whatever it is called)
+SCENE_DONE = ["/net/act/nodes", "/net/body_dots"]
+LINKS = "/net/links/"
 
 _WATCH = """(key) => {
   window.__arrivals = [];
@@ -190,7 +197,122 @@ def _drive(net: Any) -> None:
     net.set_datasources({"drive": math.sin(0.4 * net.step_count)})
 
 
-def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
+def _editor_round(
+    browser: Any, server: Any, panel: Any, seconds: float, fixed_dpr: bool, first: bool
+) -> dict[str, Any]:
+    """Open the editor in a new page, run the net at 20 steps/s for ``seconds`` and measure
+    (the page is closed at the end, so the next round opens it again)."""
+    ctl, net = panel.controller, panel.controller.net
+    out: dict[str, Any] = {}
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    page.add_init_script(_COUNT_RENDERS)
+    # viser logs its adaptive resolution changes ("[Performance] Setting DPR to ...")
+    dpr_log: list[tuple[float, str]] = []
+    page.on(
+        "console",
+        lambda m: (
+            "Setting DPR" in m.text
+            and dpr_log.append((time.perf_counter(), m.text.split(";")[0].split()[-1]))
+        ),
+    )
+    before = set(panel.uis)
+    t0 = time.perf_counter()
+    # By default the page adapts its resolution to its frame rate, as it does for users;
+    # --fixed-dpr draws every frame at full resolution (the slowest case).
+    page.goto(server.url + ("?fixedDpr=1" if fixed_dpr else ""))
+    page.wait_for_function(
+        "([ns, links]) => { const s = window.__viserSceneTree?.getState();"
+        " return !!s && ns.every((n) => !!s[n])"
+        " && Object.keys(s).some((k) => k.startsWith(links) && s[k].message); }",
+        arg=[SCENE_DONE, LINKS],
+        timeout=60000,
+        polling=10,
+    )
+    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    out["open_s"] = time.perf_counter() - t0
+    time.sleep(2.0)  # shader compile, DPR settling
+    ui = next(panel.uis[k] for k in panel.uis if k not in before)
+    d = ui.detail(ui._lay)
+    out["detail"] = {
+        "node_radius_px": round(ui._lay.r / d.wpp, 2),
+        "drawn_radius_px": round(d.body / d.wpp, 2),
+        "dots": d.dots,
+        "ports": d.ports,
+        "arrowheads": d.heads,
+        "node_labels": d.node_labels,
+        "weight_labels": d.weight_labels,
+    }
+    out["scene_nodes"] = page.evaluate(
+        "() => Object.keys(window.__viserSceneTree.getState()).filter(k => k.startsWith('/net/'))"
+    )
+    sent: list[int] = []
+    show = ui.show_activity
+
+    def recording(lay: Any, act: Any) -> None:
+        # The step number rides in the update itself: the first node's
+        # colour encodes it (same message, same size as without the marker).
+        if len(act.node):
+            node = act.node.copy()
+            k = act.step
+            node[0] = (k & 255, (k >> 8) & 255, (k >> 16) & 255)
+            act = replace(act, node=node)
+            sent.append(k)
+        show(lay, act)
+
+    ui.show_activity = recording  # type: ignore[method-assign]
+    stepped: dict[int, float] = {}
+    hook = lambda k: stepped.__setitem__(k, time.time())  # noqa: E731
+    ctl.step_hooks.append(hook)
+    page.evaluate(_WATCH, WATCHED)
+    n0 = net.step_count
+    r0, g0 = page.evaluate("() => window.__renders"), _gpu_cpu_s()
+    t1 = time.perf_counter()
+    ctl.call(None, ctl.stepper.run, 20)
+    time.sleep(seconds)
+    ctl.call(None, ctl.stepper.pause)
+    renders = page.evaluate("() => window.__renders") - r0
+    g1, dt = _gpu_cpu_s(), time.perf_counter() - t1
+    ctl.step_hooks.remove(hook)
+    # (seconds after the run started when the benchmark received the console message,
+    # which can be later than the change; the new device-pixel ratio)
+    out["dpr_changes"] = [(round(t - t1, 1), float(d)) for t, d in dpr_log]
+    out["renders_per_s_while_running"] = renders / dt
+    out["gpu_cpu_ms_per_render"] = _per_render(g0, g1, renders)
+    out["steps_per_s_at_20_with_browser"] = (net.step_count - n0) / (time.perf_counter() - t1)
+    time.sleep(1.0)  # the last updates arrive
+    arrivals: list[list[float]] = page.evaluate("() => window.__arrivals")
+    out["browser_fps_while_running"] = page.evaluate("() => window.__frames") / (
+        time.perf_counter() - t1
+    )
+    out["browser_fps"] = page.evaluate(
+        "() => new Promise(r => { let n = 0; const t = performance.now();"
+        " const f = () => { n++; if (performance.now() - t < 2000) requestAnimationFrame(f);"
+        " else r(n / ((performance.now() - t) / 1000)); }; requestAnimationFrame(f); })"
+    )
+    if first:
+        out["steps_per_s_max_with_browser"] = _rate(ctl, None)
+        page.screenshot(path=str(Path("test-artifacts") / "bench-1000.png"))
+    page.close()
+    applied, drawn = [], []
+    for k, t_arr, t_draw in arrivals:
+        t_step = stepped.get(int(k))
+        if t_step is None:
+            continue  # colours from before the run
+        applied.append(t_arr - t_step)
+        if t_draw:
+            drawn.append(t_draw - t_step)
+    out["steps_run"] = len(stepped)
+    out["colour_updates_sent"] = len(sent)  # during the 20 steps/s run
+    out["colour_updates_matched"] = len(applied)
+    out.update(_stats("applied", applied))
+    out.update(_stats("drawn", drawn))
+    return out
+
+
+def main(seconds: float = 10.0, fixed_dpr: bool = False, rounds: int = 3) -> dict[str, Any]:
+    """The editor and the near-empty page measured in turn, ``rounds`` times each in the
+    same browser: the machine's load drifts, so each ratio is taken within a round (editor,
+    then floor, a few seconds apart) and the median over the rounds is reported."""
     from playwright.sync_api import sync_playwright
 
     from app.editor import EditorPanel
@@ -206,120 +328,50 @@ def main(seconds: float = 10.0, fixed_dpr: bool = False) -> dict[str, Any]:
         "nodes": net.node_count,
         "links": net.link_count,
         "fixed_dpr": fixed_dpr,
+        "rounds": rounds,
     }
     out["load_before"] = os.getloadavg()
     # without any browser: the runner alone
     out["steps_per_s_max_no_browser"] = _rate(ctl, None)
     out["steps_per_s_at_20_no_browser"] = _rate(ctl, 20)
     net.reset()  # the marker colour encodes steps in 24 bits
+    per_round: list[dict[str, Any]] = []
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-            page = browser.new_page(viewport={"width": 1280, "height": 720})
-            page.add_init_script(_COUNT_RENDERS)
-            # viser logs its adaptive resolution changes ("[Performance] Setting DPR to ...")
-            dpr_log: list[tuple[float, str]] = []
-            page.on(
-                "console",
-                lambda m: (
-                    "Setting DPR" in m.text
-                    and dpr_log.append((time.perf_counter(), m.text.split(";")[0].split()[-1]))
-                ),
-            )
-            t0 = time.perf_counter()
-            # By default the page adapts its resolution to its frame rate, as it does for users;
-            # --fixed-dpr draws every frame at full resolution (the slowest case).
-            page.goto(server.url + ("?fixedDpr=1" if fixed_dpr else ""))
-            page.wait_for_function(
-                "(ns) => { const s = window.__viserSceneTree?.getState();"
-                " return !!s && ns.every((n) => !!s[n]); }",
-                arg=SCENE_DONE,
-                timeout=60000,
-                polling=10,
-            )
-            page.evaluate(
-                "() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))"
-            )
-            out["open_s"] = time.perf_counter() - t0
-            time.sleep(2.0)  # shader compile, DPR settling
-            ui = next(iter(panel.uis.values()))
-            d = ui.detail(ui._lay)
-            out["detail"] = {
-                "node_radius_px": round(ui._lay.r / d.wpp, 2),
-                "drawn_radius_px": round(d.body / d.wpp, 2),
-                "ports": d.ports,
-                "arrowheads": d.heads,
-                "node_labels": d.node_labels,
-                "weight_labels": d.weight_labels,
-            }
-            sent: list[int] = []
-            show = ui.show_activity
-
-            def recording(lay: Any, act: Any) -> None:
-                # The step number rides in the update itself: the first node's
-                # colour encodes it (same message, same size as without the marker).
-                if len(act.node):
-                    node = act.node.copy()
-                    k = act.step
-                    node[0] = (k & 255, (k >> 8) & 255, (k >> 16) & 255)
-                    act = replace(act, node=node)
-                    sent.append(k)
-                show(lay, act)
-
-            ui.show_activity = recording  # type: ignore[method-assign]
-            stepped: dict[int, float] = {}
-            ctl.step_hooks.append(lambda k: stepped.__setitem__(k, time.time()))
-            page.evaluate(_WATCH, WATCHED)
-            n0 = net.step_count
-            r0, g0 = page.evaluate("() => window.__renders"), _gpu_cpu_s()
-            t1 = time.perf_counter()
-            ctl.call(None, ctl.stepper.run, 20)
-            time.sleep(seconds)
-            ctl.call(None, ctl.stepper.pause)
-            renders = page.evaluate("() => window.__renders") - r0
-            g1, dt = _gpu_cpu_s(), time.perf_counter() - t1
-            # (seconds after the run started when the benchmark received the console message,
-            # which can be later than the change; the new device-pixel ratio)
-            out["dpr_changes"] = [(round(t - t1, 1), float(d)) for t, d in dpr_log]
-            out["renders_per_s_while_running"] = renders / dt
-            out["gpu_cpu_ms_per_render"] = _per_render(g0, g1, renders)
-            out["steps_per_s_at_20_with_browser"] = (net.step_count - n0) / (
-                time.perf_counter() - t1
-            )
-            time.sleep(1.0)  # the last updates arrive
-            sent_at_20 = len(sent)
-            arrivals: list[list[float]] = page.evaluate("() => window.__arrivals")
-            out["browser_fps_while_running"] = page.evaluate("() => window.__frames") / (
-                time.perf_counter() - t1
-            )
-            out["browser_fps"] = page.evaluate(
-                "() => new Promise(r => { let n = 0; const t = performance.now();"
-                " const f = () => { n++; if (performance.now() - t < 2000) requestAnimationFrame(f);"
-                " else r(n / ((performance.now() - t) / 1000)); }; requestAnimationFrame(f); })"
-            )
-            out["steps_per_s_max_with_browser"] = _rate(ctl, None)
-            page.screenshot(path=str(Path("test-artifacts") / "bench-1000.png"))
-            page.close()
-            floor_out = floor(browser, fixed_dpr=fixed_dpr)
+            for k in range(rounds):
+                r = _editor_round(browser, server, panel, seconds, fixed_dpr, first=k == 0)
+                r.update(floor(browser, fixed_dpr=fixed_dpr))
+                r["ratios"] = ratios(r)
+                r["load"] = os.getloadavg()[0]
+                per_round.append(r)
             browser.close()
-        applied, drawn = [], []
-        for k, t_arr, t_draw in arrivals:
-            t_step = stepped.get(int(k))
-            if t_step is None:
-                continue  # colours from before the run
-            applied.append(t_arr - t_step)
-            if t_draw:
-                drawn.append(t_draw - t_step)
-        out["steps_run"] = len(stepped)
-        out["colour_updates_sent"] = sent_at_20  # during the 20 steps/s run
-        out["colour_updates_matched"] = len(applied)
-        out.update(_stats("applied", applied))
-        out.update(_stats("drawn", drawn))
-        out.update(floor_out)
-        out["ratios"] = ratios(out)
-        out["load_after"] = os.getloadavg()
     finally:
         server.stop()
+    # every figure: the median over the rounds; ratios: the median of the rounds' ratios
+    for key, v in per_round[0].items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            out[key] = statistics.median(float(r[key]) for r in per_round if key in r)
+        elif key not in ("ratios", "load"):
+            out[key] = v  # the first round's (detail, scene nodes, DPR changes)
+    out["ratios"] = {
+        key: round(statistics.median(r["ratios"][key] for r in per_round), 2)
+        for key in per_round[0]["ratios"]
+    }
+    out["per_round"] = [
+        {
+            "load": round(r["load"], 2),
+            "open_s": round(r["open_s"], 2),
+            "floor_open_s": round(r["floor_open_s"], 2),
+            "gpu_cpu_ms_per_render": round(r["gpu_cpu_ms_per_render"], 1),
+            "floor_gpu_cpu_ms_per_render": round(r["floor_gpu_cpu_ms_per_render"], 1),
+            "drawn_median_ms": round(r["drawn_median_ms"], 1),
+            "floor_drawn_median_ms": round(r["floor_drawn_median_ms"], 1),
+            "ratios": r["ratios"],
+        }
+        for r in per_round
+    ]
+    out["load_after"] = os.getloadavg()
     return out
 
 
@@ -395,6 +447,17 @@ def _report(r: dict[str, Any]) -> None:
             "",
         ),
     ]
+    for k, pr in enumerate(r.get("per_round", [])):
+        x = pr["ratios"]
+        rows.append(
+            (
+                f"round {k + 1} (load {pr['load']:.1f}): GPU/frame; drawn; open",
+                f"{x['gpu_cpu_per_render']:.2f}× ; {x['drawn_median']:.2f}× ; {x['open']:.2f}×",
+                f"{pr['gpu_cpu_ms_per_render']:.0f}/{pr['floor_gpu_cpu_ms_per_render']:.0f} ms; "
+                f"{pr['drawn_median_ms']:.0f}/{pr['floor_drawn_median_ms']:.0f} ms; "
+                f"{pr['open_s']:.2f}/{pr['floor_open_s']:.2f} s",
+            )
+        )
     w = max(len(a) for a, _, _ in rows)
     for a, b, c in rows:
         print(f"{a:<{w}}  {b:>22}  {c}")
@@ -404,7 +467,8 @@ if __name__ == "__main__":
     if not os.path.exists(CHROMIUM):
         raise SystemExit(f"{CHROMIUM} is needed for this benchmark (apt-get install chromium)")
     fixed = "--fixed-dpr" in sys.argv
-    res = main(fixed_dpr=fixed)
+    n = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--rounds=")), 3)
+    res = main(fixed_dpr=fixed, rounds=n)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     out = RESULTS.with_name("editor-fixed-dpr.json") if fixed else RESULTS
     out.write_text(json.dumps(res, indent=2))

@@ -10,6 +10,7 @@ Node net tab (``TabView``), so the world view's tools never reach the net.
 from __future__ import annotations
 
 import os
+import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -19,6 +20,7 @@ from app.tabs import CameraPose, TabView
 
 from .labels import Candidate, place, shorten
 from .publishing import Activity
+from .unlit import unlit_glb
 from .view import (
     NODESPACE_COLOR,
     NS_SIZE,
@@ -29,6 +31,7 @@ from .view import (
     Layout,
     arrowheads,
     detail,
+    dot_segments,
     ground_point,
     link_mesh,
     polygon,
@@ -45,6 +48,7 @@ WEIGHT_LABEL_LIMIT = 150
 # Labels are separate scene nodes; beyond this many nodes only the selected ones are labelled.
 NODE_LABEL_LIMIT = int(os.environ.get("EDITOR_NODE_LABEL_LIMIT", "300"))
 SELECTED_LABEL_LIMIT = 50
+STALE_S = 10.0  # a new browser's camera reports from before its first pose: ignored this long
 IDLE_FILL = (55, 60, 75)
 LINK_WIDTH = (0.05, 0.15)  # link width in node radii: base + per unit |weight|
 FOV = float(np.deg2rad(40))
@@ -98,6 +102,8 @@ class Canvas:
         self._wpp: float | None = None  # world units per pixel of this browser's camera
         self._level: Any = None  # the level of detail last drawn
         self._act: Activity | None = None
+        self._pose_seen = False  # the browser has reported a pose the server sent
+        self._pose_sent: float | None = None  # when the first pose was sent
         self._bind_scene()
         self._bind_camera()
 
@@ -108,12 +114,28 @@ class Canvas:
 
         @self.client.camera.on_update
         def _(cam: Any) -> None:
-            if not self.view.shown:
+            if not self.view.shown or self._stale(cam):
                 return  # the World tab moves the same camera
             self._wpp = world_per_px(float(cam.position[2]), float(cam.fov), cam.image_height)
             lay = self._lay
             if lay is not None and detail(lay, self._wpp).level != self._level:
                 self.ctl.post(self.cid, redraw)
+
+    def _stale(self, cam: Any) -> bool:
+        """A new browser's report of the server's initial camera, before the first pose
+        sent to it arrived: ignored (for up to STALE_S), so that the canvas does not draw
+        everything at a zoom the user never sees and then draw it again."""
+        if self._pose_seen:
+            return False
+        req = self.view.requested
+        if req is None:
+            return False
+        if np.allclose(np.asarray(cam.position, float), req.position, rtol=1e-3, atol=1e-6):
+            self._pose_seen = True
+            return False
+        if self._pose_sent is None:
+            self._pose_sent = time.monotonic()
+        return time.monotonic() - self._pose_sent < STALE_S
 
     def _bind_scene(self) -> None:
         sc = self.scene
@@ -145,6 +167,8 @@ class Canvas:
         """Fit the Node net tab's camera to the node space (applied when the tab is shown)."""
         pose = fit_pose(lay)
         self.view.frame(pose)
+        if self._pose_sent is None and self.view.requested is not None:
+            self._pose_sent = time.monotonic()
         self._wpp = world_per_px(pose.position[2], pose.fov, _canvas_px(self.client))
 
     def detail(self, lay: Layout) -> Detail:
@@ -386,20 +410,22 @@ class Canvas:
         # Links (inside and border-crossing) with their arrowheads (bars for negative
         # weights) are plain meshes, one per link type (its colour), rebuilt when the layout
         # changes: viser's screen-space line segments and batched meshes cost software-GL
-        # browsers far more per frame. Width shows |weight|.
-        seg = np.r_[lay.segments(pos), lay.xsegments(pos)]
+        # browsers far more per frame. Width shows |weight|. Zoomed out to dots, all links
+        # are one unlit mesh (``_dot_links``).
         types = [*lay.link_type, *lay.x_type]
         weight = np.r_[lay.link_weight, lay.x_weight]
         width = r * (LINK_WIDTH[0] + LINK_WIDTH[1] * np.minimum(np.abs(weight), 1.0))
         width = np.maximum(width, d.link_min)
-        head = 1.6 * port if d.heads else 0.0  # zoomed out: plain wedges
-        t1, _ = arrowheads(lay, pos)
-        t2, _ = xheads(lay, pos)
-        tip = np.r_[t1, t2]
         tarr = np.asarray(types, dtype=object)
-        present = set(types)
+        present = set() if d.dots else set(types)
         for key in [k for k in self._handles if k.startswith("links/") and k[6:] not in present]:
             self._handles.pop(key).remove()
+        if d.dots:
+            self._dot_links(lay, pos, d, tarr, width)
+            return
+        seg = np.r_[lay.segments(pos), lay.xsegments(pos)]
+        tip = np.r_[arrowheads(lay, pos)[0], xheads(lay, pos)[0]]
+        head = 1.6 * port if d.heads else 0.0  # zoomed out: plain wedges
         for t in sorted(present):
             m = tarr == t
             v, f = link_mesh(seg[m], width[m], tip[m], head, weight[m] < 0, -0.01 * r)
@@ -419,6 +445,31 @@ class Canvas:
             else:
                 with self.client.atomic():
                     h.vertices, h.faces = v, f
+
+    def _dot_links(
+        self, lay: Layout, pos: np.ndarray, d: Detail, types: np.ndarray, width: np.ndarray
+    ) -> None:
+        """Every link as one unlit mesh of plain wedges, dot edge to dot edge (there are no
+        ports to start from, and no arrowheads at this size): one draw call for all link
+        types, the cheapest shader (``unlit``). Nodes cannot be dragged at this zoom, so the
+        mesh changes only with the layout or the zoom level."""
+        seg, shown = dot_segments(lay, pos, d.body)
+        key = "links/dots"
+        h = self._handles.get(key)
+        if not shown.any():
+            if h is not None:
+                self._handles.pop(key).remove()
+            return
+        seg, types, width = seg[shown], types[shown], width[shown]
+        v, f = link_mesh(seg, width, seg[:, 1], 0.0, np.zeros(len(seg), bool), -0.01 * lay.r)
+        colors = np.repeat(type_colors(list(types)), 3, axis=0)  # 3 vertices per wedge
+        data = unlit_glb(v, f, colors)
+        if h is None:
+            self._handles[key] = self.scene.add_glb(
+                f"{ROOT_NAME}/{key}", data, cast_shadow=False, receive_shadow=False
+            )
+        else:
+            h.glb_data = data
 
     def _kept(self, key: str, n: int) -> Any:
         """The colours a point cloud shows now if it keeps its size, else those of the last

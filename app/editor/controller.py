@@ -170,7 +170,10 @@ class Controller(RequestQueue):
 
     # ------------------------------------------------------------------ clients
     def connect(self, _cs: ClientState | None, client_id: int, port: ClientPort) -> None:
+        """A new browser: its net is drawn now, before its panel is built (the scene's
+        messages go out first, so the browser draws the net while the panel follows)."""
         self.clients[client_id] = ClientState(client_id, port)
+        self.publish()
 
     def disconnect(self, cs: ClientState | None) -> None:
         if cs is not None:

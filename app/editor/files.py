@@ -34,7 +34,11 @@ class Files:
         path = c.nets_dir / fname
         if not path.is_file():
             raise FormError(f"no net file {fname} in {c.nets_dir}")
-        c.replace_session(open_session(path, c.setup_net))
+        session = open_session(path, c.setup_net)
+        c.replace_session(session)
+        if session.laid_out:  # the file's nodes had no positions, or overlapped
+            where = ", ".join(c.net.nodespace(u).name or u for u in session.laid_out)
+            c.notify_all(cs, "Laid out", f"{fname}: {where} (saved only when you save)")
 
     def _save(self, path: Path) -> str:
         c = self.c

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -15,6 +17,49 @@ from .session import Session, open_session
 
 DEFAULT_NETS_DIR = Path(__file__).resolve().parents[2] / "saved_nets"
 DEFAULT_NET_NAMES = ("braitenberg.json",)
+SCENE_FIRST_S = 5.0  # a new browser's panel waits at most this long for its net to be drawn
+# The icons of the panel (ui.py), read before the first browser connects (a test checks
+# that every icon the panel uses is here).
+PANEL_ICONS = (
+    viser.Icon.ARROW_BACK_UP,
+    viser.Icon.ARROW_DOWN,
+    viser.Icon.ARROW_FORWARD_UP,
+    viser.Icon.ARROW_UP,
+    viser.Icon.CHART_LINE,
+    viser.Icon.CODE,
+    viser.Icon.DEVICE_FLOPPY,
+    viser.Icon.DOWNLOAD,
+    viser.Icon.FILE_PLUS,
+    viser.Icon.FOCUS_CENTERED,
+    viser.Icon.FOLDER,
+    viser.Icon.FOLDER_OPEN,
+    viser.Icon.GRAPH,
+    viser.Icon.HIERARCHY,
+    viser.Icon.INFO_CIRCLE,
+    viser.Icon.PENCIL,
+    viser.Icon.PLAYER_PAUSE,
+    viser.Icon.PLAYER_PLAY,
+    viser.Icon.PLAYER_TRACK_NEXT,
+    viser.Icon.PLAYER_TRACK_PREV,
+    viser.Icon.REFRESH,
+    viser.Icon.TRASH,
+)
+
+
+def warm_icons() -> None:
+    """Read the panel's icons before the first browser connects.
+
+    viser reads each icon from its icon zip on first use and parses the zip's index of
+    4,285 files every time (0.04-0.15 s per icon here), which made the first browser's
+    panel take 1-3.5 s to build; later reads come from viser's cache. Only a cache warm-up:
+    without it (another viser) the panel is built the same way, more slowly.
+    """
+    try:
+        from viser._icons import svg_from_icon
+    except ImportError:
+        return
+    for icon in PANEL_ICONS:
+        svg_from_icon(icon)
 
 
 def default_session(
@@ -84,6 +129,7 @@ class EditorPanel:
 
     def start(self, server: Any) -> None:
         self.server = server
+        threading.Thread(target=warm_icons, name="editor-icons", daemon=True).start()
         loopback = bool(getattr(server, "loopback", False))
         # an explicit True cannot override a non-loopback bind: Python would run for anyone
         allow = loopback if self.allow_python is None else (self.allow_python and loopback)
@@ -96,7 +142,9 @@ class EditorPanel:
         ctl = self.controller
         ui = ClientUI(client, ctl, tab, view)
         self.uis[client.client_id] = ui
-        ctl.post(None, ctl.connect, client.client_id, ui)  # draws the net now
+        drawn = ctl.post(None, ctl.connect, client.client_id, ui)  # draws the net now
+        with contextlib.suppress(TimeoutError):  # the panel is built after the scene is sent
+            drawn.result(timeout=SCENE_FIRST_S)
         ui.build_gui()
         ctl.wake()  # publish the panel's contents
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from core.nodenet import Nodenet
+from core.nodenet.layout import lay_out_overlapping
 from core.nodenet.persist import MonitorModel, load_net_file
 from core.nodenet.scripts import script_state as core_script_state
 from core.nodenet.scripts import script_states as core_script_states
@@ -33,12 +34,20 @@ class Session:
     path: Path | None = None
     monitors: list[MonitorModel] = field(default_factory=list)
     before_step: Driver | None = None
+    laid_out: list[str] = field(default_factory=list)  # node spaces laid out on opening
 
 
 def open_session(path: Path, prepare: Driver | None = None) -> Session:
-    """Load a net file with its monitor definitions (``prepare`` registers native types)."""
+    """Load a net file with its monitor definitions (``prepare`` registers native types).
+
+    Node spaces whose nodes have no positions or overlap (``layout.overlapping``) are laid
+    out (``layout.lay_out_overlapping``) as the net is opened: the file is not changed
+    until the user saves, and the layout is part of the opened net, not an undo step.
+    ``laid_out`` names those node spaces."""
     net, monitors = load_net_file(path, prepare)
-    return Session(net, Path(path), monitors)
+    session = Session(net, Path(path), monitors)
+    session.laid_out = lay_out_overlapping(net)
+    return session
 
 
 def script_states(net: Nodenet) -> dict[str, str]:

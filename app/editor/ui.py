@@ -10,6 +10,7 @@ node spaces of the same net.
 
 from __future__ import annotations
 
+import functools
 import time
 from typing import Any
 
@@ -189,7 +190,7 @@ class ClientUI(Canvas):
             click(gui.add_button("Save as"), files.save_as, self.f_saveas)
         with tabs.add_tab("Legend", viser.Icon.INFO_CIRCLE):
             gui.add_markdown(LEGEND_HELP)
-            self.legend = gui.add_image(legend_image(), format="png")
+            self.legend = gui.add_image(_legend(), format="png")
         with gui.add_folder("Inspector"):
             self.insp_md = gui.add_markdown("Nothing selected")
             self.f_name = gui.add_text("Name", "")
@@ -433,6 +434,12 @@ class ClientUI(Canvas):
 
     def download(self, filename: str, content: bytes) -> None:
         self.client.send_file_download(filename, content)
+
+
+@functools.cache
+def _legend() -> np.ndarray:
+    """The legend picture (the same for every browser: drawn once)."""
+    return legend_image()
 
 
 def _crumb_label(uid: str, name: str) -> str:

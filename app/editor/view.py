@@ -443,6 +443,35 @@ def xheads(lay: Layout, pos: np.ndarray | None = None) -> tuple[np.ndarray, np.n
     return heads(lay.xsegments(pos), back)
 
 
+def dot_segments(lay: Layout, pos: np.ndarray, body: float) -> tuple[np.ndarray, np.ndarray]:
+    """The links as drawn when nodes are dots (no ports): (E + X, 2, 2) segments from node
+    centre towards node centre (border-crossing links: towards their box or portal), each
+    end cut back to the edge of what it touches, and which of them are long enough to show.
+
+    The parts under a dot are never seen, and a software-GL browser pays per pixel row of
+    every triangle on every frame: at the fitted zoom of a dense space this is a fifth to a
+    half of each link.
+    """
+    gn, sn = lay.gate_node[lay.link_gate], lay.slot_node[lay.link_slot]
+    a, b = pos[gn], pos[sn]
+    ta = tb = np.full(len(a), body)
+    if len(lay.x_ids):
+        o = lay.x_out
+        node = np.zeros(len(o), np.int64)
+        node[o] = lay.gate_node[lay.x_port[o]]
+        node[~o] = lay.slot_node[lay.x_port[~o]]
+        here, far = pos[node], lay.x_end
+        a = np.r_[a, np.where(o[:, None], here, far)]
+        b = np.r_[b, np.where(o[:, None], far, here)]
+        ta = np.r_[ta, np.where(o, body, lay.x_end_r)]
+        tb = np.r_[tb, np.where(o, lay.x_end_r, body)]
+    d = b - a
+    length = np.linalg.norm(d, axis=1)
+    u = d / np.maximum(length, 1e-12)[:, None]
+    seg = np.stack([a + u * ta[:, None], b - u * tb[:, None]], axis=1)
+    return seg, length > ta + tb
+
+
 # ---------------------------------------------------------------------------- level of detail
 MIN_BODY_PX = 4.0  # node bodies are never drawn smaller than this radius on screen
 MIN_LINK_PX = 1.2  # nor links thinner
@@ -618,12 +647,15 @@ def link_mesh(
 ) -> tuple[np.ndarray, np.ndarray]:
     """One plain mesh for links, few triangles each (software GL pays per triangle): a
     wedge ``width`` wide at the source narrowing to ``tip``, and at ``tip`` a triangle
-    pointing along the link, or a bar across it for negative weights.
+    pointing along the link, or a bar across it for negative weights. ``size`` 0 (no
+    arrowheads at this zoom): the wedges alone, one triangle per link.
 
     Returns (vertices (V, 3) float32, faces (F, 3) uint32).
     """
     if len(seg) == 0:
         return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32)
+    if size <= 0:  # no zero-sized heads: software GL still sets up every triangle
+        negative = np.zeros(len(seg), bool)
     d = seg[:, 1] - seg[:, 0]
     u = d / np.maximum(np.linalg.norm(d, axis=1), 1e-12)[:, None]
     n = np.c_[-u[:, 1], u[:, 0]]
@@ -637,7 +669,9 @@ def link_mesh(
             continue
         am, tm, um, nm, hm = a[m], tip[m], u[m], n[m], hw[m]
         wedge = [am - nm * hm, tm + 0.2 * s * um, am + nm * hm]
-        if shape == "arrow":
+        if s <= 0:
+            head, local = [], [[0, 1, 2]]
+        elif shape == "arrow":
             head = [
                 tm + s * um,
                 tm + s * (-0.5 * um + 0.866 * nm),

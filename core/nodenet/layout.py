@@ -439,6 +439,37 @@ def lay_out_net(net: Nodenet) -> None:
             net.move_nodespace(uid, pos)
 
 
+def overlapping(net: Nodenet, nodespace: str) -> bool:
+    """Whether the nodes and child node spaces of ``nodespace`` need a layout: at least two
+    of them, and at least half of them at exactly the position of another one (a file
+    without positions puts every node at the origin). Nets drawn by hand are left alone."""
+    with net.lock:
+        pts = [net.node(u).position for u in net.nodes(nodespace)]
+        pts += [net.nodespace(u).position for u in net.nodespaces(nodespace)]
+    if len(pts) < 2:
+        return False
+    _, inverse, counts = np.unique(
+        np.asarray(pts, float).reshape(-1, 2), axis=0, return_inverse=True, return_counts=True
+    )
+    shared = int((counts[inverse.reshape(-1)] > 1).sum())
+    return 2 * shared >= len(pts)
+
+
+def lay_out_overlapping(net: Nodenet) -> list[str]:
+    """Lay out, in place, every node space of ``net`` whose items overlap (``overlapping``);
+    returns those node spaces (outermost first). What the editor does when it opens a net."""
+    done: list[str] = []
+    for ns in net.nodespaces():
+        if overlapping(net, ns):
+            pl = layout_nodespace(net, ns)
+            for uid, pos in zip(pl.nodes, pl.node_positions, strict=True):
+                net.move_node(uid, pos)
+            for uid, pos in zip(pl.spaces, pl.space_positions, strict=True):
+                net.move_nodespace(uid, pos)
+            done.append(ns)
+    return done
+
+
 def relayout_file(path: str) -> int:
     """Lay out every node space of the net file at ``path`` in place: only the ``position``
     entries of nodes and node spaces change (the rest of the file is kept as it is).
