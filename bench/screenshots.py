@@ -37,7 +37,8 @@ def editor_shots(out: Path, only: list[str] | None = None) -> list[Path]:
     from app.editor import EditorPanel
     from app.editor.panel import DEFAULT_NETS_DIR, default_session
     from app.server import AppServer
-    from tests.app.browser import open_page
+    from tests.app.browser import open_page, wait_scene
+    from tests.waiting import wait_until
 
     names = sorted(p.stem for p in DEFAULT_NETS_DIR.glob("*.json"))
     names = [n for n in names if not only or n in only]
@@ -49,6 +50,9 @@ def editor_shots(out: Path, only: list[str] | None = None) -> list[Path]:
             browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
             page = open_page(browser, server.url, **SIZE)
             ctl = panel.controller
+            # the first browser's panel and net are in place before the first net is opened
+            wait_until(lambda: any(u.gui_ready for u in panel.uis.values()), what="the panel")
+            wait_scene(page, "/net/act/nodes")
             for name in names:
                 ctl.call(None, ctl.files.open, name)
                 _settle(page, panel, 2.0)
