@@ -432,11 +432,14 @@ def lay_out_net(net: Nodenet) -> None:
     """Lay out every node space of ``net`` in place (what the shipped example builders and
     ``python -m core.nodenet.layout`` do)."""
     for ns in net.nodespaces():
-        pl = layout_nodespace(net, ns)
-        for uid, pos in zip(pl.nodes, pl.node_positions, strict=True):
-            net.move_node(uid, pos)
-        for uid, pos in zip(pl.spaces, pl.space_positions, strict=True):
-            net.move_nodespace(uid, pos)
+        _place(net, layout_nodespace(net, ns))
+
+
+def _place(net: Nodenet, pl: Placement) -> None:
+    for uid, pos in zip(pl.nodes, pl.node_positions, strict=True):
+        net.move_node(uid, pos)
+    for uid, pos in zip(pl.spaces, pl.space_positions, strict=True):
+        net.move_nodespace(uid, pos)
 
 
 def overlapping(net: Nodenet, nodespace: str) -> bool:
@@ -461,11 +464,7 @@ def lay_out_overlapping(net: Nodenet) -> list[str]:
     done: list[str] = []
     for ns in net.nodespaces():
         if overlapping(net, ns):
-            pl = layout_nodespace(net, ns)
-            for uid, pos in zip(pl.nodes, pl.node_positions, strict=True):
-                net.move_node(uid, pos)
-            for uid, pos in zip(pl.spaces, pl.space_positions, strict=True):
-                net.move_nodespace(uid, pos)
+            _place(net, layout_nodespace(net, ns))
             done.append(ns)
     return done
 
