@@ -167,6 +167,20 @@ def cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return 0
 
 
+def cmd_layout(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    """``layout FILE...``: lay out every node space of each net file in place (only positions
+    change). Every file is loaded first, so a bad one stops the command before any is written."""
+    from .nodenet.layout import relayout_file
+
+    natives = NativeModules(args.native_modules)
+    natives.load()
+    for f in args.files:
+        load_net_file(f, prepare=natives.install)
+    for f in args.files:
+        out.write(f"{f}: {relayout_file(f)} positions\n")
+    return 0
+
+
 def build_parser(prog: str = "python -m core") -> argparse.ArgumentParser:
     """The CLI's argument parser (``prog`` is the name shown in usage lines)."""
     p = OneLineParser(prog=prog, description="Run and inspect MicroPsi node nets headless.")
@@ -200,6 +214,11 @@ def build_parser(prog: str = "python -m core") -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="counts by node type, node spaces")
     i.add_argument("net")
     i.add_argument("--native-modules", default="native_modules")
+    lay = sub.add_parser(
+        "layout", help="lay out net files in place (layered by link type; only positions change)"
+    )
+    lay.add_argument("files", nargs="+", metavar="FILE")
+    lay.add_argument("--native-modules", default="native_modules")
     add_sweep_parser(sub)
     from .agents.cli import add_world_parser  # python -m core world run ...
 
@@ -207,7 +226,13 @@ def build_parser(prog: str = "python -m core") -> argparse.ArgumentParser:
     return p
 
 
-COMMANDS = {"run": cmd_run, "validate": cmd_validate, "schema": cmd_schema, "info": cmd_info}
+COMMANDS = {
+    "run": cmd_run,
+    "validate": cmd_validate,
+    "schema": cmd_schema,
+    "info": cmd_info,
+    "layout": cmd_layout,
+}
 
 
 def main(

@@ -62,6 +62,7 @@ class Status:
     python_monitors: bool
     datasources: tuple[str, ...] = ()  # the names the net's sensors (and feedback) read
     armed: str = ""  # the type Create will place at the next click on empty canvas
+    driver: str = ""  # who steps the net when the editor's runner does not (Session.driver)
 
 
 @dataclass
@@ -294,6 +295,7 @@ class Publisher:
             monitors=[(m.id, m.name) for m in c.runner.monitors],
             python_monitors=c.allow_python,
             datasources=self._datasource_names(),
+            driver=s.driver,
         )
 
     def _datasource_names(self) -> tuple[str, ...]:

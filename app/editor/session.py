@@ -27,7 +27,9 @@ class Session:
     """A net being edited and where it came from.
 
     ``monitors`` are the definitions read from the file (the controller installs them in
-    its runner); ``before_step`` is an environment that writes DataSources before each step.
+    its runner); ``before_step`` is an environment that writes DataSources before each step;
+    ``driver`` names who steps the net when the editor does not (the world, for an agent's
+    live net), so the panel does not call a net the world is running "paused".
     """
 
     net: Nodenet
@@ -35,6 +37,7 @@ class Session:
     monitors: list[MonitorModel] = field(default_factory=list)
     before_step: Driver | None = None
     laid_out: list[str] = field(default_factory=list)  # node spaces laid out on opening
+    driver: str = ""
 
 
 def open_session(path: Path, prepare: Driver | None = None) -> Session:

@@ -52,6 +52,18 @@ LEGEND_HELP = (
 PALETTE = ("#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#42d4f4", "#f032e6")
 
 
+def step_text(st: Status, step: int) -> str:
+    """The panel's step line: the step, and whether the editor runs the net, something else
+    (``st.driver``, e.g. the world) steps it, or it is paused."""
+    if st.running:
+        run = f"running at {st.rate:g} steps/s"
+    elif st.driver:
+        run = f"stepped by {st.driver}"
+    else:
+        run = "paused"
+    return f"**step {step}** · {run}"
+
+
 class ClientUI(Canvas):
     """Canvas and panels of the editor for one connected browser."""
 
@@ -295,14 +307,11 @@ class ClientUI(Canvas):
         the colours, so while running it follows at most STEP_TEXT_HZ."""
         st = self._status
         now = time.monotonic()
-        if st is None or (st.running and now - self._step_text_at < 1 / STEP_TEXT_HZ):
+        moving = st is not None and (st.running or bool(st.driver))
+        if st is None or (moving and now - self._step_text_at < 1 / STEP_TEXT_HZ):
             return
         self._step_text_at = now
-        self.step_md.content = self._step_text(st, step)
-
-    def _step_text(self, st: Status, step: int) -> str:
-        run = f"running at {st.rate:g} steps/s" if st.running else "paused"
-        return f"**step {step}** · {run}"
+        self.step_md.content = step_text(st, step)
 
     def show_status(self, st: Status) -> None:
         old = self._status

@@ -50,6 +50,7 @@ class EditorLink:
         def world_drives(_cs: Any) -> None:
             if ctl.session.net is net:
                 ctl.session.before_step = None  # the world drives this net
+                ctl.session.driver = "the world"
             self.shown = net
 
         if not self.showing(net):

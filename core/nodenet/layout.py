@@ -496,10 +496,3 @@ def relayout_file(path: str) -> int:
     tmp.write_text(json.dumps(raw, indent=1) + "\n", encoding="utf-8")
     tmp.replace(p)
     return len(new) + len(spaces)
-
-
-if __name__ == "__main__":  # python -m core.nodenet.layout saved_nets/*.json
-    import sys
-
-    for f in sys.argv[1:]:
-        print(f"{f}: {relayout_file(f)} positions")

@@ -10,6 +10,7 @@ from typing import Any
 
 from app.editor.controller import Controller
 from app.editor.session import Session
+from app.editor.ui import step_text
 from app.worldview.model import WorldSession
 from app.worldview.nets import NetCatalogue
 from app.worldview.panel import WorldViewPanel
@@ -24,12 +25,16 @@ class Port:
     def __init__(self) -> None:
         self.layouts: list[Any] = []
         self.notes: list[tuple[str, str, str]] = []
+        self.statuses: list[Any] = []
 
     def __getattr__(self, name: str) -> Any:
         return lambda *a, **k: None  # everything else a browser is sent
 
     def show_layout(self, lay: Any) -> None:
         self.layouts.append(lay)
+
+    def show_status(self, st: Any) -> None:
+        self.statuses.append(st)
 
     def notify(self, title: str, body: str, color: str = "blue") -> None:
         self.notes.append((title, body, color))
@@ -59,6 +64,10 @@ def test_open_its_net_shows_sensors_schemas_percepts_and_situations(tmp_path: Pa
         spaces = {net.nodespace(s).name: s for s in net.nodespaces(net.root)}
         editor.call(1, lambda _cs: None)  # the queue has run: the layout is sent
         root = port.layouts[-1]
+        # the editor does not run this net, the world does: the panel says so
+        st = port.statuses[-1]
+        assert st.driver == "the world" and not st.running
+        assert step_text(st, st.step) == f"**step {st.step}** · stepped by the world"
         for name in ("senses", "features", "schemas", "objects", "perception", "protocol"):
             assert name in root.ns_names, name
 
