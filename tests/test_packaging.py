@@ -105,7 +105,7 @@ def test_headless_install_runs_a_saved_net_without_the_web_stack(tmp_path: Path)
     work.mkdir()
     done = _run([str(venv / "bin" / "micropsi"), "--help"], work, env)
     assert done.returncode == 0 and done.stdout.startswith("usage: micropsi [-h]")
-    assert "{run,validate,schema,info,sweep" in done.stdout
+    assert "{run,validate,schema,info,layout,sweep,world}" in done.stdout
     shutil.copy2(ROOT / "saved_nets" / "braitenberg.json", work / "net.json")
     run = ["run", "net.json", "--steps", "4", "--set", "light.left=0.8", "--trace", "t.csv"]
     done = _run([str(venv / "bin" / "micropsi"), *run], work, env)
