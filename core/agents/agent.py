@@ -44,13 +44,13 @@ from core.world import (
 
 from .build import ensure_motor
 from .layout import ensure_layout
-from .memory import ACTIONS, CONSUMPTIVE, MOVES, REVERSE, ProtocolMemory, Situation
+from .memory import ACTIONS, CONSUMPTIVE, MOVES, REVERSE, ProtocolMemory
 from .motivation import E_MIN, MODULATORS, PHYSICAL, URGES, Motivation
 from .motor import Motor
 from .percepts import Field
 from .planner import Plan, make_plan
 from .recognition import Recogniser
-from .state import LifeLog, Pending, RunningPlan, Tracked
+from .state import LifeLog, Pending, RunningPlan
 
 DEPTH_MIN, DEPTH_RES = 40, 60  # BFS depth 40 + 60 R: even a hurried plan can lead home
 GOAL_MIN = 0.1  # predicted (scaled) satisfaction that makes a place a goal
@@ -93,6 +93,7 @@ class Agent:
     ``sense()``, ``think()``, ``act()`` are one round (``core.world.Lockstep`` runs them for
     many agents and steps the world once); ``tick()`` is a round for an agent alone in its
     world, ``run(n)`` until death or n ticks; ``second_life(world)`` gives the net a new body.
+    ``field`` (core.agents.percepts.Field) is what it perceives now.
     """
 
     def __init__(
@@ -169,8 +170,6 @@ class Agent:
         self.harmed_by: str | None = None
         self._reversed = False
         self._heading: str | None = None
-        # perception starts afresh with the body (core.agents.percepts)
-        self.field.tracked, self.field.ground_code, self.field.situation = {}, None, None
         self.motor = Motor()
         self.wheeled = False
 
@@ -317,7 +316,7 @@ class Agent:
         self._out = self._choose()
         if self.started is not None and self.pending is None:
             lv = (body["food"], body["water"], body["integrity"])
-            self.pending = Pending(self.started, self.sit, lv, self.percept)
+            self.pending = Pending(self.started, self.sit, lv, self.field.situation)
             if self.wheeled and self.started in GRID_MOVES:
                 self._out.pop(self.started, None)  # the motor program makes the move
                 self.motor.start(self.started, values["body.x"], values["body.y"])
@@ -378,34 +377,6 @@ class Agent:
     def _perceive(self, values: dict[str, float], expected: Mapping[str, float]) -> str:
         """Perceive the field (core.agents.percepts): the situation node it makes up."""
         return self.field.perceive(values, expected, self.spec, self._tested())
-
-    # the field's state, read and restored by core.agents.state and the app
-    @property
-    def tracked(self) -> dict[tuple[int, float, float], Tracked]:
-        """Objects of the field recognised so far (by where they stand), with percept nodes."""
-        return self.field.tracked
-
-    @tracked.setter
-    def tracked(self, value: dict[tuple[int, float, float], Tracked]) -> None:
-        self.field.tracked = value
-
-    @property
-    def ground_code(self) -> int | None:
-        """The terrain code last perceived under the agent."""
-        return self.field.ground_code
-
-    @ground_code.setter
-    def ground_code(self, value: int | None) -> None:
-        self.field.ground_code = value
-
-    @property
-    def percept(self) -> Situation | None:
-        """The arrangement perceived last."""
-        return self.field.situation
-
-    @percept.setter
-    def percept(self, value: Situation | None) -> None:
-        self.field.situation = value
 
     # ---------------------------------------------------------------- learning
     def _on_result(self, action: str, ok: bool, values: dict[str, float]) -> None:
@@ -543,7 +514,8 @@ class Agent:
 
     def _decide(self, values: dict[str, float]) -> None:
         mot, mem = self.motivation, self.memory
-        here = self.percept.here() if self.percept is not None else ()
+        percept = self.field.situation
+        here = percept.here() if percept is not None else ()
         cur = mot.motive
         at_hand = self._serves(here, cur) if cur in PHYSICAL else None
         if (
@@ -582,7 +554,8 @@ class Agent:
     def _trial(self, motive: str) -> bool:
         """Trial and error: a consumptive action where something within reach was never tried
         with it."""
-        here = self.percept.here() if self.percept is not None else ()
+        percept = self.field.situation
+        here = percept.here() if percept is not None else ()
         mem = self.memory
         for a in CONSUMPTIVE:
             if not mem.untested(here, a):

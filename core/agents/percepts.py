@@ -130,12 +130,13 @@ class Field:
             net.move_nodes([u for u, _ in moved], [p for _, p in moved])
 
     def clear(self) -> None:
-        """Forget the field (a new body): percept nodes deleted, nothing tracked."""
+        """Forget the field (a new body): percept nodes deleted, nothing tracked or perceived."""
         gone = [t.percept for t in self.tracked.values() if t.percept]
         if gone:
             self.net.delete_nodes(gone)
         self.tracked = {}
         self.ground_code = None
+        self.situation = None
 
 
 __all__ = ["Field", "percept_name"]

@@ -198,7 +198,7 @@ def agent_state(agent: Agent) -> dict[str, Any]:
             goal=rp.goal,
         ),
         sit=agent.sit,
-        percept=None if agent.percept is None else agent.percept.name(),
+        percept=None if agent.field.situation is None else agent.field.situation.name(),
         depleted=[(x, y, a, t) for ((x, y), a), t in agent.depleted.items()],
         harmed_by=agent.harmed_by,
         reversed=agent._reversed,  # noqa: SLF001 - the agent's own state, saved by its module
@@ -207,9 +207,9 @@ def agent_state(agent: Agent) -> dict[str, Any]:
         trace=trace,
         seen=agent.port.feedback_state() if agent.port is not None else {},
         tracked=[
-            (k[0], k[1], k[2], t.concept, t.name, t.percept) for k, t in agent.tracked.items()
+            (k[0], k[1], k[2], t.concept, t.name, t.percept) for k, t in agent.field.tracked.items()
         ],
-        ground_code=agent.ground_code,
+        ground_code=agent.field.ground_code,
         motor=None
         if agent.motor.action is None
         else (
@@ -299,7 +299,7 @@ def restore_agent_state(agent: Agent, state: dict[str, Any]) -> None:
         )
     )
     agent.sit = m.sit
-    agent.percept = None if m.percept is None else Situation.parse(m.percept)
+    agent.field.situation = None if m.percept is None else Situation.parse(m.percept)
     agent.depleted = {((x, y), a): t for x, y, a, t in m.depleted}
     agent.harmed_by = m.harmed_by
     agent._reversed = m.reversed  # noqa: SLF001
@@ -308,8 +308,8 @@ def restore_agent_state(agent: Agent, state: dict[str, Any]) -> None:
     agent.memory.trace = trace
     if agent.port is not None:
         agent.port.set_feedback_state(m.seen)
-    agent.tracked = {(g, x, y): Tracked(c, n, p) for g, x, y, c, n, p in m.tracked}
-    agent.ground_code = m.ground_code
+    agent.field.tracked = {(g, x, y): Tracked(c, n, p) for g, x, y, c, n, p in m.tracked}
+    agent.field.ground_code = m.ground_code
     mo = agent.motor
     if m.motor is None:
         mo.action = None

@@ -246,7 +246,7 @@ def test_situations_are_spatial_arrangements_of_recognised_objects() -> None:
     # the percepts space holds the field: an instance per object, cat-linked to its concept
     ps = ag.recogniser.perception.percept_space
     percepts = net.nodes(ps)
-    assert len(percepts) == len(ag.tracked) > 0
-    for t in ag.tracked.values():
+    assert len(percepts) == len(ag.field.tracked) > 0
+    for t in ag.field.tracked.values():
         (cat,) = net.outgoing_links(t.percept, "cat")
         assert cat.target == t.concept

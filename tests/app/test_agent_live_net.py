@@ -94,7 +94,7 @@ def test_open_its_net_shows_sensors_schemas_percepts_and_situations(tmp_path: Pa
         editor.call(1, editor.edits.enter, percepts)
         _wait(lambda: port.layouts[-1].nodespace == percepts)
         lay = port.layouts[-1]
-        assert len(lay.names) == len(agent.tracked) > 0
+        assert len(lay.names) == len(agent.field.tracked) > 0
         assert all(" at " in n for n in lay.names)
     finally:
         panel.controller.stop()
