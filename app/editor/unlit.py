@@ -20,12 +20,15 @@ from trimesh.exchange.gltf import export_glb
 UNLIT = "KHR_materials_unlit"
 
 
+def srgb_decode(c: np.ndarray) -> np.ndarray:
+    """sRGB values in [0, 1] as linear ones (the sRGB transfer function, inverted)."""
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
 def srgb_to_linear(rgb: np.ndarray) -> np.ndarray:
     """uint8 sRGB colours as uint8 linear ones (glTF vertex colours are linear; three.js
     shows them as the sRGB colour they came from, to within one or two levels)."""
-    c = np.asarray(rgb, float) / 255.0
-    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-    return np.round(255.0 * lin).astype(np.uint8)
+    return np.round(255.0 * srgb_decode(np.asarray(rgb, float) / 255.0)).astype(np.uint8)
 
 
 def _unlit(tree: dict[str, Any]) -> None:

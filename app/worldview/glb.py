@@ -24,6 +24,8 @@ import numpy as np
 from PIL import Image
 from scipy.optimize import least_squares
 
+from app.editor.unlit import srgb_decode
+
 # three.js's ACESFilmicToneMapping (sRGB -> AP1 with the RRT saturation, and back), rows
 # as applied to a column vector.
 _ACES_IN = np.array(
@@ -34,10 +36,6 @@ _ACES_OUT = np.array(
 )
 
 
-def _decode(c: np.ndarray) -> np.ndarray:
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-
-
 def _encode(lin: np.ndarray) -> np.ndarray:
     lin = np.maximum(lin, 0.0)
     return np.where(lin <= 0.0031308, 12.92 * lin, 1.055 * lin ** (1 / 2.4) - 0.055)
@@ -45,7 +43,7 @@ def _encode(lin: np.ndarray) -> np.ndarray:
 
 def tone_mapped(srgb: np.ndarray) -> np.ndarray:
     """What the canvas shows (0-255 floats) for a texture colour ``srgb`` (0-255), (..., 3)."""
-    c = _decode(np.asarray(srgb, float) / 255.0) / 0.6
+    c = srgb_decode(np.asarray(srgb, float) / 255.0) / 0.6
     c = c @ _ACES_IN.T
     c = (c * (c + 0.0245786) - 0.000090537) / (c * (0.983729 * c + 0.4329510) + 0.238081)
     return _encode(np.clip(c @ _ACES_OUT.T, 0.0, 1.0)) * 255.0

@@ -136,18 +136,23 @@ def ground_point(
 
 
 # ---------------------------------------------------------------------------- terrain
+def _palette(world: World) -> np.ndarray:
+    """The terrain types' colours as uint8 RGB, by terrain code."""
+    return np.round(np.array([ty.colour for ty in world.terrain.types]) * 255).astype(np.uint8)
+
+
 def terrain_texture(world: World) -> tuple[np.ndarray, float, float]:
     """The terrain as one texel per cell (row 0 = the south edge), in the colours that the
     canvas shows as the terrain palette (see glb.py), and its size in world units."""
     t = world.terrain
-    palette = np.round(np.array([ty.colour for ty in t.types]) * 255).astype(np.uint8)
-    return np.ascontiguousarray(precompensate(palette)[t.codes]), float(t.width), float(t.height)
+    texels = precompensate(_palette(world))[t.codes]
+    return np.ascontiguousarray(texels), float(t.width), float(t.height)
 
 
 def ground_colours(world: World, xy: np.ndarray) -> np.ndarray:
     """The terrain colour (uint8) under each world point ``xy`` (N, 2)."""
     t = world.terrain
-    palette = np.round(np.array([ty.colour for ty in t.types]) * 255).astype(np.uint8)
+    palette = _palette(world)
     cell = np.floor(np.asarray(xy, float).reshape(-1, 2) / t.cell_size).astype(int)
     c = np.clip(cell[:, 0], 0, t.cols - 1)
     r = np.clip(cell[:, 1], 0, t.rows - 1)
@@ -338,8 +343,7 @@ def minimap_image(world: World, selected: int | None = None, size: int = 240) ->
     (the selected one magenta) — for the floating mini-map shown beside the editor."""
     t = world.terrain
     k = max(1, size // max(t.rows, t.cols))
-    palette = np.round(np.array([ty.colour for ty in t.types]) * 255).astype(np.uint8)
-    img = np.repeat(np.repeat(palette[t.codes], k, axis=0), k, axis=1)
+    img = np.repeat(np.repeat(_palette(world)[t.codes], k, axis=0), k, axis=1)
     ppu = k / t.cell_size
     o = world.objects_view()
     if len(o["id"]):
