@@ -8,9 +8,7 @@ the panel's icons read before any browser connects.
 
 from __future__ import annotations
 
-import json
 import re
-import struct
 from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
@@ -24,16 +22,7 @@ from app.editor.unlit import UNLIT, srgb_to_linear, unlit_glb
 from app.editor.view import build_layout, dot_segments, link_mesh
 from core.nodenet import Nodenet
 
-
-def _glb_parts(data: bytes) -> tuple[dict[str, Any], bytes]:
-    magic, version, length = struct.unpack_from("<4sII", data, 0)
-    assert (magic, version, length) == (b"glTF", 2, len(data))
-    jlen, jtype = struct.unpack_from("<I4s", data, 12)
-    assert jtype == b"JSON"
-    doc = json.loads(data[20 : 20 + jlen])
-    blen, btype = struct.unpack_from("<I4s", data, 20 + jlen)
-    assert btype == b"BIN\0"
-    return doc, data[28 + jlen : 28 + jlen + blen]
+from .gltf import glb_parts
 
 
 def test_dot_links_run_from_dot_edge_to_dot_edge() -> None:
@@ -62,7 +51,7 @@ def test_unlit_glb_holds_the_triangles_their_linear_colours_and_an_unlit_materia
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 2, 0], [3, 2, 0], [2, 3, 0]], np.float32)
     f = np.array([[0, 1, 2], [3, 4, 5]])
     rgb = np.repeat(np.array([[150, 150, 150], [20, 110, 40]], np.uint8), 3, axis=0)
-    doc, binary = _glb_parts(unlit_glb(v, f, rgb))
+    doc, binary = glb_parts(unlit_glb(v, f, rgb))
     assert UNLIT in doc["extensionsUsed"]
     (mat,) = doc["materials"]
     assert UNLIT in mat["extensions"] and mat["doubleSided"]

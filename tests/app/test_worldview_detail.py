@@ -4,8 +4,6 @@ clients records what the scene holds). See docs/worldview.md, "Level of detail".
 from __future__ import annotations
 
 import io
-import json
-import struct
 from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
@@ -31,25 +29,15 @@ from app.worldview.view import (
 )
 from core.world import DEFAULT_TERRAIN_TYPES
 
+from .gltf import glb_parts
 from .worldview_helpers import small_world
-
-
-def _glb_parts(data: bytes) -> tuple[dict[str, Any], bytes]:
-    magic, version, total = struct.unpack("<III", data[:12])
-    assert (magic, version, total) == (0x46546C67, 2, len(data))
-    n_js, kind = struct.unpack("<II", data[12:20])
-    assert kind == 0x4E4F534A and n_js % 4 == 0
-    doc = json.loads(data[20 : 20 + n_js])
-    n_bin, kind = struct.unpack("<II", data[20 + n_js : 28 + n_js])
-    assert kind == 0x004E4942
-    return doc, data[28 + n_js : 28 + n_js + n_bin]
 
 
 def test_terrain_quad_is_an_unlit_nearest_filtered_gltf_of_the_image() -> None:
     img = np.zeros((3, 5, 3), np.uint8)
     img[0, 0] = (255, 0, 0)  # the south-west cell
     img[2, 4] = (0, 0, 255)  # the north-east cell
-    doc, blob = _glb_parts(quad_glb(img, 10.0, 6.0))
+    doc, blob = glb_parts(quad_glb(img, 10.0, 6.0))
     assert doc["extensionsUsed"] == ["KHR_materials_unlit"]
     assert "KHR_materials_unlit" in doc["materials"][0]["extensions"]
     assert doc["samplers"][0]["magFilter"] == doc["samplers"][0]["minFilter"] == 9728  # NEAREST
