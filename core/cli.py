@@ -17,6 +17,7 @@ import numpy as np
 from .console import CliError, OneLineParser, count_arg, progress_bar, seed_arg
 from .distributed.sweep import add_sweep_parser
 from .errors import ProjectError, one_line
+from .files import atomic_write_text
 from .inputs import parse_assignments, read_schedule, unread
 from .nodenet import NodenetError
 from .nodenet.monitors import Monitors, parse_monitor
@@ -170,14 +171,14 @@ def cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 def cmd_layout(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``layout FILE...``: lay out every node space of each net file in place (only positions
     change). Every file is loaded first, so a bad one stops the command before any is written."""
-    from .nodenet.layout import relayout_file
+    from .nodenet.layout import relaid_out_text
 
     natives = NativeModules(args.native_modules)
     natives.load()
-    for f in args.files:
-        load_net_file(f, prepare=natives.install)
-    for f in args.files:
-        out.write(f"{f}: {relayout_file(f)} positions\n")
+    laid_out = [(f, *relaid_out_text(f, natives.install)) for f in args.files]
+    for f, text, count in laid_out:
+        atomic_write_text(f, text)
+        out.write(f"{f}: {count} positions\n")
     return 0
 
 

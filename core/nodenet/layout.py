@@ -24,7 +24,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -430,7 +430,7 @@ def crossings(pos: dict[str, tuple[float, float]], edges: Iterable[tuple[str, st
 
 def lay_out_net(net: Nodenet) -> None:
     """Lay out every node space of ``net`` in place (what the shipped example builders and
-    ``python -m core.nodenet.layout`` do)."""
+    ``micropsi layout`` do)."""
     for ns in net.nodespaces():
         _place(net, layout_nodespace(net, ns))
 
@@ -469,18 +469,18 @@ def lay_out_overlapping(net: Nodenet) -> list[str]:
     return done
 
 
-def relayout_file(path: str) -> int:
-    """Lay out every node space of the net file at ``path`` in place: only the ``position``
-    entries of nodes and node spaces change (the rest of the file is kept as it is).
-    Returns the number of positions written."""
+def relaid_out_text(path: str, prepare: Callable[[Nodenet], None] | None = None) -> tuple[str, int]:
+    """The net file at ``path`` with every node space laid out: only the ``position`` entries
+    of nodes and node spaces change (the rest of the file is kept as it is). The net is read
+    with the project's loader (``prepare`` registers native node types), so a bad file is
+    refused before anything is computed. Returns the new text and the number of positions."""
     import json
     from pathlib import Path
 
-    from .persist import load_net
+    from .persist import load_net_file
 
-    p = Path(path)
-    raw = json.loads(p.read_text(encoding="utf-8"))
-    net = load_net(p)
+    net, _ = load_net_file(path, prepare)
+    raw = json.loads(Path(path).read_text(encoding="utf-8"))
     new: dict[str, tuple[float, float]] = {}
     spaces: dict[str, tuple[float, float]] = {}
     for ns in net.nodespaces():
@@ -489,10 +489,7 @@ def relayout_file(path: str) -> int:
         spaces.update(zip(pl.spaces, pl.space_positions, strict=True))
     for n in raw["nodes"]:
         n["position"] = list(new[n["uid"]])
-    for s in raw["nodespaces"]:
-        if s["uid"] in spaces:
-            s["position"] = list(spaces[s["uid"]])
-    tmp = p.with_suffix(p.suffix + ".tmp")
-    tmp.write_text(json.dumps(raw, indent=1) + "\n", encoding="utf-8")
-    tmp.replace(p)
-    return len(new) + len(spaces)
+    for sp in raw["nodespaces"]:
+        if sp["uid"] in spaces:
+            sp["position"] = list(spaces[sp["uid"]])
+    return json.dumps(raw, indent=1) + "\n", len(new) + len(spaces)

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from core.nodenet import Nodenet
+from core.nodenet.native import NativeModules
 from core.nodenet.persist import load_net, save_net
 
 from .test_cli_inputs import run_cli
@@ -47,3 +48,35 @@ def test_a_bad_file_stops_layout_before_anything_is_written(tmp_path: Path) -> N
     assert code == 2 and out == ""
     assert err.startswith("error: ") and err.count("\n") == 1 and "bad.json" in err, err
     assert good.read_text() == text  # the good file, listed first, is untouched
+
+
+COUNTER = """
+from core.nodenet.native import native_module
+
+@native_module(slots=["gen"], gates=["gen"])
+def Counter(node, net):
+    node.set_gate("gen", node.slot("gen"))
+"""
+
+
+def test_nets_with_native_node_types_are_laid_out_with_the_native_modules(tmp_path: Path) -> None:
+    (tmp_path / "nm").mkdir()
+    (tmp_path / "nm" / "counter.py").write_text(COUNTER)
+    natives = NativeModules(tmp_path / "nm")
+    assert natives.load().ok
+    net = Nodenet(name="native")
+    natives.install(net)
+    a = net.create_node("concept", net.root, name="a", position=(0, 0))
+    c = net.create_node("Counter", net.root, name="c", position=(0, 0))
+    net.create_link(a, "por", c, "gen", 1.0)
+    native = tmp_path / "native.json"
+    save_net(net, native)
+    plain = _chain(tmp_path / "plain.json")  # listed first: written only if both lay out
+    code, out, err = run_cli(
+        "layout", str(plain), str(native), "--native-modules", str(tmp_path / "nm")
+    )
+    assert (code, err) == (0, "")
+    assert out == f"{plain}: 3 positions\n{native}: 2 positions\n"
+    pos = {n["name"]: tuple(n["position"]) for n in json.loads(native.read_text())["nodes"]}
+    assert pos["a"][0] < pos["c"][0] and pos["a"][1] == pos["c"][1]  # por: left to right
+    assert load_net(plain).link_count == 2
