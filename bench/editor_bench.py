@@ -41,7 +41,7 @@ RESULTS = Path(__file__).resolve().parent / "results" / "editor.json"
 WATCHED = "/net/act/nodes"
 # (no ports, and bodies are dots at the fitted zoom of this space: nodes are ~4 px there;
 # the links are one scene node under /net/links/, whatever it is called)
-SCENE_DONE = ["/net/act/nodes", "/net/body_dots"]
+SCENE_DONE = ["/net/act/nodes", "/net/links/dots"]
 LINKS = "/net/links/"
 
 _WATCH = """(key) => {

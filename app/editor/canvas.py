@@ -16,11 +16,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import viser
 
+from app.glb import precompensate, quad_glb
 from app.tabs import CameraPose, TabView
 
 from .labels import Candidate, place, shorten
+from .linkimage import triangles_image
 from .publishing import Activity
-from .unlit import unlit_glb
 from .view import (
     NODESPACE_COLOR,
     NS_SIZE,
@@ -373,8 +374,7 @@ class Canvas:
             ix = ix[:0] if d.dots else ix
             tc = lay.type_colors[ix] if len(ix) else np.zeros((0, 3), np.uint8)
             self._batch(f"body/{shape}", shape, pos[ix], d.body, tc, 0.0, drag=True)
-        dots = pos if d.dots else pos[:0]
-        self._points("body_dots", dots, lay.type_colors, 2 * d.body, "circle", 0.0)
+        # (zoomed out, the type-coloured dots are drawn into the links' image: ``_dot_links``)
         # Ports only where they are big enough to read and click (the level of detail);
         # the activation is a disc inside the node's shape, which rings it in its colour.
         gp, sp = lay.gate_pos(pos), lay.slot_pos(pos)
@@ -411,7 +411,7 @@ class Canvas:
         # weights) are plain meshes, one per link type (its colour), rebuilt when the layout
         # changes: viser's screen-space line segments and batched meshes cost software-GL
         # browsers far more per frame. Width shows |weight|. Zoomed out to dots, all links
-        # are one unlit mesh (``_dot_links``).
+        # are one image (``_dot_links``).
         types = [*lay.link_type, *lay.x_type]
         weight = np.r_[lay.link_weight, lay.x_weight]
         width = r * (LINK_WIDTH[0] + LINK_WIDTH[1] * np.minimum(np.abs(weight), 1.0))
@@ -449,27 +449,41 @@ class Canvas:
     def _dot_links(
         self, lay: Layout, pos: np.ndarray, d: Detail, types: np.ndarray, width: np.ndarray
     ) -> None:
-        """Every link as one unlit mesh of plain wedges, dot edge to dot edge (there are no
-        ports to start from, and no arrowheads at this size): one draw call for all link
-        types, the cheapest shader (``unlit``). Nodes cannot be dragged at this zoom, so the
-        mesh changes only with the layout or the zoom level."""
+        """Every link as a plain wedge, dot edge to dot edge (there are no ports to start from,
+        and no arrowheads at this size), and every node as a dot in its type's colour, drawn
+        into one image of a texel per screen pixel and shown as one see-through quad
+        (``linkimage``): the browser's cost no longer grows with the number of links and
+        nodes. Nodes cannot be dragged at this zoom, so the image changes only with the
+        layout or the zoom level; the activity dots on top are recoloured every step."""
         seg, shown = dot_segments(lay, pos, d.body)
         key = "links/dots"
         h = self._handles.get(key)
-        if not shown.any():
+        if not len(pos):
             if h is not None:
                 self._handles.pop(key).remove()
             return
         seg, types, width = seg[shown], types[shown], width[shown]
-        v, f = link_mesh(seg, width, seg[:, 1], 0.0, np.zeros(len(seg), bool), -0.01 * lay.r)
-        colors = np.repeat(type_colors(list(types)), 3, axis=0)  # 3 vertices per wedge
-        data = unlit_glb(v, f, colors)
+        v, _ = link_mesh(seg, width, seg[:, 1], 0.0, np.zeros(len(seg), bool), 0.0)
+        # glTF materials are tone-mapped by the canvas: precompensated, they show the link
+        # and node types' own colours (those of the legend)
+        img = triangles_image(
+            v[:, :2].reshape(-1, 3, 2),
+            precompensate(type_colors(list(types))),
+            d.wpp,
+            discs=pos,
+            radius=d.body,
+            disc_colors=precompensate(lay.type_colors),
+        )
+        data = quad_glb(img.rgba, img.size[0], img.size[1], alpha="BLEND", compress_level=1)
+        at = (img.origin[0], img.origin[1], -0.01 * lay.r)
         if h is None:
             self._handles[key] = self.scene.add_glb(
-                f"{ROOT_NAME}/{key}", data, cast_shadow=False, receive_shadow=False
+                f"{ROOT_NAME}/{key}", data, position=at, cast_shadow=False, receive_shadow=False
             )
         else:
-            h.glb_data = data
+            with self.client.atomic():
+                h.glb_data = data
+                h.position = at
 
     def _kept(self, key: str, n: int) -> Any:
         """The colours a point cloud shows now if it keeps its size, else those of the last

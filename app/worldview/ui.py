@@ -18,10 +18,10 @@ import numpy as np
 import viser
 
 from app.editor.view import world_per_px
+from app.glb import quad_glb
 from app.tabs import CameraPose, TabView
 
 from .controller import TOOLS, Inspector, Status, WorldController
-from .glb import quad_glb
 from .publishing import MIN_AGENT_PX, MIN_OBJECT_PX
 from .view import (
     BAR_W,

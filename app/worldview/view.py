@@ -13,9 +13,8 @@ import numpy as np
 
 from app.editor.view import ground_point as scene_ground_point
 from app.editor.view import polygon
+from app.glb import precompensate
 from core.world import World
-
-from .glb import precompensate
 
 ORIGIN = np.array([-1000.0, 0.0])
 # Object shapes by Gestalt (first seen, first served): corners and rotation of a flat polygon.

@@ -10,9 +10,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from app.glb import tone_mapped
 from app.worldview.controller import WorldController
 from app.worldview.forms import FormError
-from app.worldview.glb import tone_mapped
 from app.worldview.model import WorldSession, sidecar
 from app.worldview.nets import NetCatalogue
 from app.worldview.publishing import MODULATOR_LABELS

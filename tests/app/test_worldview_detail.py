@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from app.glb import precompensate, quad_glb, tone_mapped
 from app.worldview.controller import WorldController
-from app.worldview.glb import precompensate, quad_glb, tone_mapped
 from app.worldview.model import WorldSession
 from app.worldview.nets import NetCatalogue
 from app.worldview.ui import DOT_SHAPES

@@ -1,4 +1,5 @@
-"""The terrain as one opaque, unlit, textured quad (a tiny glTF binary) and its colours.
+"""Unlit, textured glTF quads and the colours viser's canvas shows for them, shared by the
+world view (the terrain, opaque) and the editor (the links of a zoomed-out net, see-through).
 
 viser's ``add_image`` draws a *transparent* quad with a linearly filtered, mipmapped
 texture: with software WebGL every covered pixel is blended and sampled trilinearly, which
@@ -19,12 +20,11 @@ import io
 import json
 import struct
 from functools import lru_cache
+from typing import Literal
 
 import numpy as np
 from PIL import Image
 from scipy.optimize import least_squares
-
-from app.editor.unlit import srgb_decode
 
 # three.js's ACESFilmicToneMapping (sRGB -> AP1 with the RRT saturation, and back), rows
 # as applied to a column vector.
@@ -34,6 +34,11 @@ _ACES_IN = np.array(
 _ACES_OUT = np.array(
     [[1.60475, -0.53108, -0.07367], [-0.10208, 1.10813, -0.00605], [-0.00327, -0.07276, 1.07602]]
 )
+
+
+def srgb_decode(c: np.ndarray) -> np.ndarray:
+    """sRGB values in [0, 1] as linear ones (the sRGB transfer function, inverted)."""
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 def _encode(lin: np.ndarray) -> np.ndarray:
@@ -66,19 +71,30 @@ def precompensate(colours: np.ndarray) -> np.ndarray:
     return out[inv.reshape(-1)].reshape(c.shape)
 
 
-def png_bytes(image: np.ndarray) -> bytes:
+def png_bytes(image: np.ndarray, compress_level: int = 6) -> bytes:
+    """``image`` as a PNG file (``compress_level`` 1 is about twice as fast as the default,
+    for images made anew at every zoom level)."""
     buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(image, np.uint8)).save(buf, format="PNG")
+    Image.fromarray(np.ascontiguousarray(image, np.uint8)).save(
+        buf, format="PNG", compress_level=compress_level
+    )
     return buf.getvalue()
 
 
-def quad_glb(image: np.ndarray, width: float, height: float) -> bytes:
+def quad_glb(
+    image: np.ndarray,
+    width: float,
+    height: float,
+    alpha: Literal["OPAQUE", "BLEND", "MASK"] = "OPAQUE",
+    compress_level: int = 6,
+) -> bytes:
     """A glTF binary: one width × height quad in the xy plane from the origin, textured with
-    ``image`` (rows from y = 0 up), unlit, nearest-filtered, opaque, double-sided."""
+    ``image`` (rows from y = 0 up), unlit, nearest-filtered, double-sided; opaque, or with
+    ``blend`` blended by the alpha of an RGBA ``image``."""
     pos = np.array([[0, 0, 0], [width, 0, 0], [width, height, 0], [0, height, 0]], np.float32)
     uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)  # glTF v = 0 is image row 0
     idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)
-    chunks = [pos.tobytes(), uv.tobytes(), idx.tobytes(), png_bytes(image)]
+    chunks = [pos.tobytes(), uv.tobytes(), idx.tobytes(), png_bytes(image, compress_level)]
     views, blob = [], b""
     for data in chunks:
         views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(data)})
@@ -106,6 +122,7 @@ def quad_glb(image: np.ndarray, width: float, height: float) -> bytes:
                 },
                 "extensions": {"KHR_materials_unlit": {}},
                 "doubleSided": True,
+                "alphaMode": alpha,
             }
         ],
         "textures": [{"sampler": 0, "source": 0}],

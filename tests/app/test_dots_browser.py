@@ -1,0 +1,88 @@
+"""A zoomed-out net in a real browser: its links are one see-through image, and the browser
+shows each link where it runs, in its type's colour (issue 18, items 3 and 7).
+
+The texture's colours are precompensated for the canvas's tone mapping (``app.glb``); this
+checks what the browser shows against the link type's own colour, independently of that
+model: a thin link's pixels lie between the white page and its colour (coverage blends
+them), a pixel it covers shows its colour, and the page is white a few pixels beside it.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from PIL import Image
+
+from app.editor.demo import big_net
+from app.editor.view import dot_segments, type_colors
+from tests.app.browser import open_page, screen_point, wait_framed, wait_scene
+from tests.app.conftest import start_editor
+from tests.waiting import wait_until
+
+W, H = 1366, 768
+
+
+def _dist(p: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Distance of point ``p`` from each segment of ``seg`` (n, 2, 2)."""
+    a, b = seg[:, 0], seg[:, 1]
+    ab = b - a
+    t = np.clip(((p - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(a + t[:, None] * ab - p, axis=1)
+
+
+def test_zoomed_out_links_are_one_image_in_their_type_colours(browser: Any, tmp_path: Path) -> None:
+    server, panel = start_editor(big_net(), tmp_path)
+    page = open_page(browser, server.url, W, H)
+    try:
+        wait_scene(page, "/net/act/nodes", "/net/links/dots")
+        wait_until(lambda: bool(panel.uis), what="the editor's panel")
+        ui = next(iter(panel.uis.values()))
+        ctl = panel.controller
+        ctl.call(None, lambda _cs: ctl.publish())
+        wait_framed(page, ui.view, what="the Node net tab")
+        tree = page.evaluate("() => Object.keys(window.__viserSceneTree.getState())")
+        links = [k for k in tree if k.startswith("/net/links/")]
+        assert links == ["/net/links/dots"]  # one scene node for every link
+        lay, d = ui._lay, ui.detail(ui._lay)
+        assert d.dots
+        seg, shown = dot_segments(lay, lay.pos, d.body)
+        colours = type_colors(list(lay.link_type)).astype(int)
+        shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
+        px = d.wpp  # world units per CSS pixel, as the canvas drew the image
+        checked = full = 0
+        for k in np.argsort(-np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)):
+            if not shown[k]:
+                continue
+            a, b = seg[k]
+            at = a + 0.2 * (b - a)  # near the source, where the wedge is widest
+            normal = np.array([a[1] - b[1], b[0] - a[0]]) / np.linalg.norm(b - a)
+            beside = at + 7 * px * normal
+            others = np.delete(seg[shown], np.count_nonzero(shown[:k]), axis=0)
+            if _dist(at, others).min() < 6 * px or _dist(beside, seg[shown]).min() < 5 * px:
+                continue
+            if np.linalg.norm(lay.pos - beside, axis=1).min() < d.body + 5 * px:
+                continue
+            x, y = screen_point(page, (float(at[0]), float(at[1]), 0.0))
+            patch = shot[int(y) - 2 : int(y) + 3, int(x) - 2 : int(x) + 3].reshape(-1, 3)
+            darkest = patch[np.argmax((255 - patch).sum(1))]
+            # white + coverage × (colour − white), coverage in (0.25, 1]
+            want = colours[k] - 255
+            cover = float(((darkest - 255) * want).sum() / (want * want).sum())
+            assert 0.25 < cover <= 1.05, (k, darkest.tolist(), colours[k].tolist())
+            assert np.abs(255 + cover * want - darkest).max() <= 12, (k, darkest.tolist())
+            bx, by = screen_point(page, (float(beside[0]), float(beside[1]), 0.0))
+            assert shot[int(by), int(bx)].min() >= 250  # the page beside the link
+            checked += 1
+            full += int(np.abs(darkest - colours[k]).max() <= 3)  # a texel fully covered
+            if checked == 5:
+                break
+        assert checked == 5, f"only {checked} links lie apart from the others"
+        # where a link covers a whole pixel, the browser shows its type's own colour (the
+        # texture is precompensated for tone mapping: without, grey 150 shows as 166)
+        assert full >= 3, f"only {full} of 5 links show their colour at full coverage"
+    finally:
+        page.context.close()
+        server.stop()
