@@ -95,7 +95,19 @@ class TabView:
             if self.shown:
                 self._apply(pose)
 
+    def resend(self) -> None:
+        """Send the pose last sent again, if the tab is shown (a browser that set up its
+        camera after the pose arrived has dropped it); ``frames`` does not count it."""
+        with self._lock:
+            if self.shown and self.requested is not None:
+                self._send(self.requested)
+
     def _apply(self, pose: CameraPose) -> None:
+        self._send(pose)
+        self.requested = pose
+        self.frames += 1
+
+    def _send(self, pose: CameraPose) -> None:
         cam = self.client.camera
         with self.client.atomic():  # the browser applies the whole pose at once
             cam.fov = pose.fov
@@ -104,8 +116,6 @@ class TabView:
             cam.look_at = pose.look_at
             if pose.far is not None:
                 cam.far = pose.far
-        self.requested = pose
-        self.frames += 1
 
     def _hide(self) -> None:
         with self._lock:

@@ -50,6 +50,7 @@ WEIGHT_LABEL_LIMIT = 150
 NODE_LABEL_LIMIT = int(os.environ.get("EDITOR_NODE_LABEL_LIMIT", "300"))
 SELECTED_LABEL_LIMIT = 50
 STALE_S = 10.0  # a new browser's camera reports from before its first pose: ignored this long
+RESEND_S = 0.5  # meanwhile, the first pose is sent again at most this often
 IDLE_FILL = (55, 60, 75)
 LINK_WIDTH = (0.05, 0.15)  # link width in node radii: base + per unit |weight|
 FOV = float(np.deg2rad(40))
@@ -105,6 +106,7 @@ class Canvas:
         self._act: Activity | None = None
         self._pose_seen = False  # the browser has reported a pose the server sent
         self._pose_sent: float | None = None  # when the first pose was sent
+        self._resent = -RESEND_S  # when it was last sent again (``_stale``)
         self._bind_scene()
         self._bind_camera()
 
@@ -125,7 +127,10 @@ class Canvas:
     def _stale(self, cam: Any) -> bool:
         """A new browser's report of the server's initial camera, before the first pose
         sent to it arrived: ignored (for up to STALE_S), so that the canvas does not draw
-        everything at a zoom the user never sees and then draw it again."""
+        everything at a zoom the user never sees and then draw it again. A browser that
+        reports another camera after the pose was sent may have set up its camera after
+        the pose arrived (and so dropped it): the pose is sent again, at most every
+        RESEND_S, until the browser reports it."""
         if self._pose_seen:
             return False
         req = self.view.requested
@@ -134,9 +139,15 @@ class Canvas:
         if np.allclose(np.asarray(cam.position, float), req.position, rtol=1e-3, atol=1e-6):
             self._pose_seen = True
             return False
+        now = time.monotonic()
         if self._pose_sent is None:
-            self._pose_sent = time.monotonic()
-        return time.monotonic() - self._pose_sent < STALE_S
+            self._pose_sent = now
+        if now - self._pose_sent >= STALE_S:
+            return False
+        if now - self._resent >= RESEND_S:
+            self._resent = now
+            self.view.resend()
+        return True
 
     def _bind_scene(self) -> None:
         sc = self.scene

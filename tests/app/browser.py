@@ -131,7 +131,13 @@ def wait_framed(page: Any, view: Any, after: int = 0, what: str = "the tab") -> 
             and np.allclose(cam[1], want.look_at, atol=tol)
         )
 
-    wait_until(framed, what=f"{what}'s camera in the browser")
+    try:
+        wait_until(framed, what=f"{what}'s camera in the browser")
+    except AssertionError as e:  # say what the browser has and what was sent
+        raise AssertionError(
+            f"{e}: the browser's camera is {browser_camera(page)}, the pose sent last "
+            f"{view.requested} ({view.frames} sent)"
+        ) from None
     wait_drawn(page)
 
 

@@ -1,0 +1,89 @@
+"""A new browser that reports another camera after the first pose was sent gets the pose
+again (it may have set up its camera after the pose arrived, and dropped it), at most every
+``RESEND_S`` and only until it reports the pose or ``STALE_S`` has passed (issue 22: the first
+screen's race, seen as a browser test waiting a minute for a camera that never came)."""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+from types import SimpleNamespace
+from typing import Any
+
+import pytest
+
+import app.editor.canvas as canvas
+from app.editor.canvas import RESEND_S, STALE_S, Canvas
+from app.tabs import CameraPose, TabView
+
+
+class _Client:
+    def __init__(self) -> None:
+        self.sent: list[tuple[float, ...]] = []
+        client = self
+
+        class Camera:
+            fov = up_direction = look_at = far = None
+
+            @property
+            def position(self) -> Any:
+                return None
+
+            @position.setter
+            def position(self, p: Any) -> None:
+                client.sent.append(tuple(p))
+
+        self.camera = Camera()
+
+    @contextlib.contextmanager
+    def atomic(self) -> Iterator[None]:
+        yield
+
+
+POSE = CameraPose((1.0, 2.0, 30.0), (1.0, 2.0, 0.0), (0.0, 1.0, 0.0), 0.8)
+
+
+def _canvas(view: TabView) -> Canvas:
+    c = object.__new__(Canvas)  # only the state _stale uses
+    c.view, c._pose_seen, c._pose_sent, c._resent = view, False, None, -RESEND_S
+    return c
+
+
+def test_a_browser_that_reports_another_camera_gets_the_first_pose_again(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    client = _Client()
+    view = TabView(client, "Node net", shown=True)  # type: ignore[arg-type]
+    view.frame(POSE)
+    assert client.sent == [POSE.position] and view.frames == 1
+    now = [100.0]
+    monkeypatch.setattr(canvas.time, "monotonic", lambda: now[0])
+    c = _canvas(view)
+    initial = SimpleNamespace(position=(0.0, 0.0, 5.0))
+    assert c._stale(initial)  # ignored, and the pose sent again
+    assert client.sent == [POSE.position] * 2 and view.frames == 1  # a resend is not a frame
+    now[0] += RESEND_S / 2
+    assert c._stale(initial) and len(client.sent) == 2  # not more often than RESEND_S
+    now[0] += RESEND_S
+    assert c._stale(initial) and len(client.sent) == 3
+    assert not c._stale(SimpleNamespace(position=POSE.position))  # the pose arrived
+    assert not c._stale(initial) and len(client.sent) == 3  # from now on: the user's camera
+
+
+def test_after_stale_s_or_on_another_tab_nothing_is_sent_again(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    client = _Client()
+    view = TabView(client, "Node net", shown=True)  # type: ignore[arg-type]
+    view.frame(POSE)
+    now = [100.0]
+    monkeypatch.setattr(canvas.time, "monotonic", lambda: now[0])
+    c = _canvas(view)
+    c._pose_sent = now[0]
+    now[0] += STALE_S
+    assert not c._stale(SimpleNamespace(position=(0.0, 0.0, 5.0)))  # trusted after STALE_S
+    assert len(client.sent) == 1
+    hidden = TabView(client, "Node net", shown=False)  # type: ignore[arg-type]
+    hidden.requested = POSE
+    hidden.resend()
+    assert len(client.sent) == 1  # a hidden tab's pose waits until it is shown
