@@ -85,12 +85,12 @@ def quad_glb(
     image: np.ndarray,
     width: float,
     height: float,
-    alpha: Literal["OPAQUE", "BLEND", "MASK"] = "OPAQUE",
+    alpha: Literal["OPAQUE", "BLEND"] = "OPAQUE",
     compress_level: int = 6,
 ) -> bytes:
     """A glTF binary: one width × height quad in the xy plane from the origin, textured with
     ``image`` (rows from y = 0 up), unlit, nearest-filtered, double-sided; opaque, or with
-    ``blend`` blended by the alpha of an RGBA ``image``."""
+    ``alpha="BLEND"`` blended by the alpha of an RGBA ``image``."""
     pos = np.array([[0, 0, 0], [width, 0, 0], [width, height, 0], [0, height, 0]], np.float32)
     uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)  # glTF v = 0 is image row 0
     idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)

@@ -26,7 +26,8 @@ SUPERSAMPLE = 2  # subpixels per texel per side: edge texels show their coverage
 
 @dataclass(frozen=True)
 class LinkImage:
-    """An RGBA image of triangles and where it lies: texel row 0 starts at ``origin``'s y."""
+    """An RGBA image of triangles and discs and where it lies: texel row 0 starts at
+    ``origin``'s y."""
 
     rgba: np.ndarray  # (rows, columns, 4) uint8, colours not premultiplied
     origin: tuple[float, float]  # world xy of the image's corner at texel (0, 0)

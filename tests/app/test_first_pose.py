@@ -43,22 +43,24 @@ class _Client:
 POSE = CameraPose((1.0, 2.0, 30.0), (1.0, 2.0, 0.0), (0.0, 1.0, 0.0), 0.8)
 
 
-def _canvas(view: TabView) -> Canvas:
-    c = object.__new__(Canvas)  # only the state _stale uses
+def _framed(monkeypatch: pytest.MonkeyPatch) -> tuple[_Client, TabView, Canvas, list[float]]:
+    """A shown tab that has sent POSE once, a canvas with only the state ``_stale`` uses,
+    and the clock ``now[0]`` it reads."""
+    client = _Client()
+    view = TabView(client, "Node net", shown=True)  # type: ignore[arg-type]
+    view.frame(POSE)
+    now = [100.0]
+    monkeypatch.setattr(canvas.time, "monotonic", lambda: now[0])
+    c = object.__new__(Canvas)
     c.view, c._pose_seen, c._pose_sent, c._resent = view, False, None, -RESEND_S
-    return c
+    return client, view, c, now
 
 
 def test_a_browser_that_reports_another_camera_gets_the_first_pose_again(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    client = _Client()
-    view = TabView(client, "Node net", shown=True)  # type: ignore[arg-type]
-    view.frame(POSE)
+    client, view, c, now = _framed(monkeypatch)
     assert client.sent == [POSE.position] and view.frames == 1
-    now = [100.0]
-    monkeypatch.setattr(canvas.time, "monotonic", lambda: now[0])
-    c = _canvas(view)
     initial = SimpleNamespace(position=(0.0, 0.0, 5.0))
     assert c._stale(initial)  # ignored, and the pose sent again
     assert client.sent == [POSE.position] * 2 and view.frames == 1  # a resend is not a frame
@@ -73,12 +75,7 @@ def test_a_browser_that_reports_another_camera_gets_the_first_pose_again(
 def test_after_stale_s_or_on_another_tab_nothing_is_sent_again(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    client = _Client()
-    view = TabView(client, "Node net", shown=True)  # type: ignore[arg-type]
-    view.frame(POSE)
-    now = [100.0]
-    monkeypatch.setattr(canvas.time, "monotonic", lambda: now[0])
-    c = _canvas(view)
+    client, _view, c, now = _framed(monkeypatch)
     c._pose_sent = now[0]
     now[0] += STALE_S
     assert not c._stale(SimpleNamespace(position=(0.0, 0.0, 5.0)))  # trusted after STALE_S
