@@ -529,6 +529,11 @@ class Program:
                     if refresh is not None:
                         refresh.append(partial(np.take, gain, io, None, io_gain))
                 ops += self._io_ops(io, theta, lo, hi, io_gain)
+        # every zero output is +0: numpy's clip and maximum give -0 or +0 for a -0 input
+        # depending on the array's length (one element or a vectorised run), so a gate's sign
+        # of zero would depend on its neighbours, and a net in a batch would differ from the
+        # net alone; adding +0 maps -0 to +0 and leaves every other value as it is
+        ops.append(partial(np.add, a.g_out, np.zeros((), dt), a.g_out))
         self.post_full += ops
         self.post_fast += ops
 

@@ -229,3 +229,51 @@ def test_lockstep_with_batched_nets_is_the_lockstep_of_nets_alone() -> None:
         ), k
     for a, b in zip(n0, n1, strict=True):
         assert_same(a, b, "lockstep")
+
+
+def _zero_net(amp: float, activator: float | None) -> Nodenet:
+    net = Nodenet()
+    u = net.create_nodes("register", count=2)
+    net.create_links(u, ["gen"] * 2, u[::-1], ["gen"] * 2, [1.0, 1.0])
+    net.set_gate_output(u[0], "gen", 1.0)
+    for x in u:
+        net.set_gate_params(x, "gen", amp=amp)
+    if activator is not None:
+        net.set_activator(None, "gen", activator)
+    return net
+
+
+def _clip_net() -> Nodenet:
+    """One threshold gate (θ 0.5, bounds [-1, 0]) always fed -0.5: x · (x >= θ) is -0, and numpy's
+    clip of a one-element run keeps -0 where a longer run gives +0."""
+    net = Nodenet()
+    src, dst = net.create_nodes("register", count=2)
+    net.create_link(src, "gen", dst, "gen", -0.5)
+    net.create_link(src, "gen", src, "gen", 1.0)  # keeps src at 1, so dst is fed every step
+    net.set_gate_output(src, "gen", 1.0)
+    net.set_gate_params(dst, "gen", theta=0.5, minimum=-1.0, maximum=0.0)
+    return net
+
+
+@pytest.mark.parametrize(
+    "make",
+    [lambda: _zero_net(-1.0, 0.0), _clip_net],
+    ids=["gain of -0 (amp -1, activator 0)", "-0 through a one-gate clip"],
+)
+def test_a_zero_output_is_plus_zero_alone_and_batched(make: Any) -> None:
+    """Every zero a step writes is +0, so a gate's bits do not depend on its neighbours or on
+    the nets batched beside it (hypothesis runs of the test above found both cases: a gate
+    left out of slot space for its gain of -0 read +0 alone but -0 once a batch multiplied the
+    gains in; a lone threshold gate's clip kept -0 where a batch's longer run gave +0)."""
+    alone, batched = [make(), _zero_net(0.5, None)], [make(), _zero_net(0.5, None)]
+    for net in alone:
+        net.step(2)
+    batch = BatchStepper(batched)
+    batch.step(2)
+    assert batch.groups == [[0, 1]]  # stepped as one program, not alone
+    for net in (alone[0], batched[0]):
+        out = net.snapshot()["g_out"]
+        assert not np.any(np.signbit(out[out == 0])), out  # +0, not -0
+    assert np.count_nonzero(batched[0].snapshot()["g_out"] == 0) >= 1  # a zero was written
+    for i, (a, b) in enumerate(zip(alone, batched, strict=True)):
+        assert_same(a, b, f"net {i}")
