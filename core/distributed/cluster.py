@@ -149,8 +149,21 @@ def project_runtime_env(stage: Path, extra: Mapping[str, Any] | None = None) -> 
 
 
 def _one_line(exc: BaseException) -> str:
+    """The exception's first line, and its last when it has more (a server's traceback ends
+    with the reason)."""
     lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
-    return f"{type(exc).__name__}: {lines[0] if lines else ''}"[:300]
+    text = lines[0] if lines else ""
+    if len(lines) > 1:
+        text = f"{text} {lines[-1]}"
+    return f"{type(exc).__name__}: {text}"[:300]
+
+
+def _server_start_failed(exc: BaseException) -> bool:
+    """Ray Client's head could not start this driver's server (it starts one per driver; a
+    busy head can miss its own deadline for that): a new connection gets a new server."""
+    return isinstance(exc, ConnectionAbortedError) and "Initialization failure from server" in str(
+        exc
+    )
 
 
 class _HideThreadWarning(logging.Filter):
@@ -220,8 +233,36 @@ def _local_only(ray: ModuleType) -> None:
         pass
 
 
+RETRY_PAUSE = 1.0  # seconds between two tries to join through Ray Client
+
+
 def _join(ray: ModuleType, address: str, options: dict[str, Any], deadline: float) -> None:
-    """``ray.init(address)`` with a deadline: Ray retries a silent cluster for minutes."""
+    """``ray.init(address)`` with a deadline: Ray retries a silent cluster for minutes. A Ray
+    Client head that failed to start this driver's server is asked again until the deadline."""
+    while True:
+        try:
+            _join_once(ray, address, options, deadline)
+            return
+        except _JoinFailed as failed:
+            exc = failed.exc
+            if _server_start_failed(exc) and time.monotonic() + RETRY_PAUSE < deadline:
+                time.sleep(RETRY_PAUSE)
+                continue
+            hint = f" ({INSTALL_HINT})" if isinstance(exc, ImportError) else ""
+            raise ClusterUnreachable(
+                f"cannot join the Ray cluster at {address}: {_one_line(exc)}{hint}"
+            ) from None
+
+
+class _JoinFailed(Exception):
+    """``ray.init`` raised ``exc`` (in the connecting thread)."""
+
+    def __init__(self, exc: BaseException) -> None:
+        super().__init__(str(exc))
+        self.exc = exc
+
+
+def _join_once(ray: ModuleType, address: str, options: dict[str, Any], deadline: float) -> None:
     box: dict[str, BaseException] = {}
 
     def connect() -> None:
@@ -249,11 +290,7 @@ def _join(ray: ModuleType, address: str, options: dict[str, Any], deadline: floa
             f"the Ray cluster at {address} did not answer within {connect_timeout():g} s{hint}"
         )
     if "error" in box:
-        exc = box["error"]
-        hint = f" ({INSTALL_HINT})" if isinstance(exc, ImportError) else ""
-        raise ClusterUnreachable(
-            f"cannot join the Ray cluster at {address}: {_one_line(exc)}{hint}"
-        )
+        raise _JoinFailed(box["error"])
 
 
 def ensure_ray(

@@ -8,10 +8,12 @@ import socket
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
 
+from core.distributed import cluster
 from core.distributed.cluster import (
     CONNECT_TIMEOUT,
     ClusterUnreachable,
@@ -179,3 +181,69 @@ def test_unreachable_and_bad_addresses_fail_in_one_line_in_time(tmp_path: Path) 
         assert err.startswith("error: ") and err.count("\n") == 1 and message in err, err
         assert seconds < CONNECT_TIMEOUT + 5, (message, seconds)
     assert not (tmp_path / "sweep.csv").exists()  # nothing was written
+
+
+class _FlakyRay:
+    """A stand-in for the ``ray`` module whose ``init`` raises the given errors in turn, then
+    succeeds (the join logic is ours; what Ray raises is copied from ray.util.client.worker)."""
+
+    def __init__(self, errors: list[BaseException]) -> None:
+        self.errors = list(errors)
+        self.calls: list[dict] = []
+
+    def init(self, **kw: object) -> None:
+        self.calls.append(kw)
+        if self.errors:
+            raise self.errors.pop(0)
+
+
+_SERVER_TRACE = (
+    "Initialization failure from server:\nTraceback (most recent call last):\n"
+    '  File "proxier.py", line 760, in Datapath\n'
+    "RuntimeError: Starting Ray client server failed. See ray_client_server_23000.err for "
+    "detailed logs."
+)
+
+
+def test_a_client_server_that_failed_to_start_is_asked_again(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A busy head may fail to start the per-driver server Ray Client needs: the join tries
+    again (a new connection gets a new server) and succeeds."""
+
+    monkeypatch.setattr(cluster, "RETRY_PAUSE", 0.01)
+    ray = _FlakyRay([ConnectionAbortedError(_SERVER_TRACE)] * 2)
+    cluster._join(ray, "ray://127.0.0.1:1", {"log_to_driver": False}, time.monotonic() + 5)
+    assert len(ray.calls) == 3
+    assert ray.calls == [{"address": "ray://127.0.0.1:1", "log_to_driver": False}] * 3
+
+
+def test_a_join_gives_up_at_the_deadline_naming_the_servers_reason(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+
+    monkeypatch.setattr(cluster, "RETRY_PAUSE", 0.05)
+    ray = _FlakyRay([ConnectionAbortedError(_SERVER_TRACE)] * 1000)
+    start = time.monotonic()
+    with pytest.raises(ClusterUnreachable) as err:
+        cluster._join(ray, "ray://127.0.0.1:1", {}, start + 0.5)
+    assert time.monotonic() - start < limit(5)
+    assert 2 <= len(ray.calls) <= 11  # asked again every 0.05 s, not after the deadline
+    assert str(err.value) == (
+        "cannot join the Ray cluster at ray://127.0.0.1:1: ConnectionAbortedError: "
+        "Initialization failure from server: RuntimeError: Starting Ray client server failed. "
+        "See ray_client_server_23000.err for detailed logs."
+    )
+
+
+def test_other_join_errors_are_not_retried(monkeypatch: pytest.MonkeyPatch) -> None:
+
+    monkeypatch.setattr(cluster, "RETRY_PAUSE", 0.01)
+    ray = _FlakyRay([RuntimeError("Version mismatch: the client has 2.9, the cluster 2.40")])
+    with pytest.raises(ClusterUnreachable) as err:
+        cluster._join(ray, "ray://127.0.0.1:1", {}, time.monotonic() + 5)
+    assert len(ray.calls) == 1
+    assert str(err.value) == (
+        "cannot join the Ray cluster at ray://127.0.0.1:1: RuntimeError: "
+        "Version mismatch: the client has 2.9, the cluster 2.40"
+    )
