@@ -75,8 +75,9 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
 
 def driver_env(cluster: dict[str, Any], **extra: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    # joining is slower on a busy machine: the limit scales like every other in the suite
-    wait = {"MICROPSI_CONNECT_TIMEOUT": str(limit(60))}
+    # joining is slower on a busy machine (and a Ray Client join may be asked again): the
+    # limit scales like every other in the suite
+    wait = {"MICROPSI_CONNECT_TIMEOUT": str(limit(120))}
     return {
         **env,
         "RAY_USAGE_STATS_ENABLED": "0",
