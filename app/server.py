@@ -16,7 +16,7 @@ from typing import Any, Protocol
 import numpy as np
 import viser
 
-from .tabs import BrowserTabs, TabView
+from .tabs import INITIAL_CAMERA, BrowserTabs, TabView
 
 __all__ = ["AppServer", "Panel", "TabView", "is_loopback"]
 
@@ -81,10 +81,10 @@ class AppServer:
         sc.add_light_ambient("/ambient", intensity=float(np.pi))
         sc.world_axes.visible = False
         cam = self.viser.initial_camera
-        cam.position = (0.0, 0.0, 30.0)
-        cam.look_at = (0.0, 0.0, 0.0)
-        cam.up = (0.0, 1.0, 0.0)
-        cam.fov = float(np.deg2rad(40))
+        cam.position = INITIAL_CAMERA.position
+        cam.look_at = INITIAL_CAMERA.look_at
+        cam.up = INITIAL_CAMERA.up
+        cam.fov = INITIAL_CAMERA.fov
         self.viser.gui.configure_theme(control_width="large", show_share_button=False)
 
     def _connect(self, client: viser.ClientHandle) -> None:

@@ -76,6 +76,11 @@ class CameraPose:
     far: float | None = None
 
 
+# Where a new browser's camera starts (viser's initial camera, set in app/server.py): a browser
+# that still reports it has not taken the first pose the server sent, nor been moved by its user.
+INITIAL_CAMERA = CameraPose((0.0, 0.0, 30.0), (0.0, 0.0, 0.0))
+
+
 class TabView:
     """One panel's part of one browser: whether its tab is shown, and its camera."""
 

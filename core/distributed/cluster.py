@@ -240,29 +240,23 @@ def _join(ray: ModuleType, address: str, options: dict[str, Any], deadline: floa
     """``ray.init(address)`` with a deadline: Ray retries a silent cluster for minutes. A Ray
     Client head that failed to start this driver's server is asked again until the deadline."""
     while True:
-        try:
-            _join_once(ray, address, options, deadline)
+        exc = _join_once(ray, address, options, deadline)
+        if exc is None:
             return
-        except _JoinFailed as failed:
-            exc = failed.exc
-            if _server_start_failed(exc) and time.monotonic() + RETRY_PAUSE < deadline:
-                time.sleep(RETRY_PAUSE)
-                continue
-            hint = f" ({INSTALL_HINT})" if isinstance(exc, ImportError) else ""
-            raise ClusterUnreachable(
-                f"cannot join the Ray cluster at {address}: {_one_line(exc)}{hint}"
-            ) from None
+        if _server_start_failed(exc) and time.monotonic() + RETRY_PAUSE < deadline:
+            time.sleep(RETRY_PAUSE)
+            continue
+        hint = f" ({INSTALL_HINT})" if isinstance(exc, ImportError) else ""
+        raise ClusterUnreachable(
+            f"cannot join the Ray cluster at {address}: {_one_line(exc)}{hint}"
+        ) from None
 
 
-class _JoinFailed(Exception):
-    """``ray.init`` raised ``exc`` (in the connecting thread)."""
-
-    def __init__(self, exc: BaseException) -> None:
-        super().__init__(str(exc))
-        self.exc = exc
-
-
-def _join_once(ray: ModuleType, address: str, options: dict[str, Any], deadline: float) -> None:
+def _join_once(
+    ray: ModuleType, address: str, options: dict[str, Any], deadline: float
+) -> BaseException | None:
+    """One ``ray.init``: None when joined, else what it raised (ClusterUnreachable when it
+    did not return by the deadline)."""
     box: dict[str, BaseException] = {}
 
     def connect() -> None:
@@ -289,8 +283,7 @@ def _join_once(ray: ModuleType, address: str, options: dict[str, Any], deadline:
         raise ClusterUnreachable(
             f"the Ray cluster at {address} did not answer within {connect_timeout():g} s{hint}"
         )
-    if "error" in box:
-        raise _JoinFailed(box["error"])
+    return box.get("error")
 
 
 def ensure_ray(

@@ -1,7 +1,9 @@
 """A new browser that reports another camera after the first pose was sent gets the pose
 again (it may have set up its camera after the pose arrived, and dropped it), at most every
-``RESEND_S`` and only until it reports the pose or ``STALE_S`` has passed (issue 22: the first
-screen's race, seen as a browser test waiting a minute for a camera that never came)."""
+``RESEND_S`` and only until it reports the pose or ``STALE_S`` has passed (``INITIAL_S`` while
+it reports the initial camera); a browser that reports nothing gets it again all the same
+(issue 22: the first screen's race, seen as browser tests waiting a minute for a camera that
+never came, the browser still at the initial camera)."""
 
 from __future__ import annotations
 
@@ -13,8 +15,8 @@ from typing import Any
 import pytest
 
 import app.editor.canvas as canvas
-from app.editor.canvas import RESEND_S, STALE_S, Canvas
-from app.tabs import CameraPose, TabView
+from app.editor.canvas import INITIAL_S, RESEND_S, STALE_S, Canvas
+from app.tabs import INITIAL_CAMERA, CameraPose, TabView
 
 
 class _Client:
@@ -52,7 +54,7 @@ def _framed(monkeypatch: pytest.MonkeyPatch) -> tuple[_Client, TabView, Canvas, 
     now = [100.0]
     monkeypatch.setattr(canvas.time, "monotonic", lambda: now[0])
     c = object.__new__(Canvas)
-    c.view, c._pose_seen, c._pose_sent, c._resent = view, False, None, -RESEND_S
+    c.view, c._pose_seen, c._pose_sent, c._resent = view, False, now[0], -RESEND_S
     return client, view, c, now
 
 
@@ -76,7 +78,6 @@ def test_after_stale_s_or_on_another_tab_nothing_is_sent_again(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     client, _view, c, now = _framed(monkeypatch)
-    c._pose_sent = now[0]
     now[0] += STALE_S
     assert not c._stale(SimpleNamespace(position=(0.0, 0.0, 5.0)))  # trusted after STALE_S
     assert len(client.sent) == 1
@@ -84,3 +85,41 @@ def test_after_stale_s_or_on_another_tab_nothing_is_sent_again(
     hidden.requested = POSE
     hidden.resend()
     assert len(client.sent) == 1  # a hidden tab's pose waits until it is shown
+
+
+def test_the_initial_camera_is_not_the_users_until_initial_s(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A busy browser may still show the initial camera long after STALE_S: its reports are
+    still ignored and answered with the pose, until INITIAL_S."""
+    client, _view, c, now = _framed(monkeypatch)
+    initial = SimpleNamespace(position=INITIAL_CAMERA.position)
+    now[0] += STALE_S + 1
+    assert c._stale(initial) and len(client.sent) == 2  # ignored, the pose sent again
+    now[0] += INITIAL_S
+    assert not c._stale(initial) and len(client.sent) == 2  # the user's after INITIAL_S
+    assert not c.insist()
+
+
+def test_a_browser_that_reports_nothing_gets_the_pose_again_until_it_reports_it(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    client, _view, c, now = _framed(monkeypatch)
+    assert c.insist() and len(client.sent) == 2  # no report needed
+    assert c.insist() and len(client.sent) == 2  # not more often than RESEND_S
+    now[0] += RESEND_S
+    assert c.insist() and len(client.sent) == 3
+    now[0] += RESEND_S
+    assert not c._stale(SimpleNamespace(position=POSE.position))  # the pose arrived
+    assert not c.insist() and len(client.sent) == 3  # nothing more to do
+
+
+def test_resending_stops_after_initial_s_and_waits_while_hidden(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    client, view, c, now = _framed(monkeypatch)
+    view.shown = False  # the World tab is shown: the Node net tab's pose waits
+    assert c.insist() and len(client.sent) == 1
+    view.shown = True
+    now[0] += INITIAL_S
+    assert not c.insist() and len(client.sent) == 1
