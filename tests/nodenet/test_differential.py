@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import random
+from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -36,6 +37,24 @@ GRID = [k / 4 for k in range(-8, 9)] + [0.3, -0.7, 1.1]
 DYADIC = GRID[:-3]
 DS_NAMES = ("a", "b", "fb")
 DT_NAMES = ("a", "b", "c", "")
+
+
+JUMPS = ("threshold", "step", "absolute")  # activation functions with a jump at θ
+
+
+def at_jump(gp: dict, inputs: Any, tol: float) -> bool:
+    """A gate whose function jumps at θ while one of its node's slot inputs is within ``tol``
+    of θ (of ±θ for absolute): a float32 net may round it to the other side of the jump. The
+    float32 test draws values exact in both types, but a sigmoid, tanh or learned weight feeding
+    the slot is not (a sum that cancels to 0 in float32 was -2.7e-9 in float64)."""
+    if gp["fact"] not in JUMPS:
+        return False
+    theta = float(gp["theta"])
+    for v in inputs:
+        x = abs(v) if gp["fact"] == "absolute" else v
+        if abs(x - theta) <= tol * (1.0 + abs(theta)):
+            return True
+    return False
 
 
 class Twin:
@@ -301,6 +320,8 @@ class Twin:
         for uid, node in ref.nodes.items():
             for g, gp in node.gates.items():
                 got = net.gate(uid, g)
+                if tol > TOL and at_jump(gp, node.slots.values(), tol):
+                    continue  # float32 rounding may put it on the other side (docs/semantics.md)
                 assert close(got, gp["out"]), (uid, g, got, gp["out"], where)
             for s, v in node.slots.items():
                 got = net.slot(uid, s)
