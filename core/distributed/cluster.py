@@ -255,8 +255,8 @@ def _join(ray: ModuleType, address: str, options: dict[str, Any], deadline: floa
 def _join_once(
     ray: ModuleType, address: str, options: dict[str, Any], deadline: float
 ) -> BaseException | None:
-    """One ``ray.init``: None when joined, else what it raised (ClusterUnreachable when it
-    did not return by the deadline)."""
+    """One ``ray.init``: None when joined, else what it raised; raises ClusterUnreachable
+    when it did not return by the deadline."""
     box: dict[str, BaseException] = {}
 
     def connect() -> None:
