@@ -58,6 +58,12 @@ def f_act(name: str, x: float, theta: float) -> float:
     raise KeyError(name)
 
 
+def exact(v: float) -> bool:
+    """A multiple of 2⁻¹⁶ below 2⁷: a sum of such terms whose magnitudes add up to less than
+    2⁷ is exact in float32 and float64, in any order (24 bits of mantissa suffice)."""
+    return abs(v) < 128.0 and (v * 65536.0).is_integer()
+
+
 def default_gate(type_name: str, gate: str, ntype: NodeType | None = None) -> dict[str, Any]:
     """The default gate parameters of the table in docs/semantics.md."""
     if type_name in STANDARD_TYPES:
@@ -143,6 +149,13 @@ class Reference:
     native_types: dict[str, NodeType] = field(default_factory=dict)
     native_errors: list[str] = field(default_factory=list)
     step_count: int = 0
+    # Bookkeeping of the last step for the float32 test's error bounds (tests/nodenet/bounds32.py):
+    # per slot the sum of |ω·out| of its terms, per activator fed by a node that node's sum, and
+    # every gate's input x before the gate function.
+    slot_mag: dict[str, dict[str, float]] = field(default_factory=dict)
+    act_mag: dict[tuple[str, str], float] = field(default_factory=dict)
+    gate_x: dict[str, dict[str, float]] = field(default_factory=dict)
+    slot_exact: dict[str, dict[str, bool]] = field(default_factory=dict)  # see ``exact``
 
     # ------------------------------------------------------------------ copying
     @classmethod
@@ -279,8 +292,17 @@ class Reference:
         nodes = self.nodes
         # 1. propagate: every slot sums ω·out over its incoming links (previous outputs)
         new_in = {uid: dict.fromkeys(node.slots, 0.0) for uid, node in nodes.items()}
+        mag = {uid: dict.fromkeys(node.slots, 0.0) for uid, node in nodes.items()}
+        fine = {uid: dict.fromkeys(node.slots, True) for uid, node in nodes.items()}
         for lk in self.links.values():
-            new_in[lk.target][lk.slot] += lk.weight * nodes[lk.source].gates[lk.gate]["out"]
+            term = lk.weight * nodes[lk.source].gates[lk.gate]["out"]
+            new_in[lk.target][lk.slot] += term
+            mag[lk.target][lk.slot] += abs(term)
+            fine[lk.target][lk.slot] &= exact(term)
+        self.slot_mag = mag
+        self.slot_exact = {
+            uid: {s: ok and exact(mag[uid][s]) for s, ok in f.items()} for uid, f in fine.items()
+        }
         for uid, node in nodes.items():
             node.slots = new_in[uid]
         # 2. gate inputs of the built-in types
@@ -298,10 +320,12 @@ class Reference:
         # 3. activators: the activator node created last wins, then set values, then 1; an
         # activator node's value is limited to +-1e6 (docs/semantics.md, Activators)
         from_nodes: dict[tuple[str, str], float] = {}
-        for node in nodes.values():
+        self.act_mag = {}
+        for uid, node in nodes.items():
             if node.type == "activator":
                 value = min(max(node.slots["gen"], -1e6), 1e6)
                 from_nodes[(node.ns, node.params["gate_type"])] = value
+                self.act_mag[(node.ns, node.params["gate_type"])] = mag[uid]["gen"]
         self.activator_values = {**self.fixed_activators, **from_nodes}
         # 4. native modules, in creation order, with this step's slots and last step's gates
         for uid, node in nodes.items():
@@ -318,6 +342,7 @@ class Reference:
                 gate_in = {}
                 self.native_errors.append(f"{uid}: {exc!r}")
             x[uid].update(gate_in)
+        self.gate_x = x
         # 5. gate function: out = act · amp · clip(f_act(x, θ), min, max)
         for uid, node in nodes.items():
             for g, gp in node.gates.items():

@@ -3,15 +3,15 @@
 Random nets with every standard node type (plus two native modules), random gate parameters,
 weights, activators, nested node spaces and DataSource values are stepped by both; random edits
 between steps exercise the engine's incremental paths (pending links, CSR rebuilds, tombstones).
-Each test runs in both number types: float64 nets agree with the float64 reference to 1e-9,
-float32 nets to ``TOL32`` (docs/semantics.md "Number type").
+Each test runs in both number types. Both are compared after every step, from the same state
+(the engine gets the reference's values after each comparison), within the rounding one step
+may give: ``TOL`` (float64) or ``TOL32`` (float32) times a value's magnitude, the size of the
+terms it is computed from (tests/nodenet/bounds32.py; docs/semantics.md "Number type").
 """
 
 from __future__ import annotations
 
-import math
 import random
-from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -19,11 +19,13 @@ from hypothesis import strategies as st
 
 from core.nodenet import Nodenet
 
+from .bounds32 import Bounds
 from .helpers import register_natives
 from .reference import Reference
 
-TOL = 1e-9
-# float32 against the float64 reference: |engine - reference| <= TOL32 · (1 + |reference|)
+TOL = 1e-9  # float64: |engine - reference| <= TOL · (1 + M)
+# float32 against the float64 reference, one step from equal state:
+# |engine - reference| <= TOL32 · (1 + M), M the value's magnitude (tests/nodenet/bounds32.py)
 TOL32 = 1e-3
 DTYPES = ("float64", "float32")
 FACTS = ("threshold", "sigmoid", "tanh", "relu", "absolute", "step", "identity")
@@ -37,24 +39,6 @@ GRID = [k / 4 for k in range(-8, 9)] + [0.3, -0.7, 1.1]
 DYADIC = GRID[:-3]
 DS_NAMES = ("a", "b", "fb")
 DT_NAMES = ("a", "b", "c", "")
-
-
-JUMPS = ("threshold", "step", "absolute")  # activation functions with a jump at θ
-
-
-def at_jump(gp: dict, inputs: Any, tol: float) -> bool:
-    """A gate whose function jumps at θ while one of its node's slot inputs is within ``tol``
-    of θ (of ±θ for absolute): a float32 net may round it to the other side of the jump. The
-    float32 test draws values exact in both types, but a sigmoid, tanh or learned weight feeding
-    the slot is not (a sum that cancels to 0 in float32 was -2.7e-9 in float64)."""
-    if gp["fact"] not in JUMPS:
-        return False
-    theta = float(gp["theta"])
-    for v in inputs:
-        x = abs(v) if gp["fact"] == "absolute" else v
-        if abs(x - theta) <= tol * (1.0 + abs(theta)):
-            return True
-    return False
 
 
 class Twin:
@@ -287,12 +271,21 @@ class Twin:
                 self.edits.append(f"params {uid} {params}")
 
     # ------------------------------------------------------------------ comparing
+    def run(self, k: int) -> None:
+        """``k`` steps of both, compared after every step; then the reference's values are put
+        into the engine (``resync``), so each comparison checks one step from the same state.
+        Over several steps rounding grows through gains and loops (1.8e-3 relative after five
+        float32 steps of a 450-link net; 8.8e-9 absolute at 8e5 in float64, from the order of
+        a sum), and a value that lands on the other side of a jump (not compared) would pass a
+        discrete difference on to the next step (10.375 against 10.5)."""
+        for _ in range(k):
+            self.net.step(1)
+            self.ref.step(1)
+            self.compare()
+            self.resync()
+
     def resync(self) -> None:
-        """float32 only: put the reference's values into the engine, so the next comparison
-        checks the steps in between, not rounding amplified over a whole run (a loop with gains
-        up to 4 doubles a difference every few steps; docs/semantics.md "Number type")."""
-        if self.tol == TOL:
-            return
+        """Put the reference's values into the engine (rounded to float32 in a float32 net)."""
         net = self.net
         for uid, node in self.ref.nodes.items():
             for g, gp in node.gates.items():
@@ -301,18 +294,22 @@ class Twin:
                 net.set_slot_input(uid, s, v)
         for lid, lk in self.ref.links.items():
             net.set_link_weight(lid, lk.weight)
+        net.native_errors[:] = []
+        self.ref.native_errors[:] = []
 
     def compare(self, after_step: bool = True) -> None:
         """Assert that engine and reference agree on every observable value.
 
+        float64: to 1e-9. float32: within ``Bounds`` (tests/nodenet/bounds32.py), the rounding
+        one step from equal state may give; values at a jump of the definition are skipped.
         Activator values are "the ones used in the last step", so they are compared only right
         after a step (set_activator may show its value at once).
         """
         net, ref = self.net, self.ref
-        tol = self.tol
+        b = Bounds(ref, self.tol)
 
-        def close(a: float, b: float) -> bool:
-            return math.isclose(a, b, rel_tol=tol if tol > TOL else 0.0, abs_tol=tol)
+        def close(a: float, want: float, allowed: float | None) -> bool:
+            return allowed is None or abs(a - want) <= allowed
 
         where = f"step {net.step_count}, edits: {self.edits[-6:]}"
         assert net.step_count == ref.step_count
@@ -320,12 +317,12 @@ class Twin:
         for uid, node in ref.nodes.items():
             for g, gp in node.gates.items():
                 got = net.gate(uid, g)
-                if tol > TOL and at_jump(gp, node.slots.values(), tol):
-                    continue  # float32 rounding may put it on the other side (docs/semantics.md)
-                assert close(got, gp["out"]), (uid, g, got, gp["out"], where)
+                allowed = b.gate(uid, g)
+                assert close(got, gp["out"], allowed), (uid, g, got, gp["out"], allowed, where)
             for s, v in node.slots.items():
                 got = net.slot(uid, s)
-                assert close(got, v), (uid, s, got, v, where)
+                allowed = b.slot(uid, s)
+                assert close(got, v, allowed), (uid, s, got, v, allowed, where)
         assert net.links() == sorted(ref.links), where
         for lid, lk in ref.links.items():
             li = net.link_info(lid)
@@ -336,20 +333,24 @@ class Twin:
                 lk.slot,
                 lk.st,
             ), where
-            assert close(li.weight, lk.weight), (lid, li, lk.weight, where)
+            allowed = b.weight(lid)
+            assert close(li.weight, lk.weight, allowed), (lid, li, lk.weight, allowed, where)
         for ns in net.nodespaces():
             if net.nodespace_owns_io(ns):
                 got_dt = net.datatargets(ns)
                 want_dt = ref.datatargets_of(ns)
                 for name in set(got_dt) | set(want_dt):
                     g, w = got_dt.get(name, 0.0), want_dt.get(name, 0.0)
-                    assert close(g, w), (ns, name, g, w, where)
+                    allowed = b.datatarget(ns, name, w)
+                    assert close(g, w, allowed), (ns, name, g, w, allowed, where)
             if after_step and net.step_count:
                 for gt in net.gate_types:
                     got = net.activator(ns, gt)
                     want = ref.activator_values.get((ns, gt), 1.0)
-                    assert close(got, want), (ns, gt, got, want, where)
-        assert len(net.native_errors) == len(ref.native_errors), where
+                    allowed = b.activator(ns, gt, want)
+                    assert close(got, want, allowed), (ns, gt, got, want, allowed, where)
+        if not b.natives_unsure:  # a scaler's in(aux) within rounding of its limit may fail
+            assert len(net.native_errors) == len(ref.native_errors), where
 
 
 RUNS = {"cases": 0, "steps": 0}
@@ -367,13 +368,11 @@ def test_engine_matches_reference_with_edits(dtype: str, data: st.DataObject, fa
     twin.build()
     twin.compare()
     for _ in range(data.draw(st.integers(4, 10), label="rounds")):
-        k = data.draw(st.integers(1, 6), label="steps")
-        twin.net.step(k)
-        twin.ref.step(k)
-        twin.compare()
+        twin.run(data.draw(st.integers(1, 6), label="steps"))
         if data.draw(st.booleans(), label="edit?"):
             twin.random_edit()
             twin.compare(after_step=False)  # an edit alone must not change any activation
+            twin.resync()
     RUNS["cases"] += 1
     RUNS["steps"] += twin.net.step_count
 
@@ -386,9 +385,6 @@ def test_engine_matches_reference_static(dtype: str, data: st.DataObject, fast: 
     twin = Twin(data, fast, dtype)
     twin.build()
     for _ in range(10):
-        twin.net.step(5)
-        twin.ref.step(5)
-        twin.compare()
-        twin.resync()
+        twin.run(5)
     RUNS["cases"] += 1
     RUNS["steps"] += twin.net.step_count
