@@ -149,7 +149,7 @@ class Reference:
     native_types: dict[str, NodeType] = field(default_factory=dict)
     native_errors: list[str] = field(default_factory=list)
     step_count: int = 0
-    # Bookkeeping of the last step for the float32 test's error bounds (tests/nodenet/bounds32.py):
+    # Bookkeeping of the last step for the differential test's error bounds (tests/nodenet/bounds.py):
     # per slot the sum of |ω·out| of its terms, per activator fed by a node that node's sum, and
     # every gate's input x before the gate function.
     slot_mag: dict[str, dict[str, float]] = field(default_factory=dict)

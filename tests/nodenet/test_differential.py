@@ -6,7 +6,7 @@ between steps exercise the engine's incremental paths (pending links, CSR rebuil
 Each test runs in both number types. Both are compared after every step, from the same state
 (the engine gets the reference's values after each comparison), within the rounding one step
 may give: ``TOL`` (float64) or ``TOL32`` (float32) times a value's magnitude, the size of the
-terms it is computed from (tests/nodenet/bounds32.py; docs/semantics.md "Number type").
+terms it is computed from (tests/nodenet/bounds.py; docs/semantics.md "Number type").
 """
 
 from __future__ import annotations
@@ -19,13 +19,13 @@ from hypothesis import strategies as st
 
 from core.nodenet import Nodenet
 
-from .bounds32 import Bounds
+from .bounds import Bounds
 from .helpers import register_natives
 from .reference import Reference
 
 TOL = 1e-9  # float64: |engine - reference| <= TOL · (1 + M)
 # float32 against the float64 reference, one step from equal state:
-# |engine - reference| <= TOL32 · (1 + M), M the value's magnitude (tests/nodenet/bounds32.py)
+# |engine - reference| <= TOL32 · (1 + M), M the value's magnitude (tests/nodenet/bounds.py)
 TOL32 = 1e-3
 DTYPES = ("float64", "float32")
 FACTS = ("threshold", "sigmoid", "tanh", "relu", "absolute", "step", "identity")
@@ -300,7 +300,7 @@ class Twin:
     def compare(self, after_step: bool = True) -> None:
         """Assert that engine and reference agree on every observable value.
 
-        float64: to 1e-9. float32: within ``Bounds`` (tests/nodenet/bounds32.py), the rounding
+        Within ``Bounds`` (tests/nodenet/bounds.py): ``TOL`` or ``TOL32`` times the rounding
         one step from equal state may give; values at a jump of the definition are skipped.
         Activator values are "the ones used in the last step", so they are compared only right
         after a step (set_activator may show its value at once).
@@ -372,7 +372,6 @@ def test_engine_matches_reference_with_edits(dtype: str, data: st.DataObject, fa
         if data.draw(st.booleans(), label="edit?"):
             twin.random_edit()
             twin.compare(after_step=False)  # an edit alone must not change any activation
-            twin.resync()
     RUNS["cases"] += 1
     RUNS["steps"] += twin.net.step_count
 

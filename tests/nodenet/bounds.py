@@ -1,10 +1,12 @@
-"""How far one float32 step may be from the float64 reference (docs/semantics.md "Number type").
+"""How far one step of the engine may be from the float64 reference (docs/semantics.md
+"Number type"), in either number type.
 
-The float32 differential test starts every step from the reference's values (rounded to
-float32) and compares after it. A value then differs by rounding only, and rounding is relative
-to the **terms** a value is computed from, not to the value: a slot that sums 1.5e6 + 1.5e6 -
-3e6 + 10.5 is 10.5, but float32 has steps of 0.125 at 1.5e6. So every value gets a magnitude M,
-the size of what it was computed from, and may differ by ``tol · (1 + M)``:
+The differential test starts every step from the reference's values (rounded to float32 in a
+float32 net) and compares after it. A value then differs by rounding only, and rounding is
+relative to the **terms** a value is computed from, not to the value: a slot that sums 1.5e6 +
+1.5e6 - 3e6 + 10.5 is 10.5, but float32 has steps of 0.125 at 1.5e6 (and float64 adds the terms
+in another order than the reference). So every value gets a magnitude M, the size of what it was
+computed from, and may differ by ``tol · (1 + M)``:
 
 * a slot: |in| + Σ|ω·out| over its links;
 * a gate input x: |x| plus the magnitudes of the slots it is computed from;
@@ -30,7 +32,7 @@ SCALER_LIMIT = 1.5  # tests/nodenet/helpers.py: the scaler fails when in(aux) > 
 
 
 class Bounds:
-    """Allowed |float32 − float64| of every value after one step of ``ref`` from equal state."""
+    """Allowed |engine − reference| of every value after one step of ``ref`` from equal state."""
 
     def __init__(self, ref: Reference, tol: float) -> None:
         self.ref = ref
@@ -38,6 +40,8 @@ class Bounds:
         self.gate_mag: dict[tuple[str, str], float] = {}
         self.unsure_gates: set[tuple[str, str]] = set()
         self.natives_unsure = False
+        # the associators in creation order: every learned weight's bound looks at them
+        self._assocs = [(u, n) for u, n in ref.nodes.items() if n.type == "associator"]
         for uid in ref.nodes:
             self._gates(uid)
 
@@ -119,8 +123,8 @@ class Bounds:
         lk = ref.links[lid]
         src, dst = ref.nodes[lk.source], ref.nodes[lk.target]
         m = abs(lk.weight)
-        for auid, assoc in ref.nodes.items():
-            if assoc.type != "associator" or src.ns != assoc.ns or dst.ns != assoc.ns:
+        for auid, assoc in self._assocs:
+            if src.ns != assoc.ns or dst.ns != assoc.ns:
                 continue
             a = assoc.slots["gen"]
             a_m = self._slot_m(auid, "gen")
