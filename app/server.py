@@ -18,7 +18,7 @@ import viser
 
 from .tabs import INITIAL_CAMERA, BrowserTabs, TabView
 
-__all__ = ["AppServer", "Panel", "TabView", "is_loopback"]
+__all__ = ["AppServer", "Panel", "TabView", "is_loopback", "keep_point_shader"]
 
 
 class Panel(Protocol):
@@ -41,6 +41,31 @@ def is_loopback(host: str) -> bool:
         return ipaddress.ip_address(host).is_loopback
     except ValueError:  # a host name: it may resolve to any interface
         return False
+
+
+POINT_SHADER_KEEPER = "/point_shader"
+FAR = 1e20  # beyond any camera's far plane, in every direction: never drawn
+
+
+def keep_point_shader(scene: Any) -> None:
+    """Add a point cloud that never changes, so recolouring the others compiles nothing.
+
+    viser 1.1.1 builds a point cloud's geometry and material anew whenever its points or
+    colours change, and disposes of the old ones. three.js deletes a shader program as soon
+    as no material uses it, so in a scene whose point clouds all change (the editor's
+    activity dots when nodes are dots, the world view's objects) every update compiled the
+    point shader again: in software GL about 25 ms of GPU-process CPU, as much as the rest
+    of the frame. This cloud's material holds the program. It has per-point colours, as
+    every other cloud of the app does (a single colour is another program), and its two
+    points lie so far away that every camera clips them.
+    """
+    scene.add_point_cloud(
+        POINT_SHADER_KEEPER,
+        np.array([[0.0, 0.0, -FAR], [0.0, 0.0, -FAR]], np.float32),
+        np.array([[0, 0, 0], [255, 255, 255]], np.uint8),
+        point_size=1.0,
+        precision="float32",  # float16 has no 1e20
+    )
 
 
 class AppServer:
@@ -80,6 +105,7 @@ class AppServer:
         sc.configure_default_lights(enabled=False)
         sc.add_light_ambient("/ambient", intensity=float(np.pi))
         sc.world_axes.visible = False
+        keep_point_shader(sc)
         cam = self.viser.initial_camera
         cam.position = INITIAL_CAMERA.position
         cam.look_at = INITIAL_CAMERA.look_at

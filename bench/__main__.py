@@ -13,6 +13,7 @@ MODULES = [
     "bench.agents_bench",
     "bench.kbann_bench",
     "bench.editor_bench",
+    "bench.point_shader_bench",
     "bench.worldview_bench",
     "bench.distributed_bench",
 ]

@@ -84,14 +84,19 @@ FLOATS = """([name, prop]) => {
 }"""
 
 
-def open_page(browser: Any, url: str, width: int = 1280, height: int = 720) -> Any:
-    """A new page on the app, connected, with the software-GL notice dismissed."""
+def open_page(
+    browser: Any, url: str, width: int = 1280, height: int = 720, init: str | None = None
+) -> Any:
+    """A new page on the app, connected, with the software-GL notice dismissed (``init``:
+    a script run before the page's own, e.g. to count WebGL calls)."""
     ctx = browser.new_context(viewport={"width": width, "height": height}, accept_downloads=True)
     page = ctx.new_page()
     page.set_default_timeout(limit() * 1000)
     # The software-GL notice can appear late (after the FPS check) and then covers the canvas
     # where tests click; close it whenever it shows up, not just once.
     page.add_init_script(DISMISS_SOFTWARE_GL_NOTICE)
+    if init is not None:
+        page.add_init_script(init)
     page.goto(url + "?fixedDpr=1&hideViserLogo")
     page.wait_for_function("() => !document.body.innerText.includes('Connecting...')")
     page.wait_for_function("() => !!window.__viserMutable && !!window.__viserTestpoints")

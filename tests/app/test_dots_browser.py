@@ -5,6 +5,7 @@ The texture's colours are precompensated for the canvas's tone mapping (``app.gl
 checks what the browser shows against the link type's own colour, independently of that
 model: a thin link's pixels lie between the white page and its colour (coverage blends
 them), a pixel it covers shows its colour, and the page is white a few pixels beside it.
+Recolouring the activity dots on a step compiles no shader in the browser.
 """
 
 from __future__ import annotations
@@ -18,7 +19,14 @@ from PIL import Image
 
 from app.editor.demo import big_net
 from app.editor.view import dot_segments, type_colors
-from tests.app.browser import open_page, screen_point, wait_framed, wait_scene
+from tests.app.browser import (
+    open_page,
+    point_colours,
+    screen_point,
+    wait_drawn,
+    wait_framed,
+    wait_scene,
+)
 from tests.app.conftest import start_editor
 from tests.waiting import wait_until
 
@@ -83,6 +91,61 @@ def test_zoomed_out_links_are_one_image_in_their_type_colours(browser: Any, tmp_
         # where a link covers a whole pixel, the browser shows its type's own colour (the
         # texture is precompensated for tone mapping: without, grey 150 shows as 166)
         assert full >= 3, f"only {full} of 5 links show their colour at full coverage"
+    finally:
+        page.context.close()
+        server.stop()
+
+
+# Counts shader programs the page links (compiles), in every WebGL context it makes.
+COUNT_LINKED = """(() => {
+  window.__linked = 0;
+  for (const C of [WebGLRenderingContext, WebGL2RenderingContext]) {
+    const link = C.prototype.linkProgram;
+    C.prototype.linkProgram = function (p) { window.__linked++; return link.call(this, p); };
+  }
+})();"""
+
+
+def test_recolouring_the_activity_dots_compiles_no_shader(browser: Any, tmp_path: Path) -> None:
+    """Zoomed out, the activity dots are the scene's only point cloud that the server
+    changes. viser rebuilds a point cloud's material on every change; without the app's
+    point-shader keeper (``app.server.keep_point_shader``) the browser compiled the point
+    shader again on every step (about 25 ms of software-GL time per update)."""
+
+    def drive(net: Any) -> None:
+        net.set_datasources({"drive": 1.0 - 0.3 * net.step_count})  # new colours every step
+
+    server, panel = start_editor(big_net(), tmp_path, before_step=drive)
+    page = open_page(browser, server.url, W, H, init=COUNT_LINKED)
+    try:
+        wait_scene(page, "/net/act/nodes", "/net/links/dots", "/point_shader")
+        wait_until(lambda: bool(panel.uis), what="the editor's panel")
+        ui = next(iter(panel.uis.values()))
+        ctl = panel.controller
+        ctl.call(None, lambda _cs: ctl.publish())
+        wait_framed(page, ui.view, what="the Node net tab")
+        assert ui.detail(ui._lay).dots and "gates/outer" not in ui._handles
+        far = page.evaluate("() => window.__viserMutable.camera.far")
+        assert 0 < far < 1e19  # the keeper's points (1e20 away) are beyond it
+        linked = page.evaluate("() => window.__linked")
+        assert linked > 0  # the counter sees the scene's own programs
+        seen = [point_colours(page, "/net/act/nodes")]
+        for k in range(6):
+            ctl.call(None, ctl.stepper.step, "1")
+
+            def published(before: np.ndarray = seen[-1]) -> list[np.ndarray]:
+                now = np.array(ui._handles["act/nodes"].colors, np.uint8)  # a copy
+                return [] if np.array_equal(now, before) else [now]
+
+            (sent,) = wait_until(published, what=f"step {k + 1}'s activity colours sent")
+            wait_until(
+                lambda sent=sent: np.array_equal(point_colours(page, "/net/act/nodes"), sent),
+                what=f"step {k + 1}'s activity colours in the browser",
+            )
+            wait_drawn(page)
+            seen.append(sent)
+        assert len({c.tobytes() for c in seen if c is not None}) == 7  # every step recoloured
+        assert page.evaluate("() => window.__linked") == linked
     finally:
         page.context.close()
         server.stop()
