@@ -10,35 +10,31 @@ Node net tab (``TabView``), so the world view's tools never reach the net.
 from __future__ import annotations
 
 import os
-import threading
-import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import viser
 
 from app.glb import precompensate, quad_glb
-from app.tabs import INITIAL_CAMERA, CameraPose, TabView
+from app.tabs import CameraPose, TabView
 
+from .firstpose import FirstPose
 from .labels import Candidate, place, shorten
 from .linkimage import triangles_image
 from .publishing import Activity
+from .screen import Detail, detail, ground_point, world_per_px
 from .view import (
     NODESPACE_COLOR,
     NS_SIZE,
     PORTAL_COLOR,
     PORTAL_SIZE,
     SHAPES,
-    Detail,
     Layout,
     arrowheads,
-    detail,
     dot_segments,
-    ground_point,
     link_mesh,
     polygon,
     type_colors,
-    world_per_px,
     xheads,
 )
 
@@ -50,9 +46,6 @@ WEIGHT_LABEL_LIMIT = 150
 # Labels are separate scene nodes; beyond this many nodes only the selected ones are labelled.
 NODE_LABEL_LIMIT = int(os.environ.get("EDITOR_NODE_LABEL_LIMIT", "300"))
 SELECTED_LABEL_LIMIT = 50
-STALE_S = 10.0  # a new browser's camera reports from before its first pose: ignored this long
-INITIAL_S = 120.0  # reports of the initial camera (INITIAL_CAMERA): ignored this long
-RESEND_S = 0.5  # meanwhile, the first pose is sent again at most this often
 IDLE_FILL = (55, 60, 75)
 LINK_WIDTH = (0.05, 0.15)  # link width in node radii: base + per unit |weight|
 FOV = float(np.deg2rad(40))
@@ -106,9 +99,7 @@ class Canvas:
         self._wpp: float | None = None  # world units per pixel of this browser's camera
         self._level: Any = None  # the level of detail last drawn
         self._act: Activity | None = None
-        self._pose_seen = False  # the browser has reported a pose the server sent
-        self._pose_sent: float | None = None  # when the first pose was sent
-        self._resent = -RESEND_S  # when it was last sent again (``_stale``)
+        self.first = FirstPose(view)  # camera reports before the first pose are ignored
         self._bind_scene()
         self._bind_camera()
 
@@ -119,69 +110,12 @@ class Canvas:
 
         @self.client.camera.on_update
         def _(cam: Any) -> None:
-            if not self.view.shown or self._stale(cam):
+            if not self.view.shown or self.first.stale(cam):
                 return  # the World tab moves the same camera
             self._wpp = world_per_px(float(cam.position[2]), float(cam.fov), cam.image_height)
             lay = self._lay
             if lay is not None and detail(lay, self._wpp).level != self._level:
                 self.ctl.post(self.cid, redraw)
-
-    def _stale(self, cam: Any) -> bool:
-        """A new browser's report of the server's initial camera, before the first pose
-        sent to it arrived: ignored, so that the canvas does not draw everything at a zoom
-        the user never sees and then draw it again. A browser that reports another camera
-        after the pose was sent may have set up its camera after the pose arrived (and so
-        dropped it): the pose is sent again, at most every RESEND_S, until the browser
-        reports it. Any other camera counts as the user's after STALE_S; the initial camera
-        (INITIAL_CAMERA, which no user moves to) after INITIAL_S."""
-        if self._pose_seen:
-            return False
-        req = self.view.requested
-        if req is None:
-            return False
-        pos = np.asarray(cam.position, float)
-        if np.allclose(pos, req.position, rtol=1e-3, atol=1e-6):
-            self._pose_seen = True
-            return False
-        now = time.monotonic()
-        if self._pose_sent is None:
-            self._first_sent(now)
-        initial = np.allclose(pos, INITIAL_CAMERA.position, rtol=1e-3, atol=1e-6)
-        if now - self._pose_sent >= (INITIAL_S if initial else STALE_S):
-            self._pose_seen = True  # the user's camera from now on
-            return False
-        self._resend_due(now)
-        return True
-
-    def _resend_due(self, now: float) -> None:
-        if now - self._resent >= RESEND_S:
-            self._resent = now
-            self.view.resend()
-
-    def insist(self) -> bool:
-        """Send the first pose again if RESEND_S has passed and the browser has not reported
-        it (nor a camera of its user's) within INITIAL_S: a browser that dropped the pose
-        may never report a camera again, so reports alone cannot trigger this. False when
-        there is nothing more to do (``_insist`` runs it every RESEND_S)."""
-        sent = self._pose_sent
-        if self._pose_seen or sent is None:
-            return False
-        now = time.monotonic()
-        if now - sent >= INITIAL_S:
-            return False
-        self._resend_due(now)
-        return True
-
-    def _first_sent(self, now: float) -> None:
-        self._pose_sent = now
-        threading.Thread(target=self._insist, name="first-pose", daemon=True).start()
-
-    def _insist(self) -> None:
-        try:
-            while self.insist():
-                time.sleep(RESEND_S)
-        except Exception:  # noqa: BLE001 - the browser went away: nothing to insist on
-            return
 
     def _bind_scene(self) -> None:
         sc = self.scene
@@ -213,8 +147,7 @@ class Canvas:
         """Fit the Node net tab's camera to the node space (applied when the tab is shown)."""
         pose = fit_pose(lay)
         self.view.frame(pose)
-        if self._pose_sent is None and self.view.requested is not None:
-            self._first_sent(time.monotonic())
+        self.first.framed()
         self._wpp = world_per_px(pose.position[2], pose.fov, _canvas_px(self.client))
 
     def detail(self, lay: Layout) -> Detail:

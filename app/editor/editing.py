@@ -17,7 +17,8 @@ from core.nodenet import commands as cmd
 from core.nodenet.layout import layout_nodespace
 
 from .forms import FormError, GateParamsForm, LinkForm, NameForm, parse_params, validate
-from .view import hit_test, in_rect, project
+from .screen import in_rect, project
+from .view import hit_test
 
 if TYPE_CHECKING:
     from .controller import ClientState, Controller

@@ -46,7 +46,7 @@ class WorldViewPanel:
         self.server: Any = None
 
     def start(self, server: Any) -> None:
-        from .ui import WorldScene
+        from .scene import WorldScene
 
         self.server = server
         self.scene = WorldScene(server.viser, self.controller, self._shown)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.editor.view import ground_point as scene_ground_point
+from app.editor.screen import ground_point as scene_ground_point
 from app.editor.view import polygon
 from app.glb import precompensate
 from core.world import World

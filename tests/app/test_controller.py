@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 from app.editor.controller import Controller
+from app.editor.screen import project
 from app.editor.session import Session
-from app.editor.view import activation_colors, build_layout, hit_test, project
+from app.editor.view import activation_colors, build_layout, hit_test
 from core.nodenet import Nodenet
 from tests.waiting import limit, wait_until
 

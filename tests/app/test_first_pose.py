@@ -14,8 +14,8 @@ from typing import Any
 
 import pytest
 
-import app.editor.canvas as canvas
-from app.editor.canvas import INITIAL_S, RESEND_S, STALE_S, Canvas
+import app.editor.firstpose as firstpose
+from app.editor.firstpose import INITIAL_S, RESEND_S, STALE_S, FirstPose
 from app.tabs import INITIAL_CAMERA, CameraPose, TabView
 
 
@@ -45,16 +45,16 @@ class _Client:
 POSE = CameraPose((1.0, 2.0, 30.0), (1.0, 2.0, 0.0), (0.0, 1.0, 0.0), 0.8)
 
 
-def _framed(monkeypatch: pytest.MonkeyPatch) -> tuple[_Client, TabView, Canvas, list[float]]:
-    """A shown tab that has sent POSE once, a canvas with only the state ``_stale`` uses,
-    and the clock ``now[0]`` it reads."""
+def _framed(monkeypatch: pytest.MonkeyPatch) -> tuple[_Client, TabView, FirstPose, list[float]]:
+    """A shown tab that has sent POSE once, its first pose sent at ``now[0]`` (without the
+    thread that insists: the tests call ``insist``), and the clock ``now[0]`` it reads."""
     client = _Client()
     view = TabView(client, "Node net", shown=True)  # type: ignore[arg-type]
     view.frame(POSE)
     now = [100.0]
-    monkeypatch.setattr(canvas.time, "monotonic", lambda: now[0])
-    c = object.__new__(Canvas)
-    c.view, c._pose_seen, c._pose_sent, c._resent = view, False, now[0], -RESEND_S
+    monkeypatch.setattr(firstpose.time, "monotonic", lambda: now[0])
+    c = FirstPose(view)
+    c.sent_at = now[0]
     return client, view, c, now
 
 
@@ -64,14 +64,14 @@ def test_a_browser_that_reports_another_camera_gets_the_first_pose_again(
     client, view, c, now = _framed(monkeypatch)
     assert client.sent == [POSE.position] and view.frames == 1
     initial = SimpleNamespace(position=(0.0, 0.0, 5.0))
-    assert c._stale(initial)  # ignored, and the pose sent again
+    assert c.stale(initial)  # ignored, and the pose sent again
     assert client.sent == [POSE.position] * 2 and view.frames == 1  # a resend is not a frame
     now[0] += RESEND_S / 2
-    assert c._stale(initial) and len(client.sent) == 2  # not more often than RESEND_S
+    assert c.stale(initial) and len(client.sent) == 2  # not more often than RESEND_S
     now[0] += RESEND_S
-    assert c._stale(initial) and len(client.sent) == 3
-    assert not c._stale(SimpleNamespace(position=POSE.position))  # the pose arrived
-    assert not c._stale(initial) and len(client.sent) == 3  # from now on: the user's camera
+    assert c.stale(initial) and len(client.sent) == 3
+    assert not c.stale(SimpleNamespace(position=POSE.position))  # the pose arrived
+    assert not c.stale(initial) and len(client.sent) == 3  # from now on: the user's camera
 
 
 def test_after_stale_s_or_on_another_tab_nothing_is_sent_again(
@@ -79,7 +79,7 @@ def test_after_stale_s_or_on_another_tab_nothing_is_sent_again(
 ) -> None:
     client, _view, c, now = _framed(monkeypatch)
     now[0] += STALE_S
-    assert not c._stale(SimpleNamespace(position=(0.0, 0.0, 5.0)))  # trusted after STALE_S
+    assert not c.stale(SimpleNamespace(position=(0.0, 0.0, 5.0)))  # trusted after STALE_S
     assert len(client.sent) == 1
     hidden = TabView(client, "Node net", shown=False)  # type: ignore[arg-type]
     hidden.requested = POSE
@@ -95,9 +95,9 @@ def test_the_initial_camera_is_not_the_users_until_initial_s(
     client, _view, c, now = _framed(monkeypatch)
     initial = SimpleNamespace(position=INITIAL_CAMERA.position)
     now[0] += STALE_S + 1
-    assert c._stale(initial) and len(client.sent) == 2  # ignored, the pose sent again
+    assert c.stale(initial) and len(client.sent) == 2  # ignored, the pose sent again
     now[0] += INITIAL_S
-    assert not c._stale(initial) and len(client.sent) == 2  # the user's after INITIAL_S
+    assert not c.stale(initial) and len(client.sent) == 2  # the user's after INITIAL_S
     assert not c.insist()
 
 
@@ -110,7 +110,7 @@ def test_a_browser_that_reports_nothing_gets_the_pose_again_until_it_reports_it(
     now[0] += RESEND_S
     assert c.insist() and len(client.sent) == 3
     now[0] += RESEND_S
-    assert not c._stale(SimpleNamespace(position=POSE.position))  # the pose arrived
+    assert not c.stale(SimpleNamespace(position=POSE.position))  # the pose arrived
     assert not c.insist() and len(client.sent) == 3  # nothing more to do
 
 

@@ -8,8 +8,9 @@ import numpy as np
 
 from app.editor.controller import Controller
 from app.editor.labels import Candidate, box, overlaps, place, shorten, text_size_px
+from app.editor.screen import MIN_BODY_PX, PORTS_PX, detail, world_per_px
 from app.editor.session import Session
-from app.editor.view import MIN_BODY_PX, PORTS_PX, build_layout, detail, world_per_px
+from app.editor.view import build_layout
 from core.nodenet import Nodenet
 
 from .test_controller import FakePort, do

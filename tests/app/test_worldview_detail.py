@@ -16,7 +16,7 @@ from app.glb import precompensate, quad_glb, tone_mapped
 from app.worldview.controller import WorldController
 from app.worldview.model import WorldSession
 from app.worldview.nets import NetCatalogue
-from app.worldview.ui import DOT_SHAPES
+from app.worldview.scene import DOT_SHAPES
 from app.worldview.view import (
     BAR_W,
     ORIGIN,
@@ -137,7 +137,7 @@ def test_dart_is_two_triangles_pointing_east() -> None:
 def scene(tmp_path: Path) -> Any:
     import viser
 
-    from app.worldview.ui import WorldScene
+    from app.worldview.scene import WorldScene
 
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     w = small_world(24, 32)
