@@ -308,9 +308,18 @@ def test_rate_commits_on_enter_or_on_leaving_the_field(page: Any, app: Any) -> N
     rate.press("Enter")
     wait_until(lambda: wctl.rate == 0.5, what="0.5 committed by Enter")
     assert _no_refusal(page)
-    rate.press("Control+a")
-    page.keyboard.type("0")
-    wait_until(lambda: ui.rate.value == "0", what="'0' typed, on the server")
+    # One action that focuses the field and replaces its text: a select-all and a keystroke
+    # as two actions once lost the keystroke in a full suite run (the server never got "0",
+    # cause not found), and what is tested here is the commit on leaving, not the typing.
+    rate.fill("0")
+    try:
+        wait_until(lambda: ui.rate.value == "0", what="'0' in the field, on the server")
+    except AssertionError as e:  # say what the browser has
+        focused = page.evaluate("() => document.activeElement?.outerHTML.slice(0, 120)")
+        raise AssertionError(
+            f"{e}: the browser's field holds {rate.input_value()!r}, the server has "
+            f"{ui.rate.value!r}, focused: {focused}"
+        ) from None
     rate.press("Tab")  # leaving the field commits: "0" is refused there
     note = page.locator(".mantine-Notification-root", has_text="Refused")
     note.first.wait_for()
