@@ -106,6 +106,25 @@ def _per_render(gpu0: float | None, gpu1: float | None, renders: int) -> float:
     return 1000 * (gpu1 - gpu0) / renders
 
 
+def floor_mesh(scene: Any, size: float = 1.0) -> Any:
+    """The near-empty page's content: one 1-instance batched mesh (a triangle ``size`` wide)
+    that the benchmarks recolour at 20 Hz."""
+    import numpy as np
+
+    v = size * np.array([[1, 0, 0], [-0.5, 0.87, 0], [-0.5, -0.87, 0]], np.float32)
+    return scene.add_batched_meshes_simple(
+        "/floor",
+        v,
+        np.array([[0, 1, 2]], np.uint32),
+        batched_wxyzs=np.array([[1.0, 0, 0, 0]], np.float32),
+        batched_positions=np.zeros((1, 3), np.float32),
+        batched_colors=np.zeros((1, 3), np.uint8),
+        lod="off",
+        cast_shadow=False,
+        receive_shadow=False,
+    )
+
+
 def floor(browser: Any, seconds: float = 6.0, fixed_dpr: bool = False) -> dict[str, Any]:
     """The same open time and step -> colour delays for a near-empty viser page: one
     1-instance batched mesh recoloured at 20 Hz (what any scene costs in this browser)."""
@@ -116,18 +135,7 @@ def floor(browser: Any, seconds: float = 6.0, fixed_dpr: bool = False) -> dict[s
 
     srv = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
-        v = np.array([[1, 0, 0], [-0.5, 0.87, 0], [-0.5, -0.87, 0]], np.float32)
-        h = srv.scene.add_batched_meshes_simple(
-            "/floor",
-            v,
-            np.array([[0, 1, 2]], np.uint32),
-            batched_wxyzs=np.array([[1.0, 0, 0, 0]], np.float32),
-            batched_positions=np.zeros((1, 3), np.float32),
-            batched_colors=np.zeros((1, 3), np.uint8),
-            lod="off",
-            cast_shadow=False,
-            receive_shadow=False,
-        )
+        h = floor_mesh(srv.scene)
         page = browser.new_page(viewport={"width": 1280, "height": 720})
         page.add_init_script(_COUNT_RENDERS)
         t0 = time.perf_counter()

@@ -29,7 +29,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from bench.chromium import ARGS, CHROMIUM
-from bench.editor_bench import _COUNT_RENDERS, _gpu_cpu_s, _per_render
+from bench.editor_bench import _COUNT_RENDERS, _gpu_cpu_s, _per_render, floor_mesh
 
 RESULTS = Path(__file__).resolve().parent / "results" / "point_shader.json"
 FOV = float(np.deg2rad(40))
@@ -70,18 +70,7 @@ def measure(browser: Any, v: Variant, seconds: float = 6.0) -> dict[str, float]:
 
     srv = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
-        tri = np.array([[1, 0, 0], [-0.5, 0.87, 0], [-0.5, -0.87, 0]], np.float32) * 0.01
-        mesh = srv.scene.add_batched_meshes_simple(
-            "/floor",
-            tri,
-            np.array([[0, 1, 2]], np.uint32),
-            batched_wxyzs=np.array([[1.0, 0, 0, 0]], np.float32),
-            batched_positions=np.zeros((1, 3), np.float32),
-            batched_colors=np.zeros((1, 3), np.uint8),
-            lod="off",
-            cast_shadow=False,
-            receive_shadow=False,
-        )
+        mesh = floor_mesh(srv.scene, 0.01)  # small: it covers no dot
         rng = np.random.default_rng(0)
         dots = None
         if v.dots:

@@ -96,12 +96,17 @@ def test_zoomed_out_links_are_one_image_in_their_type_colours(browser: Any, tmp_
         server.stop()
 
 
-# Counts shader programs the page links (compiles), in every WebGL context it makes.
+# Records every shader program the page links (compiles), in every WebGL context it makes:
+# whether it is viser's point-cloud shader (its fragment shader has ``point_ball_norm``).
 COUNT_LINKED = """(() => {
-  window.__linked = 0;
+  window.__linked = [];
   for (const C of [WebGLRenderingContext, WebGL2RenderingContext]) {
     const link = C.prototype.linkProgram;
-    C.prototype.linkProgram = function (p) { window.__linked++; return link.call(this, p); };
+    C.prototype.linkProgram = function (p) {
+      const src = (this.getAttachedShaders(p) || []).map((s) => this.getShaderSource(s)).join("");
+      window.__linked.push(src.includes("point_ball_norm") ? "points" : "other");
+      return link.call(this, p);
+    };
   }
 })();"""
 
@@ -128,7 +133,7 @@ def test_recolouring_the_activity_dots_compiles_no_shader(browser: Any, tmp_path
         far = page.evaluate("() => window.__viserMutable.camera.far")
         assert 0 < far < 1e19  # the keeper's points (1e20 away) are beyond it
         linked = page.evaluate("() => window.__linked")
-        assert linked > 0  # the counter sees the scene's own programs
+        assert "points" in linked  # the counter sees the point shader's first compile
         seen = [point_colours(page, "/net/act/nodes")]
         for k in range(6):
             ctl.call(None, ctl.stepper.step, "1")
@@ -145,7 +150,10 @@ def test_recolouring_the_activity_dots_compiles_no_shader(browser: Any, tmp_path
             wait_drawn(page)
             seen.append(sent)
         assert len({c.tobytes() for c in seen if c is not None}) == 7  # every step recoloured
-        assert page.evaluate("() => window.__linked") == linked
+        # Other programs may still be compiled (the links' glTF quad loads asynchronously);
+        # the point shader must not be, on any step.
+        during = page.evaluate("() => window.__linked")[len(linked) :]
+        assert "points" not in during, f"programs linked during the steps: {during}"
     finally:
         page.context.close()
         server.stop()
