@@ -87,27 +87,42 @@ def test_restarts_are_bounded(ray_session) -> None:
         assert "\n" not in message and "the world actor failed 2 times (max_restarts=1)" in message
 
 
+# Each wait of the asynchronous run has its own limit. With three busy loops on this 2-core
+# machine, the run's first world tick took 23 s to be answered and each death 40-50 s to be
+# noticed (the whole test 210-255 s, against 7-10 s quietly); one limit of 120 s shared by all
+# waits ran out in a make test-load run.
+WAIT_S = 120.0
+
+
+@pytest.mark.timeout(600)
 def test_async_run_restarts_its_world_growth_and_agents(ray_session) -> None:
     text, specs = two_seekers(seed=1)
     victim = specs[1].agent_id
     ticks = 100_000  # stopped below
     with AsyncSimulation(text, specs, rate=100.0, agent_rate=None, snapshot_every=5) as sim:
         sim.start(ticks=ticks)
-        deadline = time.monotonic() + limit(120)
 
-        def until(cond) -> None:
+        def until(cond, what: str) -> None:
+            """Poll the run until ``cond()``; each wait has its own limit (as every wait of
+            the suite), and a timeout says where the run was."""
+            deadline = time.monotonic() + limit(WAIT_S)
             while not cond() and time.monotonic() < deadline:
                 sim.poll()
                 time.sleep(0.05)
-            assert cond()
+            assert cond(), (
+                f"timed out after {limit(WAIT_S):g} s waiting for {what}: world tick "
+                f"{sim.world_tick()}, failures {[(f.actor, f.tick) for f in sim.failures]}, "
+                f"down {sim.down()}"
+            )
 
         for which in ("world", "growth", victim):
-            until(lambda: sim.world_tick() >= 20 + 25 * len(sim.failures))
+            until(lambda: sim.world_tick() >= 20 + 25 * len(sim.failures), f"ticks before {which}")
             before = len(sim.failures)
             sim.kill(which)
-            until(lambda b=before: len(sim.failures) > b)
+            until(lambda b=before: len(sim.failures) > b, f"{which}'s death noticed")
         tick = sim.world_tick()
-        until(lambda: sim.world_tick() >= tick + 20)  # it goes on after the third restart
+        # it goes on after the third restart
+        until(lambda: sim.world_tick() >= tick + 20, f"20 ticks after tick {tick}")
         assert sim.stop() >= tick + 20
         actors = [f.actor for f in sim.failures]
         assert actors == ["world", "growth", f"agent {victim}"]
