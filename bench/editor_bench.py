@@ -125,11 +125,36 @@ def floor_mesh(scene: Any, size: float = 1.0) -> Any:
     )
 
 
+def updating_at_20_hz(page: Any, update: Any, seconds: float) -> tuple[float, float]:
+    """Call ``update(k)`` for k = 1, 2, ... at 20 Hz for ``seconds`` while ``page`` renders;
+    returns (GPU-process CPU ms per render, renders per second)."""
+    import threading
+
+    stop = threading.Event()
+
+    def loop() -> None:
+        k, nxt = 0, time.perf_counter()
+        while not stop.is_set():
+            k += 1
+            update(k)
+            nxt += 0.05
+            time.sleep(max(0.0, nxt - time.perf_counter()))
+
+    r0, g0 = page.evaluate("() => window.__renders"), _gpu_cpu_s()
+    th = threading.Thread(target=loop, daemon=True)
+    t0 = time.perf_counter()
+    th.start()
+    time.sleep(seconds)
+    stop.set()
+    th.join()
+    renders = page.evaluate("() => window.__renders") - r0
+    g1, dt = _gpu_cpu_s(), time.perf_counter() - t0
+    return _per_render(g0, g1, renders), renders / dt
+
+
 def floor(browser: Any, seconds: float = 6.0, fixed_dpr: bool = False) -> dict[str, Any]:
     """The same open time and step -> colour delays for a near-empty viser page: one
     1-instance batched mesh recoloured at 20 Hz (what any scene costs in this browser)."""
-    import threading
-
     import numpy as np
     import viser
 
@@ -150,29 +175,14 @@ def floor(browser: Any, seconds: float = 6.0, fixed_dpr: bool = False) -> dict[s
         time.sleep(2.0)
         page.evaluate(_WATCH.replace("props.colors", "props.batched_colors"), "/floor")
         stepped: dict[int, float] = {}
-        stop = threading.Event()
 
-        def loop() -> None:
-            k = 0
-            nxt = time.perf_counter()
-            while not stop.is_set():
-                k += 1
-                stepped[k] = time.time()
-                h.batched_colors = np.array([[k & 255, (k >> 8) & 255, 0]], np.uint8)
-                nxt += 0.05
-                time.sleep(max(0.0, nxt - time.perf_counter()))
+        def update(k: int) -> None:
+            stepped[k] = time.time()
+            h.batched_colors = np.array([[k & 255, (k >> 8) & 255, 0]], np.uint8)
 
-        r0, g0 = page.evaluate("() => window.__renders"), _gpu_cpu_s()
-        th = threading.Thread(target=loop, daemon=True)
-        t1 = time.perf_counter()
-        th.start()
-        time.sleep(seconds)
-        stop.set()
-        th.join()
-        renders = page.evaluate("() => window.__renders") - r0
-        g1, dt = _gpu_cpu_s(), time.perf_counter() - t1
-        out["floor_renders_per_s"] = renders / dt
-        out["floor_gpu_cpu_ms_per_render"] = _per_render(g0, g1, renders)
+        per_render, rate = updating_at_20_hz(page, update, seconds)
+        out["floor_renders_per_s"] = rate
+        out["floor_gpu_cpu_ms_per_render"] = per_render
         time.sleep(0.5)
         arrivals = page.evaluate("() => window.__arrivals")
         page.close()

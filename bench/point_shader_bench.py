@@ -21,7 +21,6 @@ import json
 import os
 import statistics
 import sys
-import threading
 import time
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -29,7 +28,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from bench.chromium import ARGS, CHROMIUM
-from bench.editor_bench import _COUNT_RENDERS, _gpu_cpu_s, _per_render, floor_mesh
+from bench.editor_bench import _COUNT_RENDERS, floor_mesh, updating_at_20_hz
 
 RESULTS = Path(__file__).resolve().parent / "results" / "point_shader.json"
 FOV = float(np.deg2rad(40))
@@ -102,31 +101,17 @@ def measure(browser: Any, v: Variant, seconds: float = 6.0) -> dict[str, float]:
             "() => !!window.__viserSceneTree?.getState()['/floor']", timeout=60000, polling=10
         )
         time.sleep(3.0)  # shader compile, first frames
-        stop = threading.Event()
 
-        def loop() -> None:
-            k, nxt = 0, time.perf_counter()
-            while not stop.is_set():
-                k += 1
-                mesh.batched_colors = np.array([[k & 255, (k >> 8) & 255, 0]], np.uint8)
-                if dots is not None and v.recolour:
-                    dots.colors = rng.integers(0, 256, (v.dots, 3), dtype=np.uint8)
-                nxt += 0.05
-                time.sleep(max(0.0, nxt - time.perf_counter()))
+        def update(k: int) -> None:
+            mesh.batched_colors = np.array([[k & 255, (k >> 8) & 255, 0]], np.uint8)
+            if dots is not None and v.recolour:
+                dots.colors = rng.integers(0, 256, (v.dots, 3), dtype=np.uint8)
 
-        r0, g0 = page.evaluate("() => window.__renders"), _gpu_cpu_s()
-        t0 = time.perf_counter()
-        th = threading.Thread(target=loop, daemon=True)
-        th.start()
-        time.sleep(seconds)
-        stop.set()
-        th.join()
-        renders = page.evaluate("() => window.__renders") - r0
-        g1, dt = _gpu_cpu_s(), time.perf_counter() - t0
+        per_render, rate = updating_at_20_hz(page, update, seconds)
         page.close()
     finally:
         srv.stop()
-    return {"gpu_cpu_ms_per_render": _per_render(g0, g1, renders), "renders_per_s": renders / dt}
+    return {"gpu_cpu_ms_per_render": per_render, "renders_per_s": rate}
 
 
 def main(rounds: int = 2) -> dict[str, Any]:

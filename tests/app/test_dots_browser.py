@@ -19,6 +19,7 @@ from PIL import Image
 
 from app.editor.demo import big_net
 from app.editor.view import dot_segments, type_colors
+from app.server import POINT_SHADER_KEEPER
 from tests.app.browser import (
     open_page,
     point_colours,
@@ -123,7 +124,7 @@ def test_recolouring_the_activity_dots_compiles_no_shader(browser: Any, tmp_path
     server, panel = start_editor(big_net(), tmp_path, before_step=drive)
     page = open_page(browser, server.url, W, H, init=COUNT_LINKED)
     try:
-        wait_scene(page, "/net/act/nodes", "/net/links/dots", "/point_shader")
+        wait_scene(page, "/net/act/nodes", "/net/links/dots", POINT_SHADER_KEEPER)
         wait_until(lambda: bool(panel.uis), what="the editor's panel")
         ui = next(iter(panel.uis.values()))
         ctl = panel.controller
