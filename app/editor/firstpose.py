@@ -1,9 +1,15 @@
-"""A new browser's first pose of the Node net tab, until the browser shows it.
+"""A browser's pose of the Node net tab, until the browser shows it.
 
 A new browser first reports the server's initial camera, and only later the pose the canvas
 sent it. Those early reports are ignored, so that the canvas does not draw everything at a
 zoom the user never sees and then draw it again. A browser that set up its camera after the
 pose arrived has dropped it: the pose is sent again until the browser reports it.
+
+viser 1.1.1 applies a pose as it arrives, but the server's initial camera only in a React
+effect that may run later (``InitialCameraSetter``), and its *Reset view* button goes to the
+initial camera too. So a browser can report the pose and then the initial camera: the initial
+camera is never the user's, and whenever the browser reports it the pose is sent again until
+the browser reports the pose.
 """
 
 from __future__ import annotations
@@ -14,21 +20,23 @@ from typing import Any
 
 import numpy as np
 
-from app.tabs import INITIAL_CAMERA, TabView
+from app.tabs import TabView, is_initial
 
 STALE_S = 10.0  # a new browser's camera reports from before its first pose: ignored this long
-INITIAL_S = 120.0  # reports of the initial camera (INITIAL_CAMERA): ignored this long
-RESEND_S = 0.5  # meanwhile, the first pose is sent again at most this often
+INSIST_S = 120.0  # a browser that reports nothing is sent the pose again for this long
+RESEND_S = 0.5  # meanwhile, the pose is sent again at most this often
 
 
 class FirstPose:
-    """The first pose one browser's tab (``view``) was sent, until the browser reports it."""
+    """The pose one browser's tab (``view``) was sent, until the browser reports it."""
 
     def __init__(self, view: TabView) -> None:
         self.view = view
         self.seen = False  # the browser has reported a pose the server sent
-        self.sent_at: float | None = None  # when the first pose was sent
+        self.sent_at: float | None = None  # when the pose was (first, or again) insisted on
         self._resent = -RESEND_S  # when it was last sent again
+        self._lock = threading.Lock()
+        self._insisting = False  # a thread runs ``insist``
 
     def framed(self) -> None:
         """The tab was framed: the first time, start sending the pose again until it is seen."""
@@ -36,14 +44,11 @@ class FirstPose:
             self._start(time.monotonic())
 
     def stale(self, cam: Any) -> bool:
-        """True for a camera report to ignore: a new browser's report of another camera
-        than the pose sent to it, before that pose arrived. A browser that reports another
-        camera after the pose was sent may have set up its camera after the pose arrived
-        (and so dropped it): the pose is sent again, at most every RESEND_S, until the
-        browser reports it. Any other camera counts as the user's after STALE_S; the
-        initial camera (INITIAL_CAMERA, which no user moves to) after INITIAL_S."""
-        if self.seen:
-            return False
+        """True for a camera report to ignore: one of the initial camera (the browser reset
+        its camera after the pose arrived, or has not taken the pose yet), or a new browser's
+        report of another camera before the pose arrived. Either way the pose is sent again,
+        at most every RESEND_S, until the browser reports it. A camera other than the initial
+        one counts as the user's once the browser has reported the pose, or after STALE_S."""
         req = self.view.requested
         if req is None:
             return False
@@ -52,25 +57,31 @@ class FirstPose:
             self.seen = True
             return False
         now = time.monotonic()
+        if is_initial(pos):
+            self.seen = False
+            self._start(now)  # insist (again) from now: the browser may drop this resend too
+            self._resend_due(now)
+            return True
+        if self.seen:
+            return False
         if self.sent_at is None:
             self._start(now)
-        initial = np.allclose(pos, INITIAL_CAMERA.position, rtol=1e-3, atol=1e-6)
-        if now - self.sent_at >= (INITIAL_S if initial else STALE_S):
+        if now - self.sent_at >= STALE_S:
             self.seen = True  # the user's camera from now on
             return False
         self._resend_due(now)
         return True
 
     def insist(self) -> bool:
-        """Send the first pose again if RESEND_S has passed and the browser has not reported
-        it (nor a camera of its user's) within INITIAL_S: a browser that dropped the pose
-        may never report a camera again, so reports alone cannot trigger this. False when
-        there is nothing more to do (``_insist`` runs it every RESEND_S)."""
+        """Send the pose again if RESEND_S has passed and the browser has not reported it
+        (nor a camera of its user's) within INSIST_S: a browser that dropped the pose may
+        never report a camera again, so reports alone cannot trigger this. False when there
+        is nothing more to do (``_insist`` runs it every RESEND_S)."""
         sent = self.sent_at
         if self.seen or sent is None:
             return False
         now = time.monotonic()
-        if now - sent >= INITIAL_S:
+        if now - sent >= INSIST_S:
             return False
         self._resend_due(now)
         return True
@@ -81,12 +92,21 @@ class FirstPose:
             self.view.resend()
 
     def _start(self, now: float) -> None:
-        self.sent_at = now
+        with self._lock:
+            self.sent_at = now
+            if self._insisting:
+                return  # the running thread goes on, from ``now``
+            self._insisting = True
         threading.Thread(target=self._insist, name="first-pose", daemon=True).start()
 
     def _insist(self) -> None:
         try:
-            while self.insist():
+            while True:
+                with self._lock:  # decided under the lock, so a new start is never lost
+                    if not self.insist():
+                        self._insisting = False
+                        return
                 time.sleep(RESEND_S)
         except Exception:  # noqa: BLE001 - the browser went away: nothing to insist on
-            return
+            with self._lock:
+                self._insisting = False

@@ -18,7 +18,7 @@ import numpy as np
 import viser
 
 from app.editor.screen import world_per_px
-from app.tabs import CameraPose, TabView
+from app.tabs import CameraPose, TabView, is_initial
 
 from .controller import TOOLS, Inspector, Status, WorldController
 from .scene import MESH_KW
@@ -127,7 +127,11 @@ class ClientUI:
 
         @self.client.camera.on_update
         def _(cam: Any) -> None:
-            if self.view.shown:  # the Node net tab moves the same camera
+            if not self.view.shown:  # the Node net tab moves the same camera
+                return
+            if is_initial(cam.position):  # viser's Reset view, or its late initial camera
+                self.view.resend()
+            else:
                 self._post(
                     zoom, world_per_px(float(cam.position[2]), float(cam.fov), cam.image_height)
                 )

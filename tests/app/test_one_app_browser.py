@@ -19,6 +19,7 @@ import pytest
 
 from app.editor.canvas import fit_pose
 from app.editor.view import build_layout
+from app.tabs import is_initial
 from app.worldview.view import ORIGIN
 from core.nodenet import Nodenet
 from core.nodenet.persist import MonitorModel, save_net
@@ -191,6 +192,44 @@ def test_first_screen_frames_the_net_and_each_tab_keeps_its_camera(
     button(page, "Fit").click()
     _net_framed(page, app, n)
     _assert_camera(page, _fit_of(app, "root"))
+
+
+# What viser's Reset view runs, then the camera's position (scene coordinates) between each
+# of the next 30 frames: the canvas renders on demand, and the camera controls move the
+# camera, and report it to the server, in a frame; the pose sent back arrives in a later one.
+RESET_VIEW = """() => new Promise((resolve) => {
+  const m = window.__viserMutable, root = m.nodeRefFromName[""], seen = [];
+  const look = (k) => {
+    root.updateWorldMatrix(true, false);
+    seen.push(m.camera.position.clone().applyMatrix4(root.matrixWorld.clone().invert()).toArray());
+    if (k >= 30) { resolve(seen); return; }
+    m.requestRender();
+    requestAnimationFrame(() => look(k + 1));
+  };
+  m.resetCameraPose(false);
+  m.requestRender();
+  requestAnimationFrame(() => look(0));
+})"""
+
+
+def test_a_camera_reset_to_the_initial_camera_gets_the_tabs_pose_again(page: Any, app: Any) -> None:
+    """viser 1.1.1 applies the server's initial camera in a React effect that can run after
+    the first pose arrived and was reported (a CI run of 16e597c: the browser stayed at the
+    initial camera for a minute), and its Reset view button goes there too. Each tab sends
+    its pose again, and the browser shows it."""
+    editor_view = _editor_ui(app).view
+    world_view = next(iter(app[2].uis.values())).view
+    try:
+        for title, view in (("Node net", editor_view), ("World", world_view)):
+            _tab(page, app, title)
+            wait_framed(page, view, what=f"the {title} tab")
+            want = view.requested
+            seen = page.evaluate(RESET_VIEW)
+            assert any(is_initial(p) for p in seen), (title, seen)  # it went there
+            wait_framed(page, view, what=f"the {title} tab after the reset")
+            assert view.requested == want  # the same pose, sent again
+    finally:
+        _tab(page, app, "Node net")
 
 
 def test_create_and_hotkeys_stay_on_their_tab(page: Any, app: Any, artifacts: Path) -> None:
