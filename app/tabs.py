@@ -9,17 +9,25 @@ and applied when the user opens the tab. Leaving a tab keeps its camera as the u
 
 viser 1.1.1 does not tell the server which tab a browser shows. A short script sent to each
 browser (``TAB_SCRIPT``) watches the tab strip and reports the shown tab through a hidden
-text field. The same script makes every number field inside a form commit when it loses
-focus (viser forms commit on Enter). These are the only places the app relies on viser
-internals (``RunJavascriptMessage``, ``window.__viserMutable``); the browser tests cover them.
+text field. The same script commits text fields (``TabView.on_commit``): on Enter, or when
+the field loses focus, it sends the field's value through a second hidden field. viser's own
+forms are not used for that: the browser sends every GUI message through one sender that
+keeps only the newest message of each 50 ms, so the first keystroke after a submit (its value
+and the form's "dirty" signal) or a submit right after a keystroke could be lost, and a
+commit then applied an older value (seen as a browser test waiting a minute for a "0" the
+browser showed). The script's messages bypass that sender, and a commit carries its value.
+These are the only places the app relies on viser internals (``RunJavascriptMessage``,
+``window.__viserMutable``, the label's ``for`` that names its field); the browser tests
+cover them.
 """
 
 from __future__ import annotations
 
 import json
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import viser
@@ -30,12 +38,13 @@ FOV = float(np.deg2rad(40))
 TAB_SCRIPT = """
 (() => {
   const uuid = %(uuid)s, titles = new Set(%(titles)s);
-  const send = (title) => {
+  window.__micropsiCommitField = %(commit)s;  // this connection's field (a new one on reconnect)
+  const sendTo = (field, value) => {
     const m = window.__viserMutable;
     if (m && m.sendMessage) {
-      m.sendMessage({type: "GuiUpdateMessage", uuid: uuid, updates: {value: title}});
+      m.sendMessage({type: "GuiUpdateMessage", uuid: field, updates: {value: value}});
     } else {
-      setTimeout(() => send(title), 100);
+      setTimeout(() => sendTo(field, value), 100);
     }
   };
   let shown = new Set();
@@ -45,7 +54,7 @@ TAB_SCRIPT = """
       const t = el.getAttribute("title");
       if (titles.has(t)) now.add(t);
     }
-    for (const t of now) if (!shown.has(t)) send(t);
+    for (const t of now) if (!shown.has(t)) sendTo(uuid, t);
     shown = now;
   };
   if (window.__micropsiTabs) window.__micropsiTabs.disconnect();
@@ -54,12 +63,34 @@ TAB_SCRIPT = """
                               attributeFilter: ["aria-selected"]});
   window.__micropsiTabs = obs;
   look();
-  if (!window.__micropsiCommitOnBlur) {
-    window.__micropsiCommitOnBlur = true;
-    document.addEventListener("focusout", (e) => {
-      const el = e.target;
-      if (el instanceof HTMLInputElement && el.form) el.form.requestSubmit();
+  if (!window.__micropsiCommits) {
+    window.__micropsiCommits = {count: 0, last: {}};
+    const c = window.__micropsiCommits;
+    // A text field's GUI uuid: its row's label is "for" it.
+    const fieldOf = (el) => {
+      if (!(el instanceof HTMLInputElement) || (el.type && el.type !== "text")) return null;
+      for (let p = el.parentElement; p; p = p.parentElement) {
+        const label = p.querySelector("label[for]");
+        if (label) return label.getAttribute("for");
+      }
+      return null;
+    };
+    const commit = (el, always) => {
+      const field = fieldOf(el);
+      if (field === null || (!always && c.last[field] === el.value)) return;
+      c.last[field] = el.value;
+      c.count += 1;
+      sendTo(window.__micropsiCommitField, JSON.stringify([field, el.value, c.count]));
+    };
+    // Enter commits; leaving the field commits an edit (since it was entered or committed).
+    document.addEventListener("focusin", (e) => {
+      const field = fieldOf(e.target);
+      if (field !== null) c.last[field] = e.target.value;
     }, true);
+    document.addEventListener("keydown", (e) => {
+      if (e.key === "Enter" && !e.isComposing) commit(e.target, true);
+    }, true);
+    document.addEventListener("focusout", (e) => commit(e.target, false), true);
   }
 })();
 """
@@ -94,14 +125,27 @@ def is_initial(position: Sequence[float] | np.ndarray) -> bool:
 class TabView:
     """One panel's part of one browser: whether its tab is shown, and its camera."""
 
-    def __init__(self, client: viser.ClientHandle, title: str, shown: bool) -> None:
+    def __init__(
+        self,
+        client: viser.ClientHandle,
+        title: str,
+        shown: bool,
+        commits: dict[str, Callable[[str], None]] | None = None,
+    ) -> None:
         self.client = client
         self.title = title
         self.shown = shown
+        # text field uuid -> what committing it does (shared by a browser's tabs)
+        self.commits: dict[str, Callable[[str], None]] = {} if commits is None else commits
         self.pose: CameraPose | None = None  # this tab's camera (applied while shown)
         self.requested: CameraPose | None = None  # the pose last sent to the browser
         self.frames = 0  # how many poses were sent (tests wait for the browser to match)
         self._lock = threading.Lock()
+
+    def on_commit(self, field: Any, fn: Callable[[str], None]) -> None:
+        """Call ``fn(value)`` when the user commits text field ``field``, pressing Enter in it
+        or leaving it after an edit, with the value the browser shows then (BrowserTabs)."""
+        self.commits[field._impl.uuid] = fn
 
     def frame(self, pose: CameraPose) -> None:
         """Move this tab's camera to ``pose``: now if the tab is shown, else when it is."""
@@ -159,13 +203,38 @@ class BrowserTabs:
 
     def __init__(self, client: viser.ClientHandle, titles: Sequence[str]) -> None:
         self.client = client
-        self.views = {t: TabView(client, t, shown=(k == 0)) for k, t in enumerate(titles)}
+        self.commits: dict[str, Callable[[str], None]] = {}
+        self.views = {
+            t: TabView(client, t, shown=(k == 0), commits=self.commits)
+            for k, t in enumerate(titles)
+        }
         self.shown = titles[0]
         self._lock = threading.Lock()
         field = client.gui.add_text("Shown tab", titles[0], visible=False)
         field.on_update(lambda e: self.show(str(e.target.value)))
-        script = TAB_SCRIPT % {"uuid": json.dumps(field._impl.uuid), "titles": json.dumps(titles)}
+        commit = client.gui.add_text("Commit", "", visible=False)
+        commit.on_update(lambda e: self.commit(str(e.target.value)))
+        script = TAB_SCRIPT % {
+            "uuid": json.dumps(field._impl.uuid),
+            "titles": json.dumps(titles),
+            "commit": json.dumps(commit._impl.uuid),
+        }
         client._websock_connection.queue_message(_messages.RunJavascriptMessage(source=script))
+
+    def commit(self, message: str) -> None:
+        """The browser committed a text field: ``message`` is ``[uuid, value, count]`` in
+        JSON (the count makes each commit a change of the hidden field). Anything else, or a
+        field nobody committed, is ignored: only the app's own script writes this field."""
+        try:
+            got = json.loads(message)
+        except ValueError:
+            return
+        if not (isinstance(got, list) and len(got) == 3):
+            return
+        uuid, value, _count = got
+        fn = self.commits.get(uuid) if isinstance(uuid, str) else None
+        if fn is not None and isinstance(value, str):
+            fn(value)
 
     def show(self, title: str) -> None:
         """The user opened tab ``title``: keep the old tab's camera, restore the new one's."""

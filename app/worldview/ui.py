@@ -178,12 +178,13 @@ class ClientUI:
 
         # The rate is validated when committed (Enter, or leaving the field), not per
         # keystroke: typing "0.5" passes through "0", which alone would be refused.
-        with gui.add_form(None) as rate_form:
-            self.rate = gui.add_text("Ticks per second", "20")
+        self.rate = gui.add_text("Ticks per second", "20")
 
-        @rate_form.on_submit
-        def _(_e: Any) -> None:
-            self._post(set_rate, self.rate.value).add_done_callback(self._rate_refused)
+        def commit_rate(value: str) -> None:
+            self.rate.value = value  # what the browser showed, should a keystroke be late
+            self._post(set_rate, value).add_done_callback(self._rate_refused)
+
+        self.view.on_commit(self.rate, commit_rate)
 
         look = gui.add_button("Look at world", icon=viser.Icon.MAP)
 

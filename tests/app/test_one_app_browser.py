@@ -43,6 +43,7 @@ from .worldview_helpers import (
     running_app,
     visible,
     wait_world_framed,
+    world_frames,
     world_px,
 )
 
@@ -347,10 +348,11 @@ def test_rate_commits_on_enter_or_on_leaving_the_field(page: Any, app: Any) -> N
     rate.press("Enter")
     wait_until(lambda: wctl.rate == 0.5, what="0.5 committed by Enter")
     assert _no_refusal(page)
-    # One action that focuses the field and replaces its text: a select-all and a keystroke
-    # as two actions once lost the keystroke in a full suite run (the server never got "0",
-    # cause not found), and what is tested here is the commit on leaving, not the typing.
-    rate.fill("0")
+    # The first keystroke after a commit: with viser's form it could be lost (the form's
+    # "dirty" signal replaced it in viser's 50 ms sender; see app/tabs.py), and the server
+    # never got the "0" the browser showed.
+    rate.press("Control+a")
+    page.keyboard.type("0")
     try:
         wait_until(lambda: ui.rate.value == "0", what="'0' in the field, on the server")
     except AssertionError as e:  # say what the browser has
@@ -364,6 +366,53 @@ def test_rate_commits_on_enter_or_on_leaving_the_field(page: Any, app: Any) -> N
     note.first.wait_for()
     assert "rate" in note.first.inner_text() and wctl.rate == 0.5
     wait_until(lambda: rate.input_value() == "0.5", what="the field back at the rate in force")
+
+
+# In one task of the page: the World tab's "Look at world" is clicked (a GUI message goes out,
+# and viser's sender holds the next ones for 50 ms, keeping only the newest), the rate field
+# is given ``value`` as typing would, and Enter is pressed in it.
+TYPE_AND_ENTER_AFTER_A_CLICK = """([label, value]) => {
+  const shown = (el) => el.offsetParent !== null;
+  const lab = [...document.querySelectorAll("label[for]")].find(
+    (l) => shown(l) && l.textContent.trim() === label);
+  let row = lab.parentElement;
+  while (!row.querySelector("input")) row = row.parentElement;
+  const input = row.querySelector("input");
+  const look = [...document.querySelectorAll("button")].find(
+    (b) => shown(b) && b.textContent.trim() === "Look at world");
+  input.focus();
+  look.click();
+  Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set.call(input, value);
+  input.dispatchEvent(new Event("input", {bubbles: true}));
+  input.dispatchEvent(new KeyboardEvent("keydown", {key: "Enter", bubbles: true}));
+  return input.value;
+}"""
+
+
+def test_a_commit_right_after_another_gui_message_applies_the_value_shown(
+    page: Any, app: Any
+) -> None:
+    """viser 1.1.1 sends the GUI's messages through one sender that keeps only the newest
+    message of each 50 ms; a commit that went that way could replace the value typed just
+    before it (and so commit an older one). The app's commit carries the value itself."""
+    wctl = app[2].controller
+    ui = next(iter(app[2].uis.values()))
+    _tab(page, app, "World")
+    refusals = page.locator(".mantine-Notification-root", has_text="Refused")
+    before = refusals.count()  # another test's may still show
+    try:
+        frames = world_frames(app[2])
+        shown = page.evaluate(TYPE_AND_ENTER_AFTER_A_CLICK, ["Ticks per second", "2.5"])
+        assert shown == "2.5"
+        wait_until(lambda: wctl.rate == 2.5, what="2.5 committed by Enter")
+        wait_until(lambda: ui.rate.value == "2.5", what="'2.5' on the server")
+        wait_until(lambda: world_frames(app[2]) > frames, what="the click's camera move")
+        assert refusals.count() == before
+    finally:
+        rate = field(page, "Ticks per second")
+        rate.fill("20")
+        rate.press("Enter")
+        wait_until(lambda: wctl.rate == 20.0, what="the rate back at 20")
 
 
 def test_agent_net_opens_framed_and_follows_the_running_world(

@@ -26,6 +26,7 @@ class FakeWidget:
 
     def __init__(self, kind: str, args: tuple[Any, ...], kw: dict[str, Any]) -> None:
         self.kind = kind
+        self._impl = SimpleNamespace(uuid=f"{kind}-{id(self)}")  # TabView.on_commit keys
         self.value: Any = kw.get("initial_value")
         if self.value is None and kind in ("add_text", "add_number", "add_checkbox"):
             self.value = args[1] if len(args) > 1 else kw.get("initial_value")
@@ -100,8 +101,9 @@ class Port:
         return lambda *a, **kw: None  # show_* and friends: not looked at here
 
 
-def _fire(widgets: list[FakeWidget], target_event: Any) -> int:
-    """Fire every callback once, a button group's or dropdown's once per option."""
+def _fire(widgets: list[FakeWidget], target_event: Any, view: TabView | None = None) -> int:
+    """Fire every callback once, a button group's or dropdown's once per option, and commit
+    every text field ``view`` commits (TabView.on_commit) with its value."""
     n = 0
     for w in widgets:
         options = w.options if w.kind in ("add_button_group", "add_dropdown") else (w.value,)
@@ -109,6 +111,9 @@ def _fire(widgets: list[FakeWidget], target_event: Any) -> int:
             w.value = value
             for fn in w.callbacks:
                 fn(target_event(w))
+                n += 1
+            if view is not None and w._impl.uuid in view.commits:
+                view.commits[w._impl.uuid](str(w.value))
                 n += 1
     return n
 
@@ -176,10 +181,10 @@ def test_every_world_control_posts_a_handler_that_runs(tmp_path: Path) -> None:
     ctl.connect(None, 1, port)
     client = FakeClient()
     opened: list[Any] = []
-    ClientUI(
-        client, ctl, None, open_net=lambda *a: opened.append(a), view=TabView(client, "World", True)
-    )  # type: ignore[arg-type]
-    _fire(client.gui.widgets, _event)
+    view = TabView(client, "World", True)  # type: ignore[arg-type]
+    ClientUI(client, ctl, None, open_net=lambda *a: opened.append(a), view=view)  # type: ignore[arg-type]
+    assert len(view.commits) == 1  # the rate field commits
+    _fire(client.gui.widgets, _event, view)
     requests = _apply_all(ctl)
     ctl.running = False
     for r in requests:
