@@ -66,12 +66,13 @@ TAB_SCRIPT = """
   if (!window.__micropsiCommits) {
     window.__micropsiCommits = {count: 0, last: {}};
     const c = window.__micropsiCommits;
-    // A text field's GUI uuid: its row's label is "for" it.
+    // A text field's GUI uuid: its row's label is "for" it. The row is the nearest ancestor
+    // with a label; one that holds other inputs too is not a field's row.
     const fieldOf = (el) => {
       if (!(el instanceof HTMLInputElement) || (el.type && el.type !== "text")) return null;
       for (let p = el.parentElement; p; p = p.parentElement) {
         const label = p.querySelector("label[for]");
-        if (label) return label.getAttribute("for");
+        if (label) return p.querySelectorAll("input").length === 1 ? label.getAttribute("for") : null;
       }
       return null;
     };
