@@ -113,14 +113,17 @@ class CameraPose:
 INITIAL_CAMERA = CameraPose((0.0, 0.0, 30.0), (0.0, 0.0, 0.0))
 
 
+def at_pose(position: Sequence[float] | np.ndarray, pose: CameraPose) -> bool:
+    """True for a camera the browser reports at ``pose``'s position (to float precision)."""
+    return bool(np.allclose(np.asarray(position, float), pose.position, rtol=1e-3, atol=1e-6))
+
+
 def is_initial(position: Sequence[float] | np.ndarray) -> bool:
     """True for a camera at INITIAL_CAMERA's position: the browser has not taken a pose the
     server sent, or has gone back to the initial camera (viser 1.1.1 applies the initial
     camera in a React effect that may run after a pose arrived, and its *Reset view* button
     goes there); no user moves the camera there by hand."""
-    return bool(
-        np.allclose(np.asarray(position, float), INITIAL_CAMERA.position, rtol=1e-3, atol=1e-6)
-    )
+    return at_pose(position, INITIAL_CAMERA)
 
 
 class TabView:

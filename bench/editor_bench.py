@@ -30,6 +30,7 @@ import os
 import statistics
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -128,8 +129,6 @@ def floor_mesh(scene: Any, size: float = 1.0) -> Any:
 def updating_at_20_hz(page: Any, update: Any, seconds: float) -> tuple[float, float]:
     """Call ``update(k)`` for k = 1, 2, ... at 20 Hz for ``seconds`` while ``page`` renders;
     returns (GPU-process CPU ms per render, renders per second)."""
-    import threading
-
     stop = threading.Event()
 
     def loop() -> None:

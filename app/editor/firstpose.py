@@ -18,9 +18,7 @@ import threading
 import time
 from typing import Any
 
-import numpy as np
-
-from app.tabs import TabView, is_initial
+from app.tabs import TabView, at_pose, is_initial
 
 STALE_S = 10.0  # a new browser's camera reports from before its first pose: ignored this long
 INSIST_S = 120.0  # a browser that reports nothing is sent the pose again for this long
@@ -52,12 +50,11 @@ class FirstPose:
         req = self.view.requested
         if req is None:
             return False
-        pos = np.asarray(cam.position, float)
-        if np.allclose(pos, req.position, rtol=1e-3, atol=1e-6):
+        if at_pose(cam.position, req):
             self.seen = True
             return False
         now = time.monotonic()
-        if is_initial(pos):
+        if is_initial(cam.position):
             self.seen = False
             self._start(now)  # insist (again) from now: the browser may drop this resend too
             self._resend_due(now)

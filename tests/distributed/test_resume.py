@@ -4,8 +4,6 @@ bounded; an asynchronous run restarts its world, growth and agents by itself."""
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -14,7 +12,7 @@ from core.distributed.sim import AsyncSimulation, DistributedLockstep, RunFailed
 from tests.agents.population import mixed
 from tests.distributed.test_faults import two_seekers
 from tests.distributed.test_lockstep import same_state
-from tests.waiting import limit
+from tests.waiting import wait_until
 
 
 @pytest.fixture(scope="module")
@@ -105,15 +103,18 @@ def test_async_run_restarts_its_world_growth_and_agents(ray_session) -> None:
         def until(cond, what: str) -> None:
             """Poll the run until ``cond()``; each wait has its own limit (as every wait of
             the suite), and a timeout says where the run was."""
-            deadline = time.monotonic() + limit(WAIT_S)
-            while not cond() and time.monotonic() < deadline:
+
+            def polled() -> bool:
                 sim.poll()
-                time.sleep(0.05)
-            assert cond(), (
-                f"timed out after {limit(WAIT_S):g} s waiting for {what}: world tick "
-                f"{sim.world_tick()}, failures {[(f.actor, f.tick) for f in sim.failures]}, "
-                f"down {sim.down()}"
-            )
+                return bool(cond())
+
+            try:
+                wait_until(polled, WAIT_S, what)
+            except AssertionError as e:
+                raise AssertionError(
+                    f"{e}: world tick {sim.world_tick()}, failures "
+                    f"{[(f.actor, f.tick) for f in sim.failures]}, down {sim.down()}"
+                ) from None
 
         for which in ("world", "growth", victim):
             until(lambda: sim.world_tick() >= 20 + 25 * len(sim.failures), f"ticks before {which}")
