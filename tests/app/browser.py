@@ -65,6 +65,23 @@ SCREEN_POINT = """([x, y, z]) => {
   return [r.left + (p.x + 1) / 2 * r.width, r.top + (1 - p.y) / 2 * r.height];
 }"""
 
+# What a pointer at each page pixel would reach instead of the 3D canvas, or null when every
+# one reaches it. Every notification is closed first, as a user closes those over the spot
+# they mean to click: they stack at the top left, over the canvas, and slide up as one closes,
+# so a click in the gap between two can land on one.
+COVERING = """(points) => {
+  for (const b of document.querySelectorAll('.mantine-Notification-root button')) b.click();
+  if (document.querySelector('.mantine-Notification-root')) return 'a notification (closing)';
+  const canvas = window.__viserMutable && window.__viserMutable.canvas;
+  for (const [x, y] of points) {
+    const el = document.elementFromPoint(x, y);
+    if (canvas && el === canvas) continue;
+    const what = el ? `<${el.tagName.toLowerCase()} class="${el.className}">` : 'nothing';
+    return `${what} at (${Math.round(x)}, ${Math.round(y)})`;
+  }
+  return null;
+}"""
+
 HAS_NODES = """(names) => {
   const s = window.__viserSceneTree && window.__viserSceneTree.getState();
   return !!s && names.every((n) => !!s[n]);
@@ -151,6 +168,39 @@ def screen_point(page: Any, xyz: tuple[float, float, float]) -> tuple[float, flo
     p = page.evaluate(SCREEN_POINT, [float(v) for v in xyz])
     assert p is not None, "no scene in the page yet"
     return float(p[0]), float(p[1])
+
+
+def on_canvas(page: Any, *pixels: tuple[float, float]) -> None:
+    """Until a pointer at each page pixel reaches the 3D canvas: notifications are closed
+    (see ``COVERING``), and anything else over a pixel (a floating panel, an open dropdown)
+    fails the wait by name. Call it right before pressing the mouse on the canvas."""
+    points = [[float(x), float(y)] for x, y in pixels]
+    last: list[Any] = [None]
+
+    def clear() -> bool:
+        last[0] = page.evaluate(COVERING, points)
+        return last[0] is None
+
+    try:
+        wait_until(clear, what="the canvas under the pointer")
+    except AssertionError as e:
+        raise AssertionError(f"{e}: covered by {last[0]}") from None
+
+
+def click_canvas(page: Any, xy: tuple[float, float], **kw: Any) -> None:
+    """Click page pixel ``xy`` once it reaches the 3D canvas (``on_canvas``)."""
+    on_canvas(page, xy)
+    page.mouse.click(*xy, **kw)
+
+
+def drag_canvas(page: Any, a: tuple[float, float], b: tuple[float, float], steps: int) -> None:
+    """Press at page pixel ``a``, move to ``b`` in ``steps`` and release, once both reach the
+    3D canvas (``on_canvas``)."""
+    on_canvas(page, a, b)
+    page.mouse.move(*a)
+    page.mouse.down()
+    page.mouse.move(*b, steps=steps)
+    page.mouse.up()
 
 
 def point_colours(page: Any, name: str) -> np.ndarray | None:

@@ -27,6 +27,7 @@ from core.nodenet.native import NativeModules
 from tests.waiting import wait_until
 
 from .browser import (
+    click_canvas,
     open_page,
     point_colours,
     scene_floats,
@@ -253,7 +254,7 @@ class AppPage:
         return screen_point(self.page, (float(xy[0]), float(xy[1]), 0.0))
 
     def click_net(self, xy: Any) -> None:
-        self.page.mouse.click(*self.net_px(xy))
+        click_canvas(self.page, self.net_px(xy))
 
     def click_node(self, name: str) -> str:
         """Click node ``name``'s body on the canvas; returns its uid once it is selected."""
@@ -317,7 +318,7 @@ class AppPage:
         return screen_point(self.page, (float(xy[0] + ORIGIN[0]), float(xy[1] + ORIGIN[1]), 0.0))
 
     def click_world(self, xy: Any) -> None:
-        self.page.mouse.click(*self.world_px(xy))
+        click_canvas(self.page, self.world_px(xy))
 
     def agents_in_page(self) -> np.ndarray | None:
         """Agent positions (world x, y) as the browser's scene has them."""

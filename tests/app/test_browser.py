@@ -17,6 +17,8 @@ from core.world.png import read_png
 
 from .browser import (
     back_to_run_tab,
+    click_canvas,
+    drag_canvas,
     open_page,
     panel_tab,
     point_colours,
@@ -104,8 +106,7 @@ def _uid(editor: Any, name: str) -> str:
 def _click_world(page: Any, editor: Any, xy: tuple[float, float], **kw: Any) -> None:
     """Click a net point once the browser's camera is where the editor framed it."""
     _framed(page, editor)
-    x, y = _px(page, xy)
-    page.mouse.click(x, y, **kw)
+    click_canvas(page, _px(page, xy), **kw)
 
 
 def _shot(page: Any, artifacts: Path, name: str) -> np.ndarray:
@@ -319,10 +320,7 @@ def test_python_monitor_and_links_into_node_spaces(page: Any, editor: Any, artif
 
 def _drag_world(page: Any, editor: Any, a: tuple[float, float], b: tuple[float, float]) -> None:
     _framed(page, editor)
-    page.mouse.move(*_px(page, a))
-    page.mouse.down()
-    page.mouse.move(*_px(page, b), steps=15)
-    page.mouse.up()
+    drag_canvas(page, _px(page, a), _px(page, b), steps=15)
 
 
 def test_drag_node_space_with_the_selection(page: Any, editor: Any, artifacts: Path) -> None:

@@ -22,6 +22,7 @@ from core.nodenet import script_module as sm
 from core.nodenet.perception import FACE_FEATURES
 from core.nodenet.scripts import script_states
 
+from .browser import click_canvas
 from .journey_page import AppPage, artifacts_dir, default_app, until
 
 pytestmark = pytest.mark.browser
@@ -86,7 +87,7 @@ def test_b_build_a_net_from_nothing_step_and_undo(user: AppPage) -> None:
         user.choose("Create", "register")
         until(lambda: user.ecs.place_type == "register", "Create armed")
         user.net_framed()
-        user.page.mouse.click(*px)
+        click_canvas(user.page, px)
         until(lambda k=k: user.net.node_count == k + 1, f"node {k + 1} created")
     a, b = user.net.nodes()
     n = user.eui.view.frames

@@ -27,6 +27,8 @@ from core.nodenet.persist import MonitorModel, save_net
 from .browser import (
     back_to_run_tab,
     browser_camera,
+    click_canvas,
+    on_canvas,
     open_page,
     panel_tab,
     point_colours,
@@ -137,7 +139,7 @@ def _fit_of(app: tuple[Any, ...], nodespace: str) -> Any:
 
 def _click_net(page: Any, app: tuple[Any, ...], xy: tuple[float, float]) -> None:
     _net_framed(page, app)
-    page.mouse.click(*screen_point(page, (float(xy[0]), float(xy[1]), 0.0)))
+    click_canvas(page, screen_point(page, (float(xy[0]), float(xy[1]), 0.0)))
 
 
 def _shot(page: Any, artifacts: Path, name: str) -> None:
@@ -161,6 +163,7 @@ def test_first_screen_frames_the_net_and_each_tab_keeps_its_camera(
     assert world_view.frames == 0 and world_view.pose is not None
     _shot(page, artifacts, "one-app-1-first-screen.png")
     # The user zooms into the net ...
+    on_canvas(page, (400, 360))
     page.mouse.move(400, 360)
     page.mouse.wheel(0, -400)
     fitted = np.asarray(editor_view.requested.position)
@@ -249,12 +252,12 @@ def test_create_and_hotkeys_stay_on_their_tab(page: Any, app: Any, artifacts: Pa
     choose(page, "Tool", "Place object")
     wait_until(lambda: next(iter(wctl.clients.values())).tool == "object", what="object tool")
     wait_world_framed(page, app[2])
-    page.mouse.click(*world_px(page, (4.5, 4.5)))
+    click_canvas(page, world_px(page, (4.5, 4.5)))
     wait_until(lambda: len(wctl.session.world.objects.ids) == 1, what="a mushroom placed")
     wctl.flush()
     page.mouse.move(*world_px(page, (8.5, 8.5)))
     page.keyboard.press("Delete")  # the editor's hotkey: not on this tab
-    page.mouse.click(*world_px(page, (8.5, 4.5)))
+    click_canvas(page, world_px(page, (8.5, 4.5)))
     wait_until(lambda: len(wctl.session.world.objects.ids) == 2, what="a second mushroom")
     app[1].controller.flush()
     assert net.node_count == n_nodes and net.has_node(see)  # no node made, none deleted
@@ -425,7 +428,7 @@ def test_agent_net_opens_framed_and_follows_the_running_world(
     choose(page, "Tool", "Place agent")
     wait_until(lambda: next(iter(wctl.clients.values())).tool == "agent", what="agent tool")
     wait_world_framed(page, wv)
-    page.mouse.click(*world_px(page, (1.5, 4.5)))
+    click_canvas(page, world_px(page, (1.5, 4.5)))
     wait_until(lambda: len(w.agents.ids) == 1, what="agent placed")
     wctl.flush()  # the body exists before the request has bound its net
     aid = int(w.agents.ids[0])

@@ -16,7 +16,14 @@ import pytest
 
 from core.world.png import read_png
 
-from .browser import open_page, wait_drawn, wait_framed, wait_scene
+from .browser import (
+    click_canvas,
+    drag_canvas,
+    open_page,
+    wait_drawn,
+    wait_framed,
+    wait_scene,
+)
 from .conftest import wait_until
 from .worldview_helpers import (
     agents_drawn,
@@ -70,7 +77,7 @@ def _world(app: tuple[Any, ...]) -> Any:
 def _click(page: Any, app: tuple[Any, ...], xy: tuple[float, float]) -> None:
     """Click a world point once the browser's camera is where the World tab put it."""
     wait_world_framed(page, app[2])
-    page.mouse.click(*world_px(page, xy))
+    click_canvas(page, world_px(page, xy))
 
 
 def _shot(page: Any, artifacts: Path, name: str) -> np.ndarray:
@@ -101,10 +108,7 @@ def test_paint_terrain_with_click_and_stroke(page: Any, app: Any, artifacts: Pat
     _click(page, app, (5.5, 8.5))
     wait_until(lambda: w.terrain.codes[8, 5] == sand, what="cell (8, 5) painted")
     a, b = world_px(page, (2.5, 2.5)), world_px(page, (9.5, 2.5))
-    page.mouse.move(*a)
-    page.mouse.down()
-    page.mouse.move(*b, steps=30)
-    page.mouse.up()
+    drag_canvas(page, a, b, steps=30)
     wait_until(lambda: (w.terrain.codes[2, 2:10] == sand).sum() >= 5, what="stroke painted")
     # The painted cell shows the sand colour, crisply (terrain is an unlit image): the new
     # terrain image reaches the browser and is drawn.
@@ -255,10 +259,7 @@ def test_motivated_agent_bars_and_dragging_it(page: Any, app: Any, artifacts: Pa
     wait_drawn(page)
     here = w.body(aid)
     a, b = world_px(page, (here.x, here.y)), world_px(page, (7.5, 9.5))
-    page.mouse.move(*a)
-    page.mouse.down()
-    page.mouse.move(*b, steps=20)
-    page.mouse.up()
+    drag_canvas(page, a, b, steps=20)
     wait_until(lambda: w.body(aid).x == 7.5, what="agent dragged east")
     assert w.body(aid).y == 9.5
     ctl.flush()
@@ -298,10 +299,7 @@ def test_full_map_zoom_draws_dots_and_a_dot_drags_its_object(
     _shot(page, artifacts, "worldview_9_no_detail.png")
     _tool(page, app, "Select / move", "select")
     a, b = world_px(page, at), world_px(page, (12.5, 3.5))
-    page.mouse.move(*a)
-    page.mouse.down()
-    page.mouse.move(*b, steps=20)
-    page.mouse.up()
+    drag_canvas(page, a, b, steps=20)
     # the object follows the pointer: where the drag ended (within a pixel's width)
     wait_until(
         lambda: abs(w.objects.pos[w.objects.row_of[oid]][0] - 12.5) < 0.1, what="dot dragged"
