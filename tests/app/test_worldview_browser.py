@@ -87,13 +87,19 @@ def _shot(page: Any, artifacts: Path, name: str) -> np.ndarray:
     return pixels[..., :3].astype(int)
 
 
+# The client state field each palette dropdown sets (app/worldview/ui.py, ClientState).
+PALETTE = {"Terrain": "terrain", "Object": "kind", "Agent_net": "net"}
+
+
 def _tool(page: Any, app: tuple[Any, ...], label: str, tool: str, **choices: str) -> None:
-    """Pick a tool and palette entries, then wait until the controller has them."""
+    """Pick a tool and palette entries, then wait until the controller has them all."""
     for lab, opt in choices.items():
         choose(page, lab.replace("_", " "), opt)
     choose(page, "Tool", label)
     cs = lambda: next(iter(app[2].controller.clients.values()))  # noqa: E731
     wait_until(lambda: cs().tool == tool, what=f"tool {tool}")
+    want = {PALETTE[lab]: opt for lab, opt in choices.items()}
+    wait_until(lambda: all(getattr(cs(), k) == v for k, v in want.items()), what=f"palette {want}")
 
 
 def _refused(page: Any, text: str) -> None:
