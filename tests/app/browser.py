@@ -76,7 +76,8 @@ COVERING = """(points) => {
   for (const [x, y] of points) {
     const el = document.elementFromPoint(x, y);
     if (canvas && el === canvas) continue;
-    const what = el ? `<${el.tagName.toLowerCase()} class="${el.className}">` : 'nothing';
+    const tag = el && el.tagName.toLowerCase(), cls = el && el.getAttribute("class");
+    const what = el ? `<${tag} class="${cls}">` : "nothing";
     return `${what} at (${Math.round(x)}, ${Math.round(y)})`;
   }
   return null;
