@@ -5,7 +5,7 @@ DataSources and actuator feedback, through a ``WorldAdapter``), thinks (the moti
 updates; when an action has finished it perceives: the objects of its field are recognised in
 its net by hypothesis-based perception (core.agents.recognition) and make up a situation in
 protocol memory, which it learns from; an idle agent decides on a plan, a trial or
-exploration; the net steps through core.nodenet.runtime.Runner, and plans run in it as
+exploration, core.agents.deciding; the net steps through core.nodenet.runtime.Runner, and plans run in it as
 request/confirm scripts) and acts (at most one discrete action, on the rising edge of its
 DataTarget; on wheels a move is a motor program, core.agents.motor; and the social signal its
 net emits). It never steps the world: ``core.world.Lockstep`` does, once per round for all
@@ -17,7 +17,6 @@ another process (core.distributed) with the world's adapter on the world's side.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Mapping
 from pathlib import Path
@@ -43,25 +42,22 @@ from core.world import (
 )
 
 from .build import ensure_motor
+from .deciding import Deciding
 from .layout import ensure_layout
-from .memory import ACTIONS, CONSUMPTIVE, MOVES, REVERSE, ProtocolMemory
-from .motivation import E_MIN, MODULATORS, PHYSICAL, URGES, Motivation
+from .memory import ACTIONS, CONSUMPTIVE, MOVES, ProtocolMemory
+from .motivation import MODULATORS, PHYSICAL, URGES, Motivation
 from .motor import Motor
 from .percepts import Field
-from .planner import Plan, make_plan
+from .planner import Plan
 from .recognition import Recogniser
 from .state import LifeLog, Pending, RunningPlan
 
-DEPTH_MIN, DEPTH_RES = 40, 60  # BFS depth 40 + 60 R: even a hurried plan can lead home
-GOAL_MIN = 0.1  # predicted (scaled) satisfaction that makes a place a goal
-SATED = 0.95  # a consuming motive keeps control until its level is back here
 EVENT = 0.005  # a level change (corrected for the body's own decay) that counts as an effect
 DECAY_EVERY = 20
 # request/confirm wait per plan step, in net steps: a move takes up to 14 ticks on the grid and
 # more on wheels, and perception adds net steps within a tick; the agent itself gives up a plan
 # that goes wrong, so this only catches an action that never reports
 PLAN_WAIT = 5000
-GOAL_PAUSE = 400  # ticks a place where consuming just failed (used up) is left alone
 EFFECT_SCALE = 4.0  # reinforcement per unit of level change (0.2 water -> 0.8)
 
 
@@ -83,7 +79,7 @@ def place_agent(world: World, seed: int) -> int:
     return world.add_agent(x, y)
 
 
-class Agent:
+class Agent(Deciding):
     """A motivated agent: ``net`` (its memory and control structure) and a body.
 
     With a ``world`` the agent is bound to body ``agent_id`` there (a new body at a random free
@@ -467,137 +463,6 @@ class Agent:
             if exp is not None:
                 out[exp] = 1.0
         return out
-
-    # ---------------------------------------------------------------- deciding
-    def _expectancies(self) -> dict[str, float]:
-        out = {}
-        for u in PHYSICAL:
-            g = self.memory.affordance_total(u)
-            out[u] = E_MIN + (1 - E_MIN) * (1 - math.exp(-g))
-        out["competence"] = self.motivation.levels["competence"]
-        out["certainty"] = 0.5
-        out["affiliation"] = E_MIN
-        return out
-
-    def _avoid(self, do: str) -> bool:
-        return self.memory.harm(do) < -0.05
-
-    def _serves(self, features: tuple[str, ...], urge: str) -> str | None:
-        """The consumptive action expected to satisfy ``urge`` where these features are in
-        reach, if the expected change summed over all levels is a gain too (a fly agaric
-        feeds but poisons more); the strongest first, else None."""
-        best, val = None, GOAL_MIN
-        for a in CONSUMPTIVE:
-            pred = self.memory.predict(features, a)
-            if pred.get(urge, 0.0) > val and sum(pred.values()) > GOAL_MIN:
-                best, val = a, pred[urge]
-        return best
-
-    def _targets(self, urge: str) -> dict[str, str]:
-        """Remembered situations where a consumptive action is expected to satisfy ``urge``
-        (by what was within reach there), leaving out places found used up lately."""
-        mem = self.memory
-        version, done, serving = self._serving.get(urge, (-1, 0, {}))
-        if version != mem.aff_version:  # learning changed the predictions: look at all again
-            done, serving = 0, {}
-        if done < len(mem.situation):  # only the situations added since the last look
-            for uid in itertools.islice(mem.situation, done, None):
-                a = self._serves(mem.here_of[uid], urge)
-                if a is not None:
-                    serving[uid] = a
-            self._serving[urge] = (mem.aff_version, len(mem.situation), serving)
-        return {
-            uid: a
-            for uid, a in serving.items()
-            if not self._recently_depleted(mem.situation[uid].place, a)
-        }
-
-    def _decide(self, values: dict[str, float]) -> None:
-        mot, mem = self.motivation, self.memory
-        percept = self.field.situation
-        here = percept.here() if percept is not None else ()
-        cur = mot.motive
-        at_hand = self._serves(here, cur) if cur in PHYSICAL else None
-        if (
-            at_hand is not None
-            and mot.levels[cur] < SATED  # type: ignore[index]
-            and not self._recently_depleted(mem.situation[self.sit].place, at_hand)
-        ):
-            motive = cur  # consummation: the goal is in reach, go on until sated
-        else:
-            motive = mot.select(self._expectancies(), self.rng)
-        R = mot.modulators["resolution"]
-        depth = int(DEPTH_MIN + DEPTH_RES * R)
-        if self.rng.random() < 0.1 * mot.modulators["securing"]:
-            self._pulse("focus")  # orientation behaviour
-            return
-        if motive in PHYSICAL:
-            a = self._serves(here, motive)
-            place = mem.situation[self.sit].place
-            if a is not None and not self._recently_depleted(place, a):
-                self._pulse(a)  # what is in reach now serves the motive
-                return
-            if self._trial(motive):
-                return
-            targets = self._targets(motive)
-            plan = make_plan(mem, self.sit, targets, depth, avoid=self._avoid) if targets else None
-            if plan is not None:
-                self._start_plan(plan, motive)
-                return
-        elif motive is None and self.rng.random() > 0.3 + mot.modulators["activation"]:
-            return  # little action readiness: rest this tick
-        self._explore(depth)
-
-    def _recently_depleted(self, place: tuple[int, int], action: str) -> bool:
-        return self.log.ticks - self.depleted.get((place, action), -(10**9)) < GOAL_PAUSE
-
-    def _trial(self, motive: str) -> bool:
-        """Trial and error: a consumptive action where something within reach was never tried
-        with it."""
-        percept = self.field.situation
-        here = percept.here() if percept is not None else ()
-        mem = self.memory
-        for a in CONSUMPTIVE:
-            if not mem.untested(here, a):
-                continue
-            # a new feature is tried even beside a known harm (a nut on a bush like the
-            # thorn bush that hurt): only trying tells which of them the harm belongs to
-            self.log.trials += 1
-            self._pulse(a)
-            return True
-        return False
-
-    def _explore(self, depth: int) -> None:
-        mem = self.memory
-        self.log.explorations += 1
-        harmed, self.harmed_by = self.harmed_by, None
-        if harmed in REVERSE and not self._reversed:
-            back = REVERSE[harmed]
-            do = mem.do_of.get((self.sit, back))
-            if do is None or not self._avoid(do):
-                self._reversed = True  # undo what hurt, but never undo an undo
-                self._pulse(back)
-                return
-        self._reversed = False
-        # Ballistic exploration: keep a direction until it fails or hurts (covers ground in
-        # a straight line, unlike a random walk); a new direction prefers untried moves.
-        d = self._heading
-        if d is not None:
-            do = mem.do_of.get((self.sit, d))
-            if (do is not None and self._avoid(do)) or self.rng.random() < 0.05:
-                d = None
-        if d is None:
-            untried = [a for a in MOVES if not mem.succ.get(mem.do_of.get((self.sit, a)), {})]
-            harm = [
-                mem.harm(mem.do_of[(self.sit, a)]) if (self.sit, a) in mem.do_of else 0.0
-                for a in MOVES
-            ]
-            safe = [a for a, h in zip(MOVES, harm, strict=True) if h >= -0.05 and a in untried]
-            safe = safe or [a for a, h in zip(MOVES, harm, strict=True) if h >= -0.05]
-            safe = safe or [MOVES[int(np.argmax(harm))]]  # every way hurts: the least harmful
-            d = safe[int(self.rng.integers(len(safe)))]
-        self._heading = d
-        self._pulse(d)
 
     def _pulse(self, action: str) -> None:
         """One action through the net: its command register drives its actuator for a step.
