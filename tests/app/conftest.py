@@ -28,6 +28,15 @@ def need_chromium() -> None:
     pytest.skip(f"{CHROMIUM} not installed")
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Every test that uses the ``browser`` fixture, directly or through another fixture,
+    carries the ``browser`` mark, so ``-m browser`` and ``-m "not browser"`` select by what
+    a test needs, not by whether its module remembered to say so."""
+    for item in items:
+        if "browser" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.browser)
+
+
 @pytest.fixture(scope="module")
 def browser() -> Iterator[Any]:
     """One headless Chromium per test module."""
