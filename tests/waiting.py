@@ -41,13 +41,16 @@ def wait_until(
     timeout: float = DEFAULT_TIMEOUT,
     what: str = "condition",
     interval: float = 0.05,
+    detail: Callable[[], object] | None = None,
 ) -> Any:
-    """Poll ``cond()`` until it is truthy and return its value; fail after ``limit(timeout)``."""
+    """Poll ``cond()`` until it is truthy and return its value; fail after ``limit(timeout)``,
+    naming ``what`` and then what ``detail()`` says of the state then (what was seen)."""
     end = time.monotonic() + limit(timeout)
     while True:
         value = cond()
         if value:
             return value
         if time.monotonic() >= end:
-            raise AssertionError(f"timed out after {limit(timeout):g} s waiting for {what}")
+            seen = "" if detail is None else f": {detail()}"
+            raise AssertionError(f"timed out after {limit(timeout):g} s waiting for {what}{seen}")
         time.sleep(interval)

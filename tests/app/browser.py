@@ -154,13 +154,14 @@ def wait_framed(page: Any, view: Any, after: int = 0, what: str = "the tab") -> 
             and np.allclose(cam[1], want.look_at, atol=tol)
         )
 
-    try:
-        wait_until(framed, what=f"{what}'s camera in the browser")
-    except AssertionError as e:  # say what the browser has and what was sent
-        raise AssertionError(
-            f"{e}: the browser's camera is {browser_camera(page)}, the pose sent last "
+    wait_until(
+        framed,
+        what=f"{what}'s camera in the browser",
+        detail=lambda: (
+            f"the browser's camera is {browser_camera(page)}, the pose sent last "
             f"{view.requested} ({view.frames} sent)"
-        ) from None
+        ),
+    )
     wait_drawn(page)
 
 
@@ -182,10 +183,7 @@ def on_canvas(page: Any, *pixels: tuple[float, float]) -> None:
         last[0] = page.evaluate(COVERING, points)
         return last[0] is None
 
-    try:
-        wait_until(clear, what="the canvas under the pointer")
-    except AssertionError as e:
-        raise AssertionError(f"{e}: covered by {last[0]}") from None
+    wait_until(clear, what="the canvas under the pointer", detail=lambda: f"covered by {last[0]}")
 
 
 def click_canvas(page: Any, xy: tuple[float, float], **kw: Any) -> None:

@@ -356,14 +356,15 @@ def test_rate_commits_on_enter_or_on_leaving_the_field(page: Any, app: Any) -> N
     # never got the "0" the browser showed.
     rate.press("Control+a")
     page.keyboard.type("0")
-    try:
-        wait_until(lambda: ui.rate.value == "0", what="'0' in the field, on the server")
-    except AssertionError as e:  # say what the browser has
-        focused = page.evaluate("() => document.activeElement?.outerHTML.slice(0, 120)")
-        raise AssertionError(
-            f"{e}: the browser's field holds {rate.input_value()!r}, the server has "
-            f"{ui.rate.value!r}, focused: {focused}"
-        ) from None
+    wait_until(
+        lambda: ui.rate.value == "0",
+        what="'0' in the field, on the server",
+        detail=lambda: (  # what the browser has
+            f"the browser's field holds {rate.input_value()!r}, the server has "
+            f"{ui.rate.value!r}, focused: "
+            f"{page.evaluate('() => document.activeElement?.outerHTML.slice(0, 120)')}"
+        ),
+    )
     rate.press("Tab")  # leaving the field commits: "0" is refused there
     note = page.locator(".mantine-Notification-root", has_text="Refused")
     note.first.wait_for()
@@ -371,18 +372,10 @@ def test_rate_commits_on_enter_or_on_leaving_the_field(page: Any, app: Any) -> N
     wait_until(lambda: rate.input_value() == "0.5", what="the field back at the rate in force")
 
 
-# In one task of the page: the World tab's "Look at world" is clicked (a GUI message goes out,
-# and viser's sender holds the next ones for 50 ms, keeping only the newest), the rate field
-# is given ``value`` as typing would, and Enter is pressed in it.
-TYPE_AND_ENTER_AFTER_A_CLICK = """([label, value]) => {
-  const shown = (el) => el.offsetParent !== null;
-  const lab = [...document.querySelectorAll("label[for]")].find(
-    (l) => shown(l) && l.textContent.trim() === label);
-  let row = lab.parentElement;
-  while (!row.querySelector("input")) row = row.parentElement;
-  const input = row.querySelector("input");
-  const look = [...document.querySelectorAll("button")].find(
-    (b) => shown(b) && b.textContent.trim() === "Look at world");
+# In one task of the page: ``look`` is clicked (a GUI message goes out, and viser's sender
+# holds the next ones for 50 ms, keeping only the newest), text field ``input`` is given
+# ``value`` as typing would, and Enter is pressed in it.
+TYPE_AND_ENTER_AFTER_A_CLICK = """([input, look, value]) => {
   input.focus();
   look.click();
   Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set.call(input, value);
@@ -403,16 +396,18 @@ def test_a_commit_right_after_another_gui_message_applies_the_value_shown(
     _tab(page, app, "World")
     refusals = page.locator(".mantine-Notification-root", has_text="Refused")
     before = refusals.count()  # another test's may still show
+    rate, look = field(page, "Ticks per second"), button(page, "Look at world")
     try:
         frames = world_frames(app[2])
-        shown = page.evaluate(TYPE_AND_ENTER_AFTER_A_CLICK, ["Ticks per second", "2.5"])
+        shown = page.evaluate(
+            TYPE_AND_ENTER_AFTER_A_CLICK, [rate.element_handle(), look.element_handle(), "2.5"]
+        )
         assert shown == "2.5"
         wait_until(lambda: wctl.rate == 2.5, what="2.5 committed by Enter")
         wait_until(lambda: ui.rate.value == "2.5", what="'2.5' on the server")
         wait_until(lambda: world_frames(app[2]) > frames, what="the click's camera move")
         assert refusals.count() == before
     finally:
-        rate = field(page, "Ticks per second")
         rate.fill("20")
         rate.press("Enter")
         wait_until(lambda: wctl.rate == 20.0, what="the rate back at 20")

@@ -108,13 +108,15 @@ def test_async_run_restarts_its_world_growth_and_agents(ray_session) -> None:
                 sim.poll()
                 return bool(cond())
 
-            try:
-                wait_until(polled, WAIT_S, what)
-            except AssertionError as e:
-                raise AssertionError(
-                    f"{e}: world tick {sim.world_tick()}, failures "
+            wait_until(
+                polled,
+                WAIT_S,
+                what,
+                detail=lambda: (
+                    f"world tick {sim.world_tick()}, failures "
                     f"{[(f.actor, f.tick) for f in sim.failures]}, down {sim.down()}"
-                ) from None
+                ),
+            )
 
         for which in ("world", "growth", victim):
             until(lambda: sim.world_tick() >= 20 + 25 * len(sim.failures), f"ticks before {which}")
